@@ -1,0 +1,125 @@
+"""Output schema (DESIGN 6): CF-1.11 variable attributes, global attributes,
+and netCDF writing of finished Datasets.
+
+Streaming of transient frames (unlimited ``time``) lives beside the
+transient solver; it takes its attributes from :data:`VAR_ATTRS` and
+:func:`global_attrs` so that every file speaks the same schema.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import sys
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+
+CONVENTIONS = "CF-1.11"
+REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for "
+              "granular energetic solids; meso_ddt DESIGN.md")
+
+VAR_ATTRS = {
+    "xi": ("m", "position in the wave frame (only differences are physical)"),
+    "t": ("s", "particle time since the start of the path"),
+    "time": ("s", "time since piston impact"),
+    "x": ("m", "position of the cell centre"),
+    "r": ("m", "radial position in the localization sphere"),
+    "cell": ("1", "Lagrangian cell index from the piston"),
+    "phi": ("1", "solid volume fraction"),
+    "phi_tilde": ("1", "no-load solid volume fraction"),
+    "rho": ("kg m-3", "granular density"),
+    "rho_s": ("kg m-3", "solid density"),
+    "u": ("m s-1", "particle velocity (lab frame)"),
+    "P": ("Pa", "granular pressure phi P_s"),
+    "P_s": ("Pa", "solid pressure"),
+    "beta": ("Pa", "intragranular stress"),
+    "T": ("K", "bulk temperature (sphere volume average, Eq. 17)"),
+    "lam": ("1", "bulk reaction progress (sphere volume average, Eq. 18)"),
+    "e_diss": ("J kg-1", "cumulative Eq. 5 dissipation per unit mass"),
+    "r_c": ("m", "localization centre radius"),
+    "S_hat": ("W m-3", "heating rate in the localization centre (Eq. 21)"),
+    "T_hat": ("K", "hot-spot sphere temperature"),
+    "lam_hat": ("1", "hot-spot sphere reaction progress"),
+    "T_hat_max": ("K", "maximum sphere temperature"),
+    "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
+    "n": ("m-3", "grain number density"),
+    "n_c": ("m-3", "localization site density"),
+    "u_p_threshold": ("m s-1", "ignition threshold piston speed"),
+    "D": ("m s-1", "compaction wave speed"),
+    "phi_f": ("1", "compacted solid volume fraction"),
+    "P_s_f": ("Pa", "compacted solid pressure"),
+    "T_hat_peak": ("K", "peak centre hot-spot temperature (inert)"),
+}
+
+
+def var_attrs(name: str) -> dict:
+    units, long_name = VAR_ATTRS.get(name, ("1", name))
+    return {"units": units, "long_name": long_name}
+
+
+def global_attrs(title: str, config_toml: str = "") -> dict:
+    """The global attributes every meso_ddt file carries."""
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return {
+        "Conventions": CONVENTIONS,
+        "title": title,
+        "source": f"meso_ddt {__version__}",
+        "history": f"{now} created by: {' '.join(os.path.basename(a) if i == 0 else a for i, a in enumerate(sys.argv))}",
+        "references": REFERENCES,
+        "config": config_toml,
+    }
+
+
+def apply_attrs(ds: xr.Dataset) -> xr.Dataset:
+    """Fill in ``units``/``long_name`` of every variable and coordinate."""
+    for name in list(ds.variables):
+        attrs = var_attrs(str(name))
+        for k, v in attrs.items():
+            ds[name].attrs.setdefault(k, v)
+    return ds
+
+
+def _nc_attr(v):
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if v is None:
+        return ""
+    return v
+
+
+def write_netcdf(ds: xr.Dataset, path: str) -> str:
+    """Write ``ds`` to netCDF4 with CF-clean coordinates (no _FillValue on
+    coordinates). Writes to a temporary file first, then renames, so a crash
+    never leaves a half-written file under ``path``."""
+    ds = ds.copy()
+    ds.attrs = {k: _nc_attr(v) for k, v in ds.attrs.items()}
+    encoding = {}
+    for name in ds.variables:
+        if name in ds.coords or name in ds.dims:
+            encoding[name] = {"_FillValue": None}
+        for k, v in list(ds[name].attrs.items()):
+            ds[name].attrs[k] = _nc_attr(v)
+    tmp = f"{path}.part{os.getpid()}"
+    try:
+        ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=encoding)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return path
+
+
+def check_writable(path: str) -> str | None:
+    """A one-line message if ``path`` cannot be written, else None."""
+    d = os.path.dirname(os.path.abspath(path)) or "."
+    if os.path.isdir(path):
+        return f"output = {path!r} is a directory: must be a file path ending in .nc"
+    if not os.path.isdir(d):
+        return f"output = {path!r}: directory {d!r} does not exist"
+    if not os.access(d, os.W_OK):
+        return f"output = {path!r}: directory {d!r} is not writable"
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        return f"output = {path!r} exists and is not writable"
+    return None
