@@ -105,11 +105,17 @@ def steady_history(u_p, params, n_max=20000):
 
 
 def _project_steady(u_p, params):
+    """The project's steady solver, densely recorded (steps <= 10 ns, the
+    bulk followed 60 us past the front, a small inert sphere)."""
     try:
         from ..steady import solve
     except ImportError:
         return None
-    return solve(u_p, params=params, inert=True)
+    from ..params import ParameterError
+    try:
+        return solve(u_p, params=params, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
+    except (TypeError, ParameterError):   # an older solve() without these options
+        return solve(u_p, params=params, inert=True)
 
 
 def steady_profile(u_p, params, n_out=4001):

@@ -1,0 +1,369 @@
+"""Numba kernels of the steady wave-frame solver (paper Eqs. 22-25, DESIGN 2).
+
+A particle is followed through the steady wave in its own time ``t``
+(``dxi = v dt``, ``v = u - D``). The bulk reduces to one ODE for ``phi``
+(Eq. 22 in particle time) on the Rayleigh line, with the cumulative Eq. 5
+dissipation ``E`` and ``sigma = (r_c/r_o)^3`` (Eq. 12 integrated exactly,
+``dsigma = rho_s dE / P_Y``) carried alongside::
+
+    dphi/dt   = phi (1 - phi)/mu_c (P_s - beta_eq(phi, rho_s))
+    dE/dt     = [(P_s - beta) + beta f'(phi)] / (rho_s phi) * dphi/dt
+    dsigma/dt = rho_s / P_Y * dE/dt
+    dxi/dt    = v = -rho_0 D / (rho_s phi)
+
+(Eq. 25 is the same growth law written per unit xi.) The bulk is advanced
+by RK4 sub-steps with ``|J| h <= 0.1``; the sphere by adaptive TR-BDF2 from
+:mod:`meso_ddt.sphere` with the deposition integrated exactly over each stage.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..closures import a_beta_eq, a_fprime
+from ..eos import murn_P_s, murn_dP_drho
+from ..sphere import (GAMMA, N_WORK, deposit, error_norm, point_weights,
+                      trbdf2_step)
+
+# status codes of march()
+ST_DONE = 0         # reached t_front + t_obs without ignition
+ST_IGNITED_LAM = 1  # volume-averaged lam reached 0.5
+ST_IGNITED_TCUT = 2  # T_hat passed T_cut
+ST_STEP_FAIL = -1   # step size fell below h_min (Newton or error test)
+ST_MAX_STEPS = -2   # too many steps
+ST_NO_FRONT = -3    # the particle never reached the mid-level of phi
+
+# bulk-state layout
+Y_PHI, Y_E, Y_SIG, Y_XI = range(4)
+# bulk constants vector layout
+BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_MURN, BC_SIG0 = range(6)
+
+
+@njit(cache=True)
+def rayleigh_rho_s(phi, D, rho0, murn, ep, guess):
+    """Solid density on the Rayleigh line ``phi P_s = rho0 D^2 (1 - rho0/(rho_s phi))``."""
+    if murn == 0.0:
+        return ep[0]
+    r = guess
+    m2 = rho0 * D * D
+    for _ in range(50):
+        F = phi * murn_P_s(r, ep) - m2 * (1.0 - rho0 / (r * phi))
+        dF = phi * murn_dP_drho(r, ep) - m2 * rho0 / (r * r * phi)
+        dr = F / dF
+        r -= dr
+        if abs(dr) <= 1e-15 * r:
+            break
+    return r
+
+
+@njit(cache=True)
+def bulk_rates(y, bc, cp, ep, rho_s_guess, out):
+    """Right-hand side of the particle-path bulk ODE; returns rho_s.
+
+    ``out`` = (dphi/dt, dE/dt, dsigma/dt, dxi/dt). Also returns through the
+    tuple: rho_s, P_s, beta (Pa).
+    """
+    phi = y[Y_PHI]
+    D = bc[BC_D]
+    rho0 = bc[BC_RHO0]
+    rho_s = rayleigh_rho_s(phi, D, rho0, bc[BC_MURN], ep, rho_s_guess)
+    P_s = rho0 * D * D * (1.0 - rho0 / (rho_s * phi)) / phi
+    beta = a_beta_eq(phi, rho_s, cp)
+    dphi = phi * (1.0 - phi) / bc[BC_MU_C] * (P_s - beta)
+    dE = ((P_s - beta) + beta * a_fprime(phi, cp)) / (rho_s * phi) * dphi
+    out[0] = dphi
+    out[1] = dE
+    out[2] = rho_s / bc[BC_P_Y] * dE
+    out[3] = -rho0 * D / (rho_s * phi)
+    return rho_s, P_s, beta
+
+
+@njit(cache=True)
+def _jac_phi(y, bc, cp, ep, rho_s):
+    """|d(dphi/dt)/dphi| by a central difference (1/s)."""
+    k = np.empty(4)
+    yy = y.copy()
+    eps = 1e-7 * max(y[Y_PHI] - cp[0], 1e-6)
+    yy[Y_PHI] = y[Y_PHI] + eps
+    bulk_rates(yy, bc, cp, ep, rho_s, k)
+    f1 = k[0]
+    yy[Y_PHI] = y[Y_PHI] - eps
+    bulk_rates(yy, bc, cp, ep, rho_s, k)
+    return abs(f1 - k[0]) / (2.0 * eps)
+
+
+@njit(cache=True)
+def bulk_advance(y, rho_s, dt, bc, cp, ep, jh):
+    """Advance the bulk state ``y`` in place over ``dt`` (s) by RK4 sub-steps
+    with ``|J| h <= jh``. Returns (rho_s at the end, peak centre-deposit rate
+    dE/dt/sigma seen at the sub-step ends, phi there)."""
+    k1 = np.empty(4)
+    k2 = np.empty(4)
+    k3 = np.empty(4)
+    k4 = np.empty(4)
+    yt = np.empty(4)
+    done = 0.0
+    peak = 0.0
+    phi_peak = y[Y_PHI]
+    n_sub = 0
+    while done < dt:
+        n_sub += 1
+        if n_sub > 100000:      # the bulk ODE has become unresolvable: fail the step
+            y[:] = math.nan
+            break
+        J = _jac_phi(y, bc, cp, ep, rho_s)
+        h = dt - done
+        if J * h > jh:
+            h = jh / J
+            if dt - done - h < 1e-3 * h:
+                h = dt - done
+        rho_s = bulk_rates(y, bc, cp, ep, rho_s, k1)[0]
+        for i in range(4):
+            yt[i] = y[i] + 0.5 * h * k1[i]
+        bulk_rates(yt, bc, cp, ep, rho_s, k2)
+        for i in range(4):
+            yt[i] = y[i] + 0.5 * h * k2[i]
+        bulk_rates(yt, bc, cp, ep, rho_s, k3)
+        for i in range(4):
+            yt[i] = y[i] + h * k3[i]
+        bulk_rates(yt, bc, cp, ep, rho_s, k4)
+        for i in range(4):
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        done += h
+        rate = k4[1] / y[Y_SIG]
+        if rate > peak:
+            peak = rate
+            phi_peak = y[Y_PHI]
+    return rho_s, peak, phi_peak
+
+
+@njit(cache=True)
+def _hermite_max(T0, f0, T1, f1, h):
+    """Max of the cubic Hermite interpolant on one step; returns (Tmax, theta)."""
+    best = T0
+    th_best = 0.0
+    if T1 > best:
+        best = T1
+        th_best = 1.0
+    # p(th) = T0 + th h f0 + th^2 (3 d - h(2 f0 + f1)) + th^3 (h (f0 + f1) - 2 d)
+    d = T1 - T0
+    c1 = h * f0
+    c2 = 3.0 * d - h * (2.0 * f0 + f1)
+    c3 = h * (f0 + f1) - 2.0 * d
+    # p' = c1 + 2 c2 th + 3 c3 th^2
+    A = 3.0 * c3
+    B = 2.0 * c2
+    C = c1
+    roots = np.empty(2)
+    nr = 0
+    if abs(A) < 1e-300:
+        if B != 0.0:
+            roots[0] = -C / B
+            nr = 1
+    else:
+        disc = B * B - 4.0 * A * C
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            roots[0] = (-B + sq) / (2.0 * A)
+            roots[1] = (-B - sq) / (2.0 * A)
+            nr = 2
+    for j in range(nr):
+        th = roots[j]
+        if 0.0 < th < 1.0:
+            p = T0 + th * (c1 + th * (c2 + th * c3))
+            if p > best:
+                best = p
+                th_best = th
+    return best, th_best
+
+
+@njit(cache=True)
+def _grow(arr, n):
+    out = np.empty((n,) + arr.shape[1:])
+    out[: arr.shape[0]] = arr
+    return out
+
+
+@njit(cache=True)
+def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
+          phi_start, phi_mid, t_obs, T_cut, rtol, atol, h0, h_min, h_max,
+          max_steps, record, newton_tol, jh):
+    """Follow one particle through the steady wave, bulk + sphere.
+
+    Arrays: ``a, b, L, U, w`` from :func:`meso_ddt.sphere.make_grid`; ``bc``
+    bulk constants (D, rho_0, mu_c, P_Y, murnaghan flag, sigma_0), ``cp`` closure
+    parameters, ``ep`` EOS parameters. ``z = 0`` gives the inert sphere.
+    Runs until ``t_front + t_obs`` (``t_front``: phi passes ``phi_mid``),
+    ignition (volume-averaged lam >= 0.5, or T_hat > T_cut), or failure.
+
+    Returns (status, scalars, rec_bulk, rec_T, rec_lam) where ``scalars`` is
+    [t_end, t_front, T_peak, t_peak, xi_peak, S_rate_peak, phi_S_peak,
+    t_ign, xi_ign, n_steps, n_reject, n_newton, h_fail] and ``rec_bulk``
+    columns are [t, xi, phi, E, sigma, rho_s, P_s, dEdt, T_centre, T_max,
+    lam_avg, T_avg].
+    """
+    N = a.shape[0]
+    T = np.full(N, T_init)
+    lam = np.zeros(N)
+    Tn = np.empty(N)
+    Ln = np.empty(N)
+    dep1 = np.empty(N)
+    dep2 = np.empty(N)
+    dept = np.empty(N)
+    sr0 = np.empty(N)
+    srg = np.empty(N)
+    sr1 = np.empty(N)
+    f1 = np.empty(N)
+    wk = np.empty((N_WORK, N))
+    kb = np.empty(4)
+    y = np.zeros(4)
+    y[Y_PHI] = phi_start
+    y[Y_SIG] = bc[BC_SIG0]
+    yg = np.empty(4)
+    y1 = np.empty(4)
+    rho_s = rho_s0
+    cap = 1024 if record else 1
+    rec_b = np.empty((cap, 12))
+    rec_T = np.empty((cap, N if record else 1))
+    rec_L = np.empty((cap, N if record else 1))
+    n_rec = 0
+    t = 0.0
+    t_front = -1.0
+    t_end = math.inf
+    T_peak = T_init
+    t_peak = 0.0
+    xi_peak = 0.0
+    S_peak = 0.0
+    phi_S = phi_start
+    t_ign = math.nan
+    xi_ign = math.nan
+    n_steps = 0
+    n_rej = 0
+    n_newt = 0
+    h = h0
+    err_old = 1.0
+    h_old = h0
+    status = ST_DONE
+    t_limit = 1.0
+    # rates at the start
+    rho_s = bulk_rates(y, bc, cp, ep, rho_s, kb)[0]
+    dEdt0 = kb[1]
+    first = True
+    while True:
+        if first or record:
+            if record:
+                if n_rec >= rec_b.shape[0]:
+                    rec_b = _grow(rec_b, 2 * n_rec)
+                    rec_T = _grow(rec_T, 2 * n_rec)
+                    rec_L = _grow(rec_L, 2 * n_rec)
+                r = rec_b[n_rec]
+                r[0] = t; r[1] = y[Y_XI]; r[2] = y[Y_PHI]; r[3] = y[Y_E]; r[4] = y[Y_SIG]
+                r[5] = rho_s
+                r[6] = bc[BC_RHO0] * bc[BC_D] ** 2 * (1.0 - bc[BC_RHO0] / (rho_s * y[Y_PHI])) / y[Y_PHI]
+                r[7] = dEdt0
+                r[8] = T[0]
+                r[9] = T.max()
+                r[10] = (lam * w).sum()
+                r[11] = (T * w).sum()
+                rec_T[n_rec] = T
+                rec_L[n_rec] = lam
+                n_rec += 1
+            first = False
+        if status != ST_DONE or t >= t_end:
+            break
+        if n_steps + n_rej >= max_steps:
+            status = ST_MAX_STEPS
+            break
+        if t > t_limit:
+            status = ST_NO_FRONT
+            break
+        h = min(h, h_max, t_end - t)
+        # bulk over the step
+        for i in range(4):
+            yg[i] = y[i]
+        rho_g, sp1, ph1 = bulk_advance(yg, rho_s, GAMMA * h, bc, cp, ep, jh)
+        for i in range(4):
+            y1[i] = yg[i]
+        rho_1, sp2, ph2 = bulk_advance(y1, rho_g, (1.0 - GAMMA) * h, bc, cp, ep, jh)
+        dE1 = yg[Y_E] - y[Y_E]
+        dEt = y1[Y_E] - y[Y_E]
+        deposit(dE1, y[Y_SIG], yg[Y_SIG], a, b, c_v, dep1)
+        deposit(dEt - dE1, yg[Y_SIG], y1[Y_SIG], a, b, c_v, dep2)
+        for i in range(N):
+            dept[i] = dep1[i] + dep2[i]
+        it = trbdf2_step(T, lam, h, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, 25, newton_tol)
+        if it < 0:
+            n_rej += 1
+            h *= 0.25
+            if h < h_min:
+                status = ST_STEP_FAIL
+                break
+            continue
+        n_newt += it
+        # point deposition rates for the error estimate
+        bulk_rates(yg, bc, cp, ep, rho_g, kb)
+        dEdt_g = kb[1]
+        bulk_rates(y1, bc, cp, ep, rho_1, kb)
+        dEdt_1 = kb[1]
+        point_weights(y[Y_SIG], a, b, sr0)
+        point_weights(yg[Y_SIG], a, b, srg)
+        point_weights(y1[Y_SIG], a, b, sr1)
+        for i in range(N):
+            sr0[i] *= dEdt0 / c_v
+            srg[i] *= dEdt_g / c_v
+            sr1[i] *= dEdt_1 / c_v
+        err = error_norm(T, lam, Tn, Ln, h, sr0, srg, sr1, L, U, qc, z, T_a, rtol, atol, wk, f1)
+        if not (err <= 1.0):
+            n_rej += 1
+            if err == math.inf:
+                h *= 0.25
+            else:
+                h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
+            if h < h_min:
+                status = ST_STEP_FAIL
+                break
+            continue
+        # accepted: peak of the centre temperature on this step
+        f0c = wk[0, 0]
+        Tp, th = _hermite_max(T[0], f0c, Tn[0], f1[0], h)
+        if Tp > T_peak:
+            T_peak = Tp
+            t_peak = t + th * h
+            xi_peak = y[Y_XI] + th * (y1[Y_XI] - y[Y_XI])
+        if sp1 > S_peak:
+            S_peak = sp1
+            phi_S = ph1
+        if sp2 > S_peak:
+            S_peak = sp2
+            phi_S = ph2
+        t += h
+        for i in range(4):
+            y[i] = y1[i]
+        rho_s = rho_1
+        dEdt0 = dEdt_1
+        for i in range(N):
+            T[i] = Tn[i]
+            lam[i] = Ln[i]
+        n_steps += 1
+        if t_front < 0.0 and y[Y_PHI] >= phi_mid:
+            t_front = t
+            t_end = t + t_obs
+        if z != 0.0:
+            lam_avg = (lam * w).sum()
+            if lam_avg >= 0.5 or T.max() > T_cut:
+                status = ST_IGNITED_LAM if lam_avg >= 0.5 else ST_IGNITED_TCUT
+                t_ign = t
+                xi_ign = y[Y_XI]
+        # predictive (Gustafsson) step-size controller, order 2 method
+        e = max(err, 1e-10)
+        fac = 0.9 * e ** (-1.0 / 3.0)
+        if n_steps > 1:
+            fac = min(fac, 0.9 * e ** (-1.0 / 3.0) * (h / h_old) * (err_old / e) ** (1.0 / 3.0))
+        h_old = h
+        err_old = e
+        h = h * min(5.0, max(0.2, fac))
+    scal = np.array([t, t_front, T_peak, t_peak, xi_peak, S_peak, phi_S, t_ign, xi_ign,
+                     float(n_steps), float(n_rej), float(n_newt), h])
+    return status, scal, rec_b[:n_rec], rec_T[:n_rec], rec_L[:n_rec]

@@ -1,0 +1,70 @@
+"""Ignition threshold piston speed by bisection (DESIGN 1.6)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import xarray as xr
+
+from ..output import global_attrs
+from ..params import DEFAULT, Params, ParameterError
+from ..tomlio import params_toml
+from .solver import ignites
+
+
+@dataclass
+class ThresholdResult:
+    """Bracket of the ignition threshold: ``u_p_lo`` does not ignite,
+    ``u_p_hi`` does; ``u_p_threshold`` is their midpoint (m/s)."""
+
+    u_p_threshold: float
+    u_p_lo: float
+    u_p_hi: float
+    tol: float
+    n_solves: int
+    params: Params = field(repr=False)
+    N: int = 100
+    method: str = "numba"
+
+    def to_dataset(self) -> xr.Dataset:
+        ds = xr.Dataset()
+        ds.attrs = global_attrs("meso_ddt steady ignition threshold", params_toml(self.params))
+        ds.attrs.update(u_p_threshold=self.u_p_threshold, u_p_lo=self.u_p_lo,
+                        u_p_hi=self.u_p_hi, tol=self.tol, n_solves=self.n_solves,
+                        N=self.N, method=self.method, solid=self.params.solid)
+        return ds
+
+
+def threshold(params: Params | None = None, N: int = 100, tol: float = 0.01,
+              lo: float = 1.0, hi: float = 1000.0, method: str = "numba",
+              **opts) -> ThresholdResult:
+    """Lowest piston speed (m/s) whose steady wave ignites, by bisection
+    until ``u_p_hi - u_p_lo <= tol`` (m/s). ``hi`` is doubled (up to
+    64x) if it does not ignite; ``lo`` must not ignite. A solver failure
+    raises (it is never read as 'no ignition')."""
+    params = DEFAULT if params is None else params
+    if not (tol > 0):
+        raise ParameterError([f"tol = {tol!r} is out of range: must be > 0 m/s"])
+    if not (0 < lo < hi):
+        raise ParameterError([f"bracket lo = {lo!r}, hi = {hi!r} is not allowed: need 0 < lo < hi"])
+    n = 0
+
+    def test(u):
+        nonlocal n
+        n += 1
+        return ignites(u, params, N=N, method=method, **opts)
+
+    if test(lo):
+        raise ParameterError([f"lo = {lo!r} m/s already ignites: give a lower bracket"])
+    for _ in range(7):
+        if test(hi):
+            break
+        lo, hi = hi, 2.0 * hi
+    else:
+        raise ParameterError([f"no ignition up to u_p = {hi / 2:g} m/s: give a higher bracket"])
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if test(mid):
+            hi = mid
+        else:
+            lo = mid
+    return ThresholdResult(0.5 * (lo + hi), lo, hi, tol, n, params, N, method)
