@@ -34,7 +34,7 @@ from ..eos import murn_dP_drho, murn_e_cold, murn_P_s
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 TOL = 1e-8        # Newton accepts x + dx once |dx| <= TOL: quadratic convergence
                   # leaves an error ~ C dx^2 far below round-off
-SKIP = 1e-17      # a cell whose change h G would be below round-off is left as it is
+SKIP = 1e-15      # a cell whose change h G is within a few ulps of phi is left as it is
 MAX_IT = 50
 
 
