@@ -1,0 +1,431 @@
+"""The paper's figures from meso_ddt output (matplotlib, Agg canvas, PNG).
+
+* :func:`fig2` - bulk wave: phi, u, P_s, T (paper Fig. 2, inert steady file)
+* :func:`fig4` - localized heating, inert: n, n_c, r_c, S_hat, T_hat(xi, r),
+  hot-spot mass fraction (Fig. 4)
+* :func:`fig5` - reactive: T_hat(xi, r), lam_hat(xi, r), mass fraction (Fig. 5)
+* :func:`fig6` - reactive: bulk T and lam (Fig. 6)
+* :func:`fig7` - thresholds of a sweep file, one panel per sweep (Fig. 7)
+* :func:`fig_steady` - overview of any steady file (what ``plot_file`` draws)
+* :func:`fig_transient` - x-t diagrams and hot-spot history of a transient file
+* :func:`plot_file` - ``meso-ddt plot FILE.nc -o FIG.png``: picks the figure
+  for a steady, transient or sweep file
+
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas,
+so importing this module never changes the pyplot backend.
+
+Hot-spot mass fraction (Figs. 4f, 5c): at each xi, the mass fraction of the
+localization sphere whose ``T_hat`` lies in each 10 K interval (the sphere
+is uniform in density, so mass fraction = volume fraction of the radial
+cells), drawn as a map over (xi, T_hat) on a log colour scale.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from .params import ParameterError
+
+FORMATS = (".png", ".pdf", ".svg")
+MM, UM, US, MPA = 1e3, 1e6, 1e6, 1e-6
+PER_CM3 = 1e-6          # m-3 -> cm-3
+GW_CM3 = 1e-15          # W m-3 -> GW cm-3
+PARAM_LABELS = {
+    "gamma": (r"contacts/grain, $\gamma$", 1.0),
+    "Pc_over_Y": (r"$P_c/Y$", 1.0),
+    "PY_over_Y": (r"$P_Y/Y$", 1.0),
+    "R": (r"grain radius, $R$ ($\mu$m)", UM),
+    "phi0": (r"initial solid volume fraction, $\phi_0$", 1.0),
+    "mu_c": (r"compaction viscosity, $\mu_c$ (kg/(m s))", 1.0),
+    "k": (r"thermal conductivity, $k$ (W/(m K))", 1.0),
+    "T0": (r"initial temperature, $T_0$ (K)", 1.0),
+}
+
+
+# ----------------------------------------------------------------------
+def _fig(nrows, ncols, w=4.2, h=3.2):
+    fig = Figure(figsize=(w * ncols, h * nrows), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    return fig, axes
+
+
+def _tag(ax, letter):
+    ax.set_title(f"({letter})", loc="left", fontsize="medium")
+
+
+def _xi_window(ds):
+    """xi range (mm) that shows the compaction zone and the cooling behind it."""
+    xi = ds["xi"].values
+    phi = ds["phi"].values
+    phi0, phif = phi[np.argmax(xi)], float(ds.attrs.get("phi_f", phi.max()))
+    rise = (phi - phi0) / max(phif - phi0, 1e-30)
+    done = xi[rise > 0.999]
+    right = float(xi.max())
+    left = float(done.max()) if done.size else float(xi.min())
+    left = max(float(xi.min()), right + 1.5 * (left - right))
+    return left * MM, right * MM
+
+
+def _xi_axis(ax, ds):
+    ax.set_xlim(*_xi_window(ds))
+    ax.set_xlabel(r"$\xi$ (mm)")
+
+
+def _line(ax, ds, var, scale, ylabel):
+    ax.plot(ds["xi"].values * MM, ds[var].values * scale, "k-", lw=1.3)
+    ax.set_ylabel(ylabel)
+    _xi_axis(ax, ds)
+
+
+def _need(ds, names, what):
+    missing = [n for n in names if n not in ds.variables]
+    if missing:
+        raise ParameterError([f"{what} needs variable(s) {', '.join(missing)}, which the file lacks"])
+
+
+def _faces(ds):
+    r = ds["r"].values
+    r_o = float(ds.attrs.get("r_o", r[-1] + 0.5 * (r[-1] - r[-2])))
+    return np.linspace(0.0, r_o, r.size + 1)
+
+
+def _map(ax, fig, ds, var, scale, label, cmap="inferno", log=False):
+    x = ds["xi"].values * MM
+    y = ds["r"].values * UM
+    z = ds[var].values.T * scale
+    order = np.argsort(x)
+    kw = {"norm": LogNorm(vmin=max(np.nanmin(z[z > 0]), 1e-6), vmax=np.nanmax(z))} if log else {}
+    m = ax.pcolormesh(x[order], y, z[:, order], shading="auto", cmap=cmap, rasterized=True, **kw)
+    fig.colorbar(m, ax=ax, label=label)
+    ax.set_ylabel(r"$r$ ($\mu$m)")
+    _xi_axis(ax, ds)
+    return m
+
+
+def hot_spot_mass_fraction(ds, dT=10.0, n_xi=600, window=None):
+    """Mass fraction X of sphere material with T_hat in each ``dT`` interval,
+    on ``n_xi`` evenly spaced xi (the T_hat profiles are interpolated
+    linearly in xi between the solver's records, over ``window`` (m), by
+    default the whole path). Returns (xi (m), bin edges (K), X of shape
+    (n_xi, n_bins))."""
+    xi = ds["xi"].values
+    order = np.argsort(xi)
+    xi, T = xi[order], ds["T_hat"].values[order]
+    lo_x, hi_x = window if window is not None else (xi[0], xi[-1])
+    grid = np.linspace(lo_x, hi_x, n_xi)
+    j = np.clip(np.searchsorted(xi, grid) - 1, 0, xi.size - 2)
+    s = np.clip((grid - xi[j]) / np.where(xi[j + 1] > xi[j], xi[j + 1] - xi[j], 1.0), 0.0, 1.0)
+    Tg = T[j] * (1.0 - s)[:, None] + T[j + 1] * s[:, None]
+    # T_hat piecewise linear in r between the cell centres, on fine shells,
+    # so that the distribution is not a comb of single radial cells
+    f = _faces(ds)
+    rc = ds["r"].values
+    ff = np.linspace(0.0, f[-1], 20 * rc.size + 1)
+    rf = 0.5 * (ff[1:] + ff[:-1])
+    w = np.diff(ff ** 3) / ff[-1] ** 3
+    k = np.clip(np.searchsorted(rc, rf) - 1, 0, rc.size - 2)
+    a = np.clip((rf - rc[k]) / (rc[k + 1] - rc[k]), 0.0, 1.0)
+    Tf = Tg[:, k] * (1.0 - a) + Tg[:, k + 1] * a
+    lo = np.floor(np.nanmin(Tf) / dT) * dT
+    hi = np.ceil(np.nanmax(Tf) / dT) * dT + dT
+    n = int(min(max((hi - lo) / dT, 1), 400))
+    edges = np.linspace(lo, lo + n * dT, n + 1)
+    idx = np.clip(((Tf - lo) // dT).astype(int), 0, n - 1) + n * np.arange(n_xi)[:, None]
+    X = np.bincount(idx.ravel(), weights=np.broadcast_to(w, Tf.shape).ravel(),
+                    minlength=n * n_xi).reshape(n_xi, n)
+    return grid, edges, X
+
+
+def _mass_fraction(ax, fig, ds):
+    lo, hi = _xi_window(ds)
+    grid, edges, X = hot_spot_mass_fraction(ds, window=(lo / MM, hi / MM))
+    Xm = np.ma.masked_less_equal(X.T, 0.0)
+    m = ax.pcolormesh(grid * MM, 0.5 * (edges[1:] + edges[:-1]), Xm, shading="nearest",
+                      norm=LogNorm(vmin=1e-6, vmax=1.0),
+                      cmap="viridis", rasterized=True)
+    fig.colorbar(m, ax=ax, label=r"mass fraction $X$ (per 10 K)")
+    ax.set_ylabel(r"$\hat{T}$ (K)")
+    _xi_axis(ax, ds)
+
+
+def _title(fig, ds, what):
+    a = ds.attrs
+    fig.suptitle(f"{what}: $u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s, "
+                 f"D = {float(a.get('D', np.nan)):.1f} m/s, {a.get('solid', '')}"
+                 + (", ignited" if int(a.get("ignited", 0)) else ""), fontsize="medium")
+
+
+# ----------------------------------------------------------------------
+# steady figures
+def fig2(ds) -> Figure:
+    """Paper Fig. 2: bulk (a) phi, (b) u, (c) P_s, (d) T through the wave."""
+    _need(ds, ["phi", "u", "P_s", "T"], "Fig. 2")
+    fig, ax = _fig(2, 2)
+    _line(ax[0], ds, "phi", 1.0, r"solid volume fraction, $\phi$")
+    _line(ax[1], ds, "u", 1.0, r"velocity, $u$ (m/s)")
+    _line(ax[2], ds, "P_s", MPA, r"pressure, $P_s$ (MPa)")
+    _line(ax[3], ds, "T", 1.0, r"temperature, $T$ (K)")
+    for a, t in zip(ax, "abcd"):
+        _tag(a, t)
+    _title(fig, ds, "Bulk compaction wave")
+    return fig
+
+
+def fig4(ds) -> Figure:
+    """Paper Fig. 4: (a) n, (b) n_c, (c) r_c (and r_o), (d) S_hat,
+    (e) T_hat(xi, r), (f) hot-spot mass fraction."""
+    _need(ds, ["n", "n_c", "r_c", "S_hat", "T_hat"], "Fig. 4")
+    fig, ax = _fig(3, 2)
+    _line(ax[0], ds, "n", PER_CM3, r"grain density, $n$ (grains/cm$^3$)")
+    _line(ax[1], ds, "n_c", PER_CM3, r"site density, $n_c$ (sites/cm$^3$)")
+    _line(ax[2], ds, "r_c", UM, r"radius ($\mu$m)")
+    ax[2].lines[0].set_label(r"$r_c$")
+    if "r_o" in ds.attrs:
+        ax[2].axhline(float(ds.attrs["r_o"]) * UM, color="0.4", ls="--", label=r"$r_o$")
+    ax[2].legend(loc="best", fontsize="small")
+    _line(ax[3], ds, "S_hat", GW_CM3, r"heating rate, $\hat{S}$ (GW/cm$^3$)")
+    _map(ax[4], fig, ds, "T_hat", 1.0, r"$\hat{T}$ (K)")
+    _mass_fraction(ax[5], fig, ds)
+    for a, t in zip(ax, "abcdef"):
+        _tag(a, t)
+    _title(fig, ds, "Localized heating")
+    return fig
+
+
+def fig5(ds) -> Figure:
+    """Paper Fig. 5: (a) T_hat(xi, r), (b) lam_hat(xi, r), (c) mass fraction."""
+    _need(ds, ["T_hat", "lam_hat"], "Fig. 5")
+    fig, ax = _fig(1, 3, w=4.6)
+    _map(ax[0], fig, ds, "T_hat", 1.0, r"$\hat{T}$ (K)")
+    lam = ds["lam_hat"].values
+    _map(ax[1], fig, ds, "lam_hat", 1.0, r"$\hat{\lambda}$", cmap="magma",
+         log=bool(np.nanmax(lam) > 0))
+    _mass_fraction(ax[2], fig, ds)
+    for a, t in zip(ax, "abc"):
+        _tag(a, t)
+    _title(fig, ds, "Heating and reaction")
+    return fig
+
+
+def fig6(ds) -> Figure:
+    """Paper Fig. 6: bulk (a) temperature, (b) reaction progress."""
+    _need(ds, ["T", "lam"], "Fig. 6")
+    fig, ax = _fig(1, 2)
+    _line(ax[0], ds, "T", 1.0, r"temperature, $T$ (K)")
+    _line(ax[1], ds, "lam", 1.0, r"reaction progress, $\lambda$")
+    ax[1].ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    for a, t in zip(ax, "ab"):
+        _tag(a, t)
+    _title(fig, ds, "Bulk temperature and reaction")
+    return fig
+
+
+def fig_steady(ds) -> Figure:
+    """Overview of a steady file: bulk wave, localization, hot spot."""
+    inert = int(ds.attrs.get("inert", 1))
+    fig, ax = _fig(3, 3, w=4.0, h=3.0)
+    _line(ax[0], ds, "phi", 1.0, r"$\phi$")
+    _line(ax[1], ds, "P_s", MPA, r"$P_s$ (MPa)")
+    _line(ax[2], ds, "T", 1.0, r"$T$ (K)")
+    _line(ax[3], ds, "r_c", UM, r"$r_c$ ($\mu$m)")
+    _line(ax[4], ds, "S_hat", GW_CM3, r"$\hat{S}$ (GW/cm$^3$)")
+    _line(ax[5], ds, "T_hat_centre", 1.0, r"centre $\hat{T}$ (K)")
+    if "T_hat" in ds:
+        _map(ax[6], fig, ds, "T_hat", 1.0, r"$\hat{T}$ (K)")
+        if inert or "lam_hat" not in ds:
+            _mass_fraction(ax[7], fig, ds)
+        else:
+            lam = ds["lam_hat"].values
+            _map(ax[7], fig, ds, "lam_hat", 1.0, r"$\hat{\lambda}$", cmap="magma",
+                 log=bool(np.nanmax(lam) > 0))
+    else:
+        for a in ax[6:8]:
+            a.set_axis_off()
+    _line(ax[8], ds, "lam" if not inert else "u", 1.0, r"$\lambda$" if not inert else r"$u$ (m/s)")
+    for a, t in zip(ax, "abcdefghi"):
+        _tag(a, t)
+    _title(fig, ds, "Steady compaction wave" + (" (inert)" if inert else ""))
+    return fig
+
+
+# ----------------------------------------------------------------------
+# sweeps
+def _param_label(name):
+    return PARAM_LABELS.get(name, (name, 1.0))
+
+
+def fig7(sweeps: dict) -> Figure:
+    """Paper Fig. 7: ignition threshold over each sweep (one panel per
+    sweep; a 2-D grid is drawn as one line per value of its second
+    parameter). Failed points are marked with red crosses on the axis."""
+    names = [k for k in sweeps if k != "/"]
+    if not names:
+        raise ParameterError(["the sweep file holds no sweeps"])
+    ncols = 2 if len(names) > 1 else 1
+    nrows = int(np.ceil(len(names) / ncols))
+    fig, ax = _fig(nrows, ncols)
+    for a in ax[len(names):]:
+        a.set_axis_off()
+    for a, name, letter in zip(ax, names, "abcdefghijklmnopqrstuvwxyz"):
+        ds = sweeps[name]
+        thr = ds["u_p_threshold"]
+        dims = list(thr.dims)
+        p0, s0 = _param_label(dims[0])
+        x = ds[dims[0]].values * s0
+        if len(dims) == 1:
+            a.plot(x, thr.values, "ko-", ms=3.5, lw=1.2)
+        else:
+            rest = thr.stack(_other=dims[1:]) if len(dims) > 2 else thr
+            other = dims[1] if len(dims) == 2 else "_other"
+            for j in range(rest.sizes[other]):
+                lab = rest[other].values[j]
+                if len(dims) == 2:
+                    p1, s1 = _param_label(dims[1])
+                    lab = f"{dims[1]} = {float(lab) * s1:g}"
+                a.plot(x, rest.isel({other: j}).values, "o-", ms=3.5, lw=1.2, label=str(lab))
+            a.legend(fontsize="small")
+        err = np.array([bool(str(e)) for e in ds["error"].values.ravel()]).reshape(ds["error"].shape)
+        if err.any():
+            bad = err.any(axis=tuple(range(1, err.ndim))) if err.ndim > 1 else err
+            a.plot(x[bad], np.zeros(bad.sum()), "rx", ms=7, clip_on=False, label="failed")
+        a.set_xlabel(p0)
+        a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
+        if dims[0] == "R":
+            a.set_xlim(0, None)
+        a.set_ylim(0, None)
+        label = ds.attrs.get("label", "") or name
+        a.set_title(label if label.startswith("(") else f"({letter}) {label}", loc="left",
+                    fontsize="medium")
+    fig.suptitle("Sensitivity of the ignition threshold", fontsize="medium")
+    return fig
+
+
+# ----------------------------------------------------------------------
+# transient
+def fig_transient(ds, cells=None) -> Figure:
+    """x-t diagrams of phi and P, the hot-spot map T_hat_max(x, t) and the
+    hot-spot history (max T_hat over the bed, and at a few cells) of a
+    transient file (dims time, cell; x(time, cell))."""
+    _need(ds, ["x", "phi"], "the x-t diagram")
+    t = ds["time"].values * US
+    x = ds["x"].values * MM
+    tt = np.broadcast_to(t[:, None], x.shape)
+    fig, ax = _fig(2, 2, w=4.8, h=3.4)
+
+    def xt(a, var, scale, label, cmap, log=False):
+        z = ds[var].values * scale
+        kw = {}
+        if log:
+            pos = z[np.isfinite(z) & (z > 0)]
+            kw["norm"] = LogNorm(vmin=pos.min(), vmax=pos.max()) if pos.size else None
+        m = a.pcolormesh(x, tt, z, shading="auto", cmap=cmap, rasterized=True, **kw)
+        fig.colorbar(m, ax=a, label=label)
+        if "x_front" in ds:
+            a.plot(ds["x_front"].values * MM, t, "w--", lw=0.8)
+        a.set_xlabel(r"$x$ (mm)")
+        a.set_ylabel(r"$t$ ($\mu$s)")
+
+    xt(ax[0], "phi", 1.0, r"$\phi$", "viridis")
+    _tag(ax[0], "a")
+    if "P" in ds:
+        xt(ax[1], "P", MPA, r"$P$ (MPa)", "cividis")
+    else:
+        ax[1].set_axis_off()
+    _tag(ax[1], "b")
+    hot = "T_hat_max" if "T_hat_max" in ds else ("T" if "T" in ds else None)
+    if hot:
+        xt(ax[2], hot, 1.0, (r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"$T$") + " (K)",
+           "inferno")
+        Tm = ds[hot].values
+        ax[3].plot(t, np.nanmax(Tm, axis=1), "k-", lw=1.5, label="max over the bed")
+        n = Tm.shape[1]
+        pick = cells if cells is not None else np.unique(np.linspace(0, n - 1, 5).astype(int))
+        for c in pick:
+            xc = np.nanmean(x[:, c])
+            ax[3].plot(t, Tm[:, c], lw=1.0, label=f"cell {int(ds['cell'].values[c])} "
+                                                  f"(x$_0$ = {x[0, c]:.2f} mm)" if np.isfinite(xc) else None)
+        ax[3].set_xlabel(r"$t$ ($\mu$s)")
+        ax[3].set_ylabel((r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"bulk $T$") + " (K)")
+        ax[3].legend(fontsize="x-small")
+    else:
+        ax[2].set_axis_off()
+        ax[3].set_axis_off()
+    _tag(ax[2], "c")
+    _tag(ax[3], "d")
+    a = ds.attrs
+    fig.suptitle(f"Transient run: $u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s"
+                 + (", ignited" if int(a.get("ignited", 0)) else ""), fontsize="medium")
+    return fig
+
+
+# ----------------------------------------------------------------------
+def save(fig: Figure, output: str) -> str:
+    output = os.fspath(output)
+    ext = os.path.splitext(output)[1].lower()
+    if ext not in FORMATS:
+        raise ParameterError([f"output = {output!r}: the figure file must end in "
+                              f"{', '.join(FORMATS)}"])
+    from .output import check_writable
+    msg = check_writable(output)
+    if msg:
+        raise ParameterError([msg])
+    fig.savefig(output, dpi=150)
+    return output
+
+
+def file_kind(path: str) -> str:
+    """'sweep', 'steady', 'transient' or 'threshold' (raises ParameterError
+    for anything else)."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise ParameterError([f"file = {path!r}: no such file"])
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4")
+    except Exception as e:  # noqa: BLE001
+        raise ParameterError([f"file = {path!r} is not a readable netCDF file: "
+                              f"{' '.join(str(e).split())}"]) from None
+    with ds:
+        if ds.attrs.get("meso_ddt_kind") == "sweep":
+            return "sweep"
+        if "xi" in ds.dims:
+            return "steady"
+        if "time" in ds.dims and "cell" in ds.dims:
+            return "transient"
+        if "u_p_threshold" in ds.attrs:
+            return "threshold"
+    raise ParameterError([f"file = {path!r} is not a meso_ddt steady, transient or sweep file "
+                          f"(no xi or time/cell dimensions, no sweep groups)"])
+
+
+def plot_file(path: str, output: str) -> str:
+    """Draw the figure for a steady (overview), transient (x-t diagrams and
+    hot-spot history) or sweep (Fig. 7) file into ``output``; returns it."""
+    kind = file_kind(path)
+    if kind == "threshold":
+        raise ParameterError([f"file = {path!r} is a threshold file: it holds only numbers "
+                              f"(u_p_threshold = {_attr(path, 'u_p_threshold')} m/s), nothing to plot"])
+    if kind == "sweep":
+        from .studies import open_sweeps
+        fig = fig7(open_sweeps(path))
+    else:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            if kind == "steady":
+                fig = fig_steady(ds.load())
+            else:  # the per-sphere fields are not needed (and may be large)
+                fig = fig_transient(ds.drop_vars(["T_hat", "lam_hat"], errors="ignore").load())
+    return save(fig, output)
+
+
+def _attr(path, name):
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.attrs.get(name)
+
+
+__all__ = ["fig2", "fig4", "fig5", "fig6", "fig7", "fig_steady", "fig_transient",
+           "hot_spot_mass_fraction", "plot_file", "file_kind", "save"]
