@@ -328,6 +328,8 @@ def fig_transient(ds, cells=None) -> Figure:
         fig.colorbar(m, ax=a, label=label)
         if "x_front" in ds:
             a.plot(ds["x_front"].values * MM, t, "w--", lw=0.8)
+        a.set_xlim(np.nanmin(x), np.nanmax(x))
+        a.set_ylim(t.min(), t.max())
         a.set_xlabel(r"$x$ (mm)")
         a.set_ylabel(r"$t$ ($\mu$s)")
 
