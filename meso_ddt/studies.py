@@ -47,8 +47,10 @@ or :func:`open_sweeps`), the CF global attributes (DESIGN 6) on the root,
 with ``meso_ddt_kind = "sweep"``.
 
 Resume: results are written while the sweep runs (atomically, tmp file +
-rename, at most every ``checkpoint_interval`` seconds, and always when the
-run ends or is interrupted by Ctrl-C). Running again with the same output
+rename; at most every ``checkpoint_interval`` seconds, default 2, a
+top-level config key; and always when the run ends, fails or is
+interrupted by Ctrl-C, so Ctrl-C loses nothing and a hard kill loses at
+most the last interval). Running again with the same output
 file computes only the points not done. A point is *done* when its
 ``u_p_threshold`` is finite or its ``error`` is non-empty: recorded
 failures are kept, not retried (set ``retry_failed = true`` at the top of
@@ -148,7 +150,7 @@ class SweepConfig:
     solver: dict
     title: str = "meso_ddt ignition-threshold sweep"
     retry_failed: bool = False
-    checkpoint_interval: float = 0.5
+    checkpoint_interval: float = 2.0
     path: str = ""
     resolved: dict = field(default_factory=dict, repr=False)
 
@@ -337,7 +339,7 @@ def parse_config(doc: dict, path: str = "") -> SweepConfig:
     retry = doc.get("retry_failed", False)
     if not isinstance(retry, bool):
         errors.append(f"retry_failed = {retry!r} is not allowed: must be true or false")
-    ci = doc.get("checkpoint_interval", 0.5)
+    ci = doc.get("checkpoint_interval", 2.0)
     if not (_is_num(ci) and ci >= 0):
         errors.append(f"checkpoint_interval = {ci!r} is out of range: must be >= 0 s")
     title = doc.get("title", "meso_ddt ignition-threshold sweep")
@@ -477,18 +479,48 @@ def is_sweep_file(path: str) -> bool:
         return False
 
 
+def _attr_value(v):
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if v is None:
+        return ""
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
 def _write(path: str, root_attrs: dict, sweeps: dict) -> None:
-    """Atomic write of all sweeps as netCDF4 groups (tmp file + rename)."""
-    root = xr.Dataset(attrs=root_attrs)
-    tree = xr.DataTree.from_dict({"/": root, **{f"/{k}": v for k, v in sweeps.items()}})
-    encoding = {}
-    for k, ds in sweeps.items():
-        enc = {c: {"_FillValue": None} for c in ds.coords}
-        enc["error"] = {"dtype": str}
-        encoding[f"/{k}"] = enc
+    """Atomic write of all sweeps as netCDF4 groups (tmp file + rename).
+
+    Written with netCDF4 directly: xarray's writer takes a cluster-wide
+    lock through the dask scheduler while a distributed Client is active
+    (about 0.2-1 s per write), and this file has a single writer."""
+    import netCDF4
     tmp = f"{path}.part{os.getpid()}"
     try:
-        tree.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
+            for k, v in root_attrs.items():
+                nc.setncattr(k, _attr_value(v))
+            for name, ds in sweeps.items():
+                g = nc.createGroup(name)
+                for k, v in ds.attrs.items():
+                    g.setncattr(k, _attr_value(v))
+                for d in ds.dims:
+                    g.createDimension(d, ds.sizes[d])
+                for c in ds.coords:
+                    var = g.createVariable(c, "f8", ds[c].dims)       # no _FillValue (CF)
+                    var[:] = ds[c].values
+                    var.setncatts({k: _attr_value(v) for k, v in ds[c].attrs.items()})
+                for vname, da in ds.data_vars.items():
+                    if vname == "error" or da.dtype.kind in "OUS":
+                        var = g.createVariable(vname, str, da.dims)
+                        vals = np.array([str(x) for x in da.values.ravel()], dtype=object)
+                        var[...] = vals.reshape(da.shape)
+                    else:
+                        var = g.createVariable(vname, "f8", da.dims, fill_value=False)
+                        var[...] = da.values
+                    var.setncatts({k: _attr_value(v) for k, v in da.attrs.items()
+                                   if k != "_FillValue"})
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
