@@ -102,6 +102,9 @@ SOLVER_DEFAULTS = {"N": 100, "tol": 0.01, "lo": 1.0, "hi": 1000.0, "u_p_ref": 85
 TOP_KEYS = ("title", "description", "params", "solver", "sweep", "retry_failed",
             "checkpoint_interval")
 SWEEP_KEYS = ("name", "label", "values", "params")
+# the scheduler serves /health etc. over HTTP even with the dashboard off: keep
+# it on 127.0.0.1 on a free port (not 8787, which another cluster may hold)
+LOCAL_SCHEDULER_KWARGS = {"dashboard_address": "127.0.0.1:0"}
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 
@@ -535,23 +538,32 @@ class _Bar:
         self.total, self.enabled, self.width = total, enabled, width
         self.t0 = time.perf_counter()
         self.last = -1.0
+        self.tty = enabled and sys.stderr.isatty()
+        self.shown = -1
 
     def update(self, done: int, failed: int, force: bool = False):
         if not self.enabled:
             return
         now = time.perf_counter()
-        if not force and now - self.last < 0.1 and done < self.total:
-            return
-        self.last = now
         frac = done / self.total if self.total else 1.0
+        if self.tty:
+            if not force and now - self.last < 0.1 and done < self.total:
+                return
+        else:  # a log file: one line per tenth
+            tenth = int(10 * frac)
+            if tenth == self.shown:
+                return
+            self.shown = tenth
+        self.last = now
         fill = int(round(self.width * frac))
         fail = f", {failed} failed" if failed else ""
-        sys.stderr.write(f"\rsweep [{'#' * fill}{'.' * (self.width - fill)}] "
-                         f"{done}/{self.total} points{fail} {now - self.t0:6.1f} s")
+        sys.stderr.write(f"{chr(13) if self.tty else ''}sweep [{'#' * fill}{'.' * (self.width - fill)}] "
+                         f"{done}/{self.total} points{fail} {now - self.t0:6.1f} s"
+                         + ("" if self.tty else "\n"))
         sys.stderr.flush()
 
     def close(self):
-        if self.enabled:
+        if self.tty:
             sys.stderr.write("\n")
             sys.stderr.flush()
 
@@ -573,7 +585,8 @@ def _connect(scheduler, n_workers):
         return client, None
     n = n_workers or os.cpu_count() or 2
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None)
+                           host="127.0.0.1", dashboard_address=None,
+                           scheduler_kwargs=LOCAL_SCHEDULER_KWARGS)
     return Client(cluster), cluster
 
 

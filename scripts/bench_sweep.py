@@ -48,7 +48,8 @@ def main(argv=None):
 
             t0 = time.perf_counter()
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address=None)
+                                   host="127.0.0.1", dashboard_address=None,
+                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
             client = Client(cluster)
             t_start = time.perf_counter() - t0
             t0 = time.perf_counter()

@@ -25,7 +25,8 @@ def address():
     fresh worker pays the Numba cache load once)."""
     from dask.distributed import LocalCluster
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None)
+                           host="127.0.0.1", dashboard_address=None,
+                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     yield cluster.scheduler_address
     cluster.close()
 
