@@ -551,7 +551,7 @@ class _Bar:
                 return
         else:  # a log file: one line per tenth
             tenth = int(10 * frac)
-            if tenth == self.shown:
+            if tenth == self.shown:  # (forced updates too: no repeated lines)
                 return
             self.shown = tenth
         self.last = now
