@@ -1,0 +1,205 @@
+"""``meso-ddt`` command line (DESIGN 6).
+
+Subcommands: ``steady``, ``threshold``, ``run``, ``sweep``, ``plot``.
+Units at this edge: speeds in m/s, lengths in the file are SI. Bad input
+gives one line naming the parameter, the value and the allowed range, exit
+code 2, and no traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .params import DEFAULT, ParameterError, check_value, parse_assignment
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):                   # one line, exit 2
+        raise ParameterError([f"{self.prog}: {message}"])
+
+
+def _params(sets, solid=None):
+    changes = {}
+    errors = []
+    for s in sets or []:
+        try:
+            name, value = parse_assignment(s)
+            changes[name] = value
+            msg = check_value(name, value)
+            if msg:
+                errors.append(msg)
+        except ParameterError as e:
+            errors += e.errors
+    if solid:
+        changes["solid"] = solid
+    if errors:
+        raise ParameterError(errors)
+    return DEFAULT.replace(**changes)
+
+
+def _check_output(path):
+    from .output import check_writable
+    msg = check_writable(path)
+    if msg:
+        raise ParameterError([msg])
+
+
+def _speed(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"u_p = {text!r} is not a number: must be > 0 m/s")
+    if not v > 0 or v != v or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"u_p = {text!r} is out of range: must be > 0 m/s (finite)")
+    return v
+
+
+def cmd_steady(a):
+    from .output import write_netcdf
+    from .steady import solve
+    params = _params(a.set, a.solid)
+    if a.output:
+        _check_output(a.output)
+    t0 = time.perf_counter()
+    ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method)
+    wall = time.perf_counter() - t0
+    at = ds.attrs
+    lines = [
+        f"steady compaction wave: u_p = {at['u_p']:.4g} m/s, solid {at['solid']}, "
+        f"{'inert' if a.inert else 'reactive'}, N = {at['N']}, method {at['method']}",
+        f"  wave speed D          {at['D']:.3f} m/s",
+        f"  end state             phi_f = {at['phi_f']:.5f}, P_s = {at['P_s_f'] / 1e6:.3f} MPa",
+        f"  bulk T, end of path   {float(ds['T'][-1]):.2f} K",
+        f"  r_c start -> end      {at['r_c0'] * 1e6:.3f} -> {float(ds.r_c[-1]) * 1e6:.3f} um",
+        f"  peak S_hat            {at['S_hat_peak'] / 1e15:.3f} GW/cm^3 at phi = {at['phi_at_S_hat_peak']:.3f}",
+        f"  peak centre T_hat     {at['T_hat_peak']:.2f} K at xi = {at['xi_peak'] * 1e3:.3f} mm",
+    ]
+    if not a.inert:
+        if at["ignited"]:
+            lines.append(f"  IGNITED               {at['message']}; "
+                         f"{at['t_ignition'] - at['t_front']:+.3e} s after the front, "
+                         f"xi = {at['xi_ignition'] * 1e3:.3f} mm")
+        else:
+            lines.append(f"  not ignited           ({at['message']})")
+    lines.append(f"  wall time             {wall:.3f} s")
+    if a.output:
+        write_netcdf(ds, a.output)
+        lines.append(f"  written               {a.output}")
+    print("\n".join(lines))
+    return 0
+
+
+def cmd_threshold(a):
+    from .output import write_netcdf
+    from .steady import threshold
+    params = _params(a.set, a.solid)
+    if a.output:
+        _check_output(a.output)
+    t0 = time.perf_counter()
+    r = threshold(params, N=a.N, tol=a.tol, lo=a.lo, hi=a.hi, method=a.method)
+    wall = time.perf_counter() - t0
+    print(f"ignition threshold: u_p = {r.u_p_threshold:.3f} m/s "
+          f"(no ignition at {r.u_p_lo:.4f}, ignition at {r.u_p_hi:.4f}; "
+          f"{r.n_solves} solves, {wall:.2f} s; solid {params.solid}, N = {a.N})")
+    if a.output:
+        write_netcdf(r.to_dataset(), a.output)
+        print(f"written {a.output}")
+    return 0
+
+
+def cmd_run(a):
+    from .transient import run_from_toml
+    if a.output:
+        _check_output(a.output)
+    summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet)
+    if summary.get("text"):
+        print(summary["text"])
+    else:
+        for k, v in summary.items():
+            print(f"  {k:24s} {v}")
+    return 0
+
+
+def cmd_sweep(a):
+    from .studies import sweep_main
+    _check_output(a.output)
+    sweep_main(a.config, a.output, a.scheduler, progress=not a.quiet)
+    return 0
+
+
+def cmd_plot(a):
+    from .plotting import plot_file
+    out = plot_file(a.file, a.output)
+    print(f"written {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="meso-ddt", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(sp, with_up=True):
+        if with_up:
+            sp.add_argument("--up", type=_speed, default=85.6, help="piston speed u_p (m/s), default 85.6")
+        sp.add_argument("--solid", choices=["incompressible", "murnaghan"], default=None,
+                        help="solid EOS (default: incompressible)")
+        sp.add_argument("--method", choices=["numba", "scipy"], default="numba")
+        sp.add_argument("-N", type=int, default=100, help="radial cells of the sphere (default 100)")
+        sp.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="override a parameter (SI units), e.g. --set R=2.5e-6; repeatable")
+        sp.add_argument("-o", "--output", default=None, help="netCDF output file")
+
+    s = sub.add_parser("steady", help="steady compaction wave with one hot-spot sphere")
+    common(s)
+    s.add_argument("--inert", action="store_true", help="no reaction in the sphere")
+    s.set_defaults(func=cmd_steady)
+
+    t = sub.add_parser("threshold", help="ignition threshold piston speed (bisection)")
+    common(t, with_up=False)
+    t.add_argument("--tol", type=float, default=0.01, help="bisection tolerance (m/s), default 0.01")
+    t.add_argument("--lo", type=float, default=1.0, help="lower bracket (m/s), must not ignite")
+    t.add_argument("--hi", type=float, default=1000.0, help="upper bracket (m/s)")
+    t.set_defaults(func=cmd_threshold)
+
+    r = sub.add_parser("run", help="transient piston-driven tube run from a TOML config")
+    r.add_argument("config")
+    r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    r.add_argument("-o", "--output", default=None)
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_run)
+
+    w = sub.add_parser("sweep", help="parameter sweep of ignition thresholds on Dask")
+    w.add_argument("config")
+    w.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    w.add_argument("-o", "--output", required=True)
+    w.add_argument("-q", "--quiet", action="store_true")
+    w.set_defaults(func=cmd_sweep)
+
+    pl = sub.add_parser("plot", help="figure of a steady, transient or sweep file")
+    pl.add_argument("file")
+    pl.add_argument("-o", "--output", required=True)
+    pl.set_defaults(func=cmd_plot)
+    return p
+
+
+def main(argv=None) -> int:
+    try:
+        a = build_parser().parse_args(argv)
+        return a.func(a)
+    except ParameterError as e:
+        for msg in e.errors:
+            print(f"meso-ddt: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+    except FileNotFoundError as e:
+        print(f"meso-ddt: error: {e.filename}: no such file", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("meso-ddt: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,4 @@
+import os
+
+# headless plotting everywhere in the suite
+os.environ.setdefault("MPLBACKEND", "Agg")
