@@ -203,7 +203,8 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, qc, z, T_a, wk, maxit, tol):
 
     On entry ``T`` holds the Newton guess; on exit ``T``, ``lam`` hold the
     solution. ``lam`` is eliminated exactly per cell:
-    ``lam = (rhs_L + ch k) / (1 + ch k)``, ``k = z exp(-T_a/T)``.
+    ``lam = (rhs_L + ch k) / (1 + ch k)``, ``k = z exp(-T_a/T)``, which stays
+    in [0, 1] for ``rhs_L`` in [0, 1].
     ``qc = q / c_v`` (K). Uses workspace rows 0-4 of ``wk``. Returns the
     number of Newton iterations, or -1 if Newton did not converge (or went
     non-finite) within ``maxit`` iterations.
@@ -218,6 +219,11 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, qc, z, T_a, wk, maxit, tol):
     for i in range(n):
         lo[i] = -ch * L[i]
         up[i] = -ch * U[i]
+        # BDF2 extrapolation can ask for lam > 1: take the excess back out of
+        # T too, so that c_v T - q lam (the energy) is unchanged and lam <= 1
+        if rhs_L[i] > 1.0:
+            rhs_T[i] -= qc * (rhs_L[i] - 1.0)
+            rhs_L[i] = 1.0
     for it in range(maxit):
         # residual G = T - ch (A T + qc k (1 - rhs_L)/(1 + ch k)) - rhs_T
         for i in range(n):
@@ -249,7 +255,7 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, qc, z, T_a, wk, maxit, tol):
                 if not (T[i] > 0.0):
                     return -1
                 kk = z * math.exp(-T_a / T[i]) if z != 0.0 else 0.0
-                lam[i] = min(1.0, max(0.0, (rhs_L[i] + ch * kk) / (1.0 + ch * kk)))
+                lam[i] = (rhs_L[i] + ch * kk) / (1.0 + ch * kk)
             return it + 1
     return -1
 
@@ -353,6 +359,68 @@ def error_norm(T, lam, T1, lam1, h, sr0, srg, sr1, L, U, qc, z, T_a, rtol, atol,
 
 # ----------------------------------------------------------------------
 # batched fixed step (transient solver)
+@njit(cache=True)
+def _quad_interp(theta, v0, vg, v1):
+    """Quadratic through (0, v0), (GAMMA, vg), (1, v1), evaluated at theta."""
+    e1 = vg - v0
+    e2 = v1 - v0
+    B = (e1 - GAMMA * e2) / (GAMMA * GAMMA - GAMMA)
+    return v0 + (e2 - B) * theta + B * theta * theta
+
+
+@njit(cache=True)
+def step_one_sphere(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z, T_a,
+                    maxit, tol, max_halvings, wk, bufs):
+    """One TR-BDF2 step of one sphere; where Newton fails (a thermal runaway
+    inside the step) the step is redone as 2, 4, ... sub-steps, with the
+    cumulative dissipation and ``sigma`` interpolated quadratically through
+    the three given points. ``bufs``: (7, N) scratch. Updates ``T``, ``lam``
+    in place on success; returns the Newton iterations, or -1 (unchanged)."""
+    N = T.shape[0]
+    dep1 = bufs[0]
+    dep2 = bufs[1]
+    dept = bufs[2]
+    Tn = bufs[3]
+    Ln = bufs[4]
+    Tc = bufs[5]
+    Lc = bufs[6]
+    for level in range(max_halvings + 1):
+        m = 1 << level
+        for i in range(N):
+            Tc[i] = T[i]
+            Lc[i] = lam[i]
+        total = 0
+        ok = True
+        for j in range(m):
+            th0 = j / m
+            thg = (j + GAMMA) / m
+            th1 = (j + 1.0) / m
+            E0 = _quad_interp(th0, 0.0, dE1, dE) if m > 1 else 0.0
+            Eg = _quad_interp(thg, 0.0, dE1, dE) if m > 1 else dE1
+            Ef = _quad_interp(th1, 0.0, dE1, dE) if m > 1 else dE
+            s0 = _quad_interp(th0, sig0, sig1, sig2) if m > 1 else sig0
+            sg = _quad_interp(thg, sig0, sig1, sig2) if m > 1 else sig1
+            sf = _quad_interp(th1, sig0, sig1, sig2) if m > 1 else sig2
+            deposit(Eg - E0, s0, sg, a, b, c_v, dep1)
+            deposit(Ef - Eg, sg, sf, a, b, c_v, dep2)
+            for i in range(N):
+                dept[i] = dep1[i] + dep2[i]
+            it = trbdf2_step(Tc, Lc, h / m, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
+            if it < 0:
+                ok = False
+                break
+            total += it
+            for i in range(N):
+                Tc[i] = Tn[i]
+                Lc[i] = Ln[i]
+        if ok:
+            for i in range(N):
+                T[i] = Tc[i]
+                lam[i] = Lc[i]
+            return total
+    return -1
+
+
 @njit(cache=True, parallel=True)
 def advance_spheres(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z, T_a,
                     active, maxit, tol, status):
@@ -361,9 +429,10 @@ def advance_spheres(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z
     ``T``, ``lam``: (n_cells, N), updated in place. ``dE1``/``dE``: Eq. 5
     dissipation (J/kg) over the first stage and the whole step;
     ``sig0, sig1, sig2``: ``(r_c/r_o)^3`` at t, t + GAMMA h and t + h.
-    Cells with ``active[c] == 0`` are skipped. ``status[c]`` receives the
-    Newton iteration count, or -1 where the step failed (the cell is then
-    left unchanged).
+    Cells with ``active[c] == 0`` are skipped. A cell whose Newton fails is
+    sub-stepped (up to 2^12 sub-steps, see :func:`step_one_sphere`).
+    ``status[c]`` receives the Newton iteration count, or -1 where the step
+    failed even so (the cell is then left unchanged).
     """
     n_cells, N = T.shape
     for c in prange(n_cells):
@@ -371,21 +440,9 @@ def advance_spheres(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z
             status[c] = 0
             continue
         wk = np.empty((N_WORK, N))
-        dep1 = np.empty(N)
-        dept = np.empty(N)
-        dep2 = np.empty(N)
-        Tn = np.empty(N)
-        Ln = np.empty(N)
-        deposit(dE1[c], sig0[c], sig1[c], a, b, c_v, dep1)
-        deposit(dE[c] - dE1[c], sig1[c], sig2[c], a, b, c_v, dep2)
-        for i in range(N):
-            dept[i] = dep1[i] + dep2[i]
-        it = trbdf2_step(T[c], lam[c], h, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
-        status[c] = it
-        if it >= 0:
-            for i in range(N):
-                T[c, i] = Tn[i]
-                lam[c, i] = Ln[i]
+        bufs = np.empty((7, N))
+        status[c] = step_one_sphere(T[c], lam[c], h, dE1[c], dE[c], sig0[c], sig1[c], sig2[c],
+                                    a, b, L, U, c_v, qc, z, T_a, maxit, tol, 12, wk, bufs)
 
 
 def sphere_energy(T, lam, w, c_v, q):
