@@ -1,0 +1,65 @@
+"""The meso-ddt command line: summaries, netCDF files, one-line errors."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from meso_ddt.cli import main
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "meso_ddt.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_steady_writes_cf_netcdf(tmp_path, capsys):
+    out = tmp_path / "steady.nc"
+    assert main(["steady", "--up", "85.6", "--inert", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "wave speed D          297.501 m/s" in text
+    ds = xr.open_dataset(out)
+    assert ds.attrs["Conventions"] == "CF-1.11"
+    assert ds.attrs["source"].startswith("meso_ddt ")
+    assert "[params]" in ds.attrs["config"]
+    for name in ("phi", "u", "P", "P_s", "beta", "T", "lam", "r_c", "S_hat", "T_hat", "lam_hat", "T_hat_max"):
+        assert name in ds, name
+        assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
+    assert ds.T_hat.dims == ("xi", "r")
+    assert "_FillValue" not in ds.xi.encoding or ds.xi.encoding["_FillValue"] is None
+    assert ds.attrs["ignited"] == 0 and ds.attrs["u_p"] == 85.6
+    assert ds.attrs["T_hat_peak"] == pytest.approx(float(ds.T_hat_centre.max()), abs=1.0)
+    np.testing.assert_allclose(ds.t.values, np.sort(ds.t.values))
+
+
+def test_threshold_file(tmp_path, capsys):
+    out = tmp_path / "thr.nc"
+    assert main(["threshold", "--lo", "80", "--hi", "90", "-o", str(out)]) == 0
+    ds = xr.open_dataset(out)
+    assert ds.attrs["u_p_lo"] < ds.attrs["u_p_threshold"] < ds.attrs["u_p_hi"]
+    assert ds.attrs["u_p_hi"] - ds.attrs["u_p_lo"] <= 0.01
+    assert "ignition threshold: u_p = " in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["steady", "--up", "-5"], "u_p = '-5' is out of range: must be > 0 m/s"),
+    (["steady", "--set", "phi0=1.0"], "phi0 = 1.0 is out of range: must be (0, 1)"),
+    (["steady", "--set", "gammma=3"], "unknown parameter 'gammma' (did you mean 'gamma'?)"),
+    (["steady", "-o", "/nonexistent-dir/x.nc"], "output = '/nonexistent-dir/x.nc': directory"),
+    (["threshold", "--set", "R=-1"], "R = -1.0 is out of range"),
+])
+def test_bad_input_is_one_line_exit_2(args, needle):
+    r = _cli(*args)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert needle in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_every_bad_setting_is_reported():
+    r = _cli("steady", "--set", "phi0=1.5", "--set", "gamma=0", "--set", "bogus=1")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 3
+    assert any("phi0" in l for l in lines) and any("gamma" in l for l in lines) and any("bogus" in l for l in lines)
