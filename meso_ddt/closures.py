@@ -129,6 +129,8 @@ class ClosureA:
 
 
 def _vec(fn, cp, *args):
+    if all(isinstance(a, (float, int)) for a in args):     # fast scalar path
+        return float(fn(*[float(a) for a in args], cp))
     arrs = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
     if arrs[0].ndim == 0:
         return float(fn(*[float(a) for a in arrs], cp))

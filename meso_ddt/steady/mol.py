@@ -67,7 +67,7 @@ def _solve_mol(u_p, params, inert, o, record, rtol, atol):
     prob = setup(u_p, params, o.N, o.start_offset)
     p, g = prob.params, prob.grid
     bulk = _Bulk(prob)
-    y0 = np.array([prob.phi_start, 0.0, prob.bc[5], 0.0])
+    y0 = np.array([prob.phi_start, 0.0, prob.bc[path.BC_SIG0], 0.0])
 
     def front(t, y):
         return y[0] - prob.phi_mid

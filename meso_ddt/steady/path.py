@@ -38,7 +38,7 @@ ST_NO_FRONT = -3    # the particle never reached the mid-level of phi
 # bulk-state layout
 Y_PHI, Y_E, Y_SIG, Y_XI = range(4)
 # bulk constants vector layout
-BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_MURN, BC_SIG0 = range(6)
+BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_MURN, BC_SIG0, BC_PHI_F = range(7)
 
 
 @njit(cache=True)
@@ -81,17 +81,15 @@ def bulk_rates(y, bc, cp, ep, rho_s_guess, out):
 
 
 @njit(cache=True)
-def _jac_phi(y, bc, cp, ep, rho_s):
-    """|d(dphi/dt)/dphi| by a central difference (1/s)."""
-    k = np.empty(4)
-    yy = y.copy()
+def _jac_phi(y, f0, bc, cp, ep, rho_s, yy, k):
+    """|d(dphi/dt)/dphi| (1/s) by a forward difference from ``f0 = dphi/dt``
+    at ``y``; ``yy``, ``k`` are scratch of length 4."""
     eps = 1e-7 * max(y[Y_PHI] - cp[0], 1e-6)
+    for i in range(4):
+        yy[i] = y[i]
     yy[Y_PHI] = y[Y_PHI] + eps
     bulk_rates(yy, bc, cp, ep, rho_s, k)
-    f1 = k[0]
-    yy[Y_PHI] = y[Y_PHI] - eps
-    bulk_rates(yy, bc, cp, ep, rho_s, k)
-    return abs(f1 - k[0]) / (2.0 * eps)
+    return abs(k[0] - f0) / eps
 
 
 @njit(cache=True)
@@ -108,18 +106,23 @@ def bulk_advance(y, rho_s, dt, bc, cp, ep, jh):
     peak = 0.0
     phi_peak = y[Y_PHI]
     n_sub = 0
+    if abs(bc[BC_PHI_F] - y[Y_PHI]) <= 1e-12 * bc[BC_PHI_F]:
+        # at the end state to 1e-12: what dissipation is left (~1e-8 J/kg) is
+        # below round-off of the sphere energy; only the particle moves on
+        y[Y_XI] += -bc[BC_RHO0] * bc[BC_D] / (rho_s * y[Y_PHI]) * dt
+        return rho_s, peak, phi_peak
     while done < dt:
         n_sub += 1
         if n_sub > 100000:      # the bulk ODE has become unresolvable: fail the step
             y[:] = math.nan
             break
-        J = _jac_phi(y, bc, cp, ep, rho_s)
+        rho_s = bulk_rates(y, bc, cp, ep, rho_s, k1)[0]
+        J = _jac_phi(y, k1[0], bc, cp, ep, rho_s, yt, k2)
         h = dt - done
         if J * h > jh:
             h = jh / J
             if dt - done - h < 1e-3 * h:
                 h = dt - done
-        rho_s = bulk_rates(y, bc, cp, ep, rho_s, k1)[0]
         for i in range(4):
             yt[i] = y[i] + 0.5 * h * k1[i]
         bulk_rates(yt, bc, cp, ep, rho_s, k2)
@@ -193,7 +196,7 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
     """Follow one particle through the steady wave, bulk + sphere.
 
     Arrays: ``a, b, L, U, w`` from :func:`meso_ddt.sphere.make_grid`; ``bc``
-    bulk constants (D, rho_0, mu_c, P_Y, murnaghan flag, sigma_0), ``cp`` closure
+    bulk constants (D, rho_0, mu_c, P_Y, murnaghan flag, sigma_0, phi_f), ``cp`` closure
     parameters, ``ep`` EOS parameters. ``z = 0`` gives the inert sphere.
     Runs until ``t_front + t_obs`` (``t_front``: phi passes ``phi_mid``),
     ignition (volume-averaged lam >= 0.5, or T_hat > T_cut), or failure.

@@ -13,7 +13,7 @@ import xarray as xr
 from .. import localization as loc
 from ..closures import make_closure
 from ..eos import eos_params
-from ..output import apply_attrs, global_attrs
+from ..output import global_attrs, var_attrs
 from ..params import DEFAULT, Params, ParameterError
 from ..sphere import make_grid
 from . import path
@@ -112,7 +112,7 @@ def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProble
     grid = make_grid(N, r_o, params.alpha)
     sig0 = (loc.r_c0(params) / r_o) ** 3
     bc = np.array([es.D, params.rho_s0 * params.phi0, params.mu_c, params.P_Y,
-                   1.0 if params.solid == "murnaghan" else 0.0, sig0])
+                   1.0 if params.solid == "murnaghan" else 0.0, sig0, es.phi_f])
     cp = make_closure(params).cp
     return PathProblem(params, es, grid, bc, cp, eos_params(params),
                        params.phi0 * (1.0 + start_offset), 0.5 * (params.phi0 + es.phi_f))
@@ -199,7 +199,8 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
     if rT.shape[1] == g.N:
         data["T_hat"] = (("xi", "r"), rT)
         data["lam_hat"] = (("xi", "r"), rL)
-    ds = xr.Dataset(data, coords={"xi": xi, "r": g.r})
+    data = {k: (dims, val, var_attrs(k)) for k, (dims, val) in data.items()}
+    ds = xr.Dataset(data, coords={"xi": ("xi", xi, var_attrs("xi")), "r": ("r", g.r, var_attrs("r"))})
     ignited = info["status"] in (path.ST_IGNITED_LAM, path.ST_IGNITED_TCUT)
     from ..tomlio import params_toml
     attrs = global_attrs("meso_ddt steady compaction wave", params_toml(p))
@@ -209,4 +210,4 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
                  r_c0=loc.r_c0(p), t_obs=o.t_obs, T_cut=o.T_cut, rtol=o.rtol, atol=o.atol)
     attrs.update({k: v for k, v in info.items()})
     ds.attrs = attrs
-    return apply_attrs(ds)
+    return ds
