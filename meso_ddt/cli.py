@@ -124,9 +124,15 @@ def cmd_run(a):
 
 
 def cmd_sweep(a):
-    from .studies import sweep_main
+    from .studies import summary_table, sweep_main
     _check_output(a.output)
-    sweep_main(a.config, a.output, a.scheduler, progress=not a.quiet)
+    t0 = time.perf_counter()
+    tree = sweep_main(a.config, a.output, a.scheduler, progress=not a.quiet)
+    print(summary_table(tree))
+    at = tree.attrs
+    print(f"{at.get('n_done', '?')} of {at.get('n_points', '?')} points done "
+          f"({at.get('n_computed', '?')} computed now, {at.get('n_failed', 0)} failed), "
+          f"{time.perf_counter() - t0:.1f} s; written {a.output}")
     return 0
 
 
