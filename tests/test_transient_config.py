@@ -84,7 +84,8 @@ def test_cli_refuses_bad_config_exit_2(tmp_path):
 def test_streamed_netcdf_and_summary(tmp_path):
     out = tmp_path / "short.nc"
     s = run_from_toml(REF, ["grid.length=2e-3", "grid.dx=2e-5", "run.front_fraction=0.4",
-                            "output.frame_every=1e-6", "output.cell_stride=2"], str(out), progress=False)
+                            "output.frame_every=1e-6", "output.cell_stride=2", "spheres.enabled=false"],
+                      str(out), progress=False)
     for k in ("D_measured", "D_steady", "phi_f", "P_s_f", "wall_time", "cells", "steps", "output"):
         assert k in s
     assert s["cells"] == 100 and s["output"] == str(out)
@@ -111,7 +112,7 @@ def test_streamed_netcdf_and_summary(tmp_path):
 
 def test_run_returns_dataset():
     ds = run({"piston": {"u_p": 85.6, "drive": "impulsive"}, "grid": {"length": 1e-3, "dx": 2e-5},
-              "run": {"t_end": 1e-6}, "output": {"frame_every": 0.5e-6}})
+              "run": {"t_end": 1e-6}, "output": {"frame_every": 0.5e-6}, "spheres": {"enabled": False}})
     assert ds.sizes["time"] == 3 and ds.sizes["cell"] == 50
     assert ds["x"].dims == ("time", "cell") and ds.attrs["ignited"] == 0
     assert float(ds.time[-1]) == 1e-6

@@ -32,7 +32,8 @@ def steady():
 
 def _cfg(drive, dx, length, ff, **run):
     return {"piston": {"u_p": U_P, "drive": drive}, "grid": {"length": length, "dx": dx},
-            "run": {"front_fraction": ff, **run}, "output": {"frame_every": 1.0}}
+            "run": {"front_fraction": ff, **run}, "output": {"frame_every": 1.0},
+            "spheres": {"enabled": False}}     # bulk only (the spheres: test_coupled_*)
 
 
 def _profile_error(b, s, steady):

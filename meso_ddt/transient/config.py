@@ -13,7 +13,19 @@ Sections (SI units)::
                "superbee", default "vanleer"), equilibrium_phi_tilde (true:
                phi_tilde = max(phi_tilde, f(phi)); false: Eq. 3 with finite
                params.mu_tilde), compaction (true; false freezes phi)
-    [output]   frame_every (s, default 1e-6), cell_stride (default 1)
+    [spheres]  every cell's hot-spot sphere (issue 4): enabled (true), N (100
+               radial cells), inert (false), substeps (hydro steps per sphere
+               step, 20), skip (true: skip cells until their dissipation
+               exceeds skip_energy, 1e-3 J/kg), T_cut (1500 K), stop ("any" |
+               "beyond-face" (default) | "never": stop the run at the first
+               ignition, at the first beyond x_face, or never), x_face (m,
+               default 4 R: ignition this close to the piston is face
+               ignition), x_startup (m, default 4e-3: ignition of material
+               initially within this distance is start-up-zone ignition),
+               newton_tol (1e-10)
+    [output]   frame_every (s, default 1e-6), cell_stride (default 1; also the
+               stride of the T_hat/lam_hat profiles), profiles (true: write
+               T_hat(time, cell, r) and lam_hat)
 
 :func:`load_config` reads a file, applies ``--set section.key=value``
 overrides and validates everything at once: a :class:`ParameterError`
@@ -49,9 +61,23 @@ SCHEMA = {
         "equilibrium_phi_tilde": (True, "bool", None, None, True, True, None, ""),
         "compaction": (True, "bool", None, None, True, True, None, ""),
     },
+    "spheres": {
+        "enabled": (True, "bool", None, None, True, True, None, ""),
+        "N": (100, "int", 2, 10000, False, False, None, ""),
+        "inert": (False, "bool", None, None, True, True, None, ""),
+        "substeps": (20, "int", 1, 1000, False, False, None, ""),
+        "skip": (True, "bool", None, None, True, True, None, ""),
+        "skip_energy": (1e-3, "float", 0.0, None, True, True, None, "J/kg"),
+        "T_cut": (1500.0, "float", 0.0, None, True, True, None, "K"),
+        "stop": ("beyond-face", "choice", None, None, True, True, ("any", "beyond-face", "never"), ""),
+        "x_face": (None, "float", 0.0, None, False, True, None, "m"),
+        "x_startup": (4e-3, "float", 0.0, None, False, True, None, "m"),
+        "newton_tol": (1e-10, "float", 0.0, 1e-3, True, False, None, ""),
+    },
     "output": {
         "frame_every": (1e-6, "float", 0.0, None, True, True, None, "s"),
         "cell_stride": (1, "int", 1, None, False, True, None, ""),
+        "profiles": (True, "bool", None, None, True, True, None, ""),
     },
 }
 MAX_CELLS = 10_000_000
@@ -77,6 +103,8 @@ class RunConfig:
     compaction: bool
     frame_every: float
     cell_stride: int
+    spheres: dict = field(default_factory=dict)
+    profiles: bool = True
     data: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -224,7 +252,8 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
                      front_fraction=float(r["front_fraction"]), cfl=float(r["cfl"]), order=int(r["order"]),
                      limiter=r["limiter"], equilibrium_phi_tilde=bool(r["equilibrium_phi_tilde"]),
                      compaction=bool(r["compaction"]), frame_every=float(o["frame_every"]),
-                     cell_stride=int(o["cell_stride"]), data=resolved)
+                     cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
+                     profiles=bool(o["profiles"]), data=resolved)
 
 
 def load_config(path, overrides=()) -> RunConfig:

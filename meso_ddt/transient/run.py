@@ -24,7 +24,7 @@ from .boundaries import DRIVES, piston_velocity, steady_history
 from .config import RunConfig, config_from_dict, load_config
 from .muscl import LIMITERS
 from .stepper import ACC_NEWTON_MAX, Bulk, front_position
-from .writer import CELL_FIELDS, FRAME_SCALARS, FrameWriter, attrs_for
+from .writer import CELL_FIELDS, FRAME_SCALARS, PROFILE_FIELDS, SPHERE_FIELDS, FrameWriter, attrs_for
 
 CHUNK_STEPS = 50     # steps between front samples / progress updates
 
@@ -59,6 +59,49 @@ def cell_fields(b: Bulk, params) -> dict:
     return {"x": b.x, "phi": b.phi.copy(), "phi_tilde": b.phi_tilde.copy(), "rho": b.rho,
             "u": b.u.copy(), "P": b.phi * P_s, "P_s": P_s, "beta": beta,
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}
+
+
+def make_spheres(cfg: RunConfig):
+    """The cells' hot-spot spheres for a config (None if [spheres] enabled = false)."""
+    sp = cfg.spheres
+    if not sp.get("enabled", False):
+        return None
+    from .. import localization as loc
+    from ..sphere import make_grid
+    from .coupled import Spheres
+    p = cfg.params
+    errs = loc.check_geometry(p)
+    if errs:
+        raise ParameterError(errs)
+    r_o = loc.r_o(p)
+    grid = make_grid(int(sp["N"]), r_o, p.alpha)
+    return Spheres(cfg.n_cells, grid, p, (loc.r_c0(p) / r_o) ** 3, inert=bool(sp["inert"]),
+                   skip=bool(sp["skip"]), skip_e=float(sp["skip_energy"]), T_cut=float(sp["T_cut"]),
+                   k=int(sp["substeps"]), tol=float(sp["newton_tol"]))
+
+
+def sphere_fields(s, params) -> dict:
+    """Per-cell sphere outputs (SI): T (volume average), lam, r_c, S_hat
+    (rho_s0 de/dt / sigma over the last sphere step), T_hat_max, T_hat_centre,
+    T_hat_peak (running peak of the centre), e_uniform, sphere_state, and the
+    profiles T_hat, lam_hat (cell, r)."""
+    from .coupled import D_ENUM, D_LAVG, D_SRATE, D_TAVG, D_TMAX, D_TPEAK
+    d = s.diag
+    return {"T": d[:, D_TAVG].copy(), "lam": d[:, D_LAVG].copy(), "r_c": s.r_c,
+            "S_hat": params.rho_s0 * d[:, D_SRATE], "T_hat_max": d[:, D_TMAX].copy(),
+            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, D_TPEAK].copy(),
+            "e_uniform": d[:, D_ENUM].copy(), "sphere_state": s.state.astype(float),
+            "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
+
+
+def ignition_zone(x0, x_face, x_startup):
+    """'face' (initially within x_face of the piston), 'start-up' (within
+    x_startup) or 'steady-wave'."""
+    if x0 <= x_face:
+        return "face"
+    if x0 <= x_startup:
+        return "start-up"
+    return "steady-wave"
 
 
 def wave_speed(t, x_front, x_lo, x_hi):
@@ -133,6 +176,15 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
     phi_mid = 0.5 * (p.phi0 + es.phi_f)
     stride = cfg.cell_stride
     cells = np.arange(0, cfg.n_cells, stride)
+    sph = make_spheres(cfg)
+    dx = cfg.length / cfg.n_cells
+    x0_cells = (np.arange(cfg.n_cells) + 0.5) * dx          # initial distance from the piston
+    x_face = cfg.spheres.get("x_face") or 4.0 * p.R
+    x_startup = float(cfg.spheres.get("x_startup", 4e-3))
+    stop_mode = cfg.spheres.get("stop", "beyond-face")
+    ign = {"first": None, "beyond_face": None, "n_ignited": 0}
+    fields = CELL_FIELDS + (SPHERE_FIELDS if sph is not None else ())
+    with_profiles = sph is not None and cfg.profiles
     x_stop = cfg.front_fraction * cfg.length
     t_end = cfg.t_end if cfg.t_end is not None else np.inf
     info_attrs = {"u_p": cfg.u_p, "ignited": 0, "drive": cfg.drive, "t_ramp": cfg.t_ramp,
@@ -141,7 +193,12 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
                   "equilibrium_phi_tilde": int(cfg.equilibrium_phi_tilde),
                   "D_steady": es.D, "phi_f_steady": es.phi_f, "P_s_f_steady": es.P_s_f}
     toml_text = cfg.to_toml()
-    writer = FrameWriter(output, cells, "meso_ddt transient compaction run", toml_text, info_attrs) \
+    if sph is not None:
+        info_attrs.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.k,
+                          skip=int(sph.skip_e >= 0), x_face=x_face, x_startup=x_startup,
+                          T_cut=sph.T_cut)
+    writer = FrameWriter(output, cells, "meso_ddt transient compaction run", toml_text, info_attrs,
+                         fields=fields, r=sph.grid.r if with_profiles else None) \
         if output is not None else None
     frames = []
     bar = Progress() if progress else None
@@ -149,6 +206,12 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
 
     def frame():
         f = cell_fields(b, p)
+        if sph is not None:
+            sf = sphere_fields(sph, p)
+            if not with_profiles:
+                for k in PROFILE_FIELDS:
+                    sf.pop(k)
+            f.update(sf)
         f = {k: v[::stride] for k, v in f.items()}
         xfr = front_position(b.x_f, b.phi, phi_mid)
         sc = {"x_front": xfr, "x_piston": b.x_f[0],
@@ -166,11 +229,16 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         x_front = 0.0
         while True:
             t_stop = min(next_frame, t_end)
-            b.advance(t_stop, CHUNK_STEPS)
+            stop_now = False
+            if sph is None:
+                b.advance(t_stop, CHUNK_STEPS)
+            else:
+                sph.advance_chunk(b, t_stop)
+                stop_now = _record_ignition(sph, b, ign, x0_cells, x_face, x_startup, stop_mode)
             x_front = front_position(b.x_f, b.phi, phi_mid)
             hist_t.append(b.t)
             hist_x.append(x_front)
-            done = b.t >= t_end or x_front >= x_stop
+            done = b.t >= t_end or x_front >= x_stop or stop_now
             if b.t >= next_frame or done:
                 frame()
                 next_frame = (np.floor(b.t / cfg.frame_every + 1e-9) + 1.0) * cfg.frame_every
@@ -197,30 +265,84 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         "newton_max_iterations": int(b.acc[ACC_NEWTON_MAX]),
         "piston_impulse": float(b.acc[0]), "piston_work": float(b.acc[1]),
     }
+    if sph is not None:
+        summary.update(_sphere_summary(sph, ign, x0_cells, x_face, x_startup, stop_mode, wall))
+        info_attrs["ignited"] = summary["ignited"]
     summary["front_history"] = (hist_t, hist_x)
     if writer is not None:
         writer.close({k: v for k, v in summary.items()
-                      if isinstance(v, (int, float)) and k not in ("u_p",)})
-    ds = _dataset(frames, cells, info_attrs, toml_text, summary) if keep_frames else None
+                      if isinstance(v, (int, float, str)) and v is not None and k not in ("u_p", "output")})
+    ds = _dataset(frames, cells, info_attrs, toml_text, summary, fields,
+                  sph.grid.r if with_profiles else None) if keep_frames else None
+    b.spheres = sph
     return ds, summary, b
 
 
-def _dataset(frames, cells, info_attrs, toml_text, summary):
+def _record_ignition(sph, b, ign, x0, x_face, x_startup, stop_mode):
+    """Note newly ignited spheres; returns True if the run should stop."""
+    from .coupled import D_T_IGN, S_IGNITED
+    ig = np.flatnonzero(sph.state == S_IGNITED)
+    if ig.size == ign["n_ignited"]:
+        return False
+    ign["n_ignited"] = int(ig.size)
+    xc = b.x
+    for key, sel in (("first", ig), ("beyond_face", ig[x0[ig] > x_face])):
+        if ign[key] is None and sel.size:
+            t_i = sph.diag[sel, D_T_IGN]
+            c = int(sel[np.argmin(t_i)])
+            ign[key] = {"cell": c, "time": float(sph.diag[c, D_T_IGN]), "x0": float(x0[c]),
+                        "distance": float(xc[c] - b.x_f[0]), "x": float(xc[c]),
+                        "zone": ignition_zone(x0[c], x_face, x_startup)}
+    if stop_mode == "any":
+        return True
+    if stop_mode == "beyond-face":
+        return ign["beyond_face"] is not None
+    return False
+
+
+def _sphere_summary(sph, ign, x0, x_face, x_startup, stop_mode, wall):
+    from .coupled import D_TPEAK
+    out = {"ignited": int(ign["beyond_face"] is not None),
+           "face_ignited": int(ign["first"] is not None and ign["first"]["zone"] == "face"),
+           "n_ignited_cells": ign["n_ignited"], "x_face": x_face, "x_startup": x_startup,
+           "stop": stop_mode, "sphere_N": sph.N, "sphere_substeps": sph.k,
+           "sphere_steps": sph.chunks, "sphere_node_updates": sph.node_updates,
+           "sphere_node_updates_per_s": sph.node_updates / wall if wall > 0 else float("nan"),
+           "inert": int(sph.z == 0.0)}
+    for key, pre in (("first", "first_ignition"), ("beyond_face", "ignition")):
+        g = ign[key]
+        out[f"{pre}_zone"] = "none" if g is None else g["zone"]
+        for f in ("cell", "time", "x0", "distance"):
+            out[f"{pre}_{f}"] = (-1 if f == "cell" else float("nan")) if g is None else g[f]
+    pk = sph.diag[:, D_TPEAK]
+    for name, sel in (("face", x0 <= x_face), ("startup", (x0 > x_face) & (x0 <= x_startup)),
+                      ("beyond_startup", x0 > x_startup)):
+        out[f"T_hat_peak_{name}"] = float(pk[sel].max()) if sel.any() else float("nan")
+    return out
+
+
+def _dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FIELDS, r=None):
     t = np.array([f[0] for f in frames])
     data = {}
-    for name in CELL_FIELDS:
+    for name in fields:
         if name == "x":
             continue
         data[name] = (("time", "cell"), np.array([f[1][name] for f in frames]), attrs_for(name))
+    coords_r = {}
+    if r is not None:
+        for name in PROFILE_FIELDS:
+            data[name] = (("time", "cell", "r"), np.array([f[1][name] for f in frames]), attrs_for(name))
+        coords_r = {"r": ("r", np.asarray(r), attrs_for("r"))}
     for name in FRAME_SCALARS:
         data[name] = (("time",), np.array([f[2][name] for f in frames]), attrs_for(name))
     ds = xr.Dataset(data, coords={"time": ("time", t, attrs_for("time")),
                                   "cell": ("cell", cells, attrs_for("cell")),
                                   "x": (("time", "cell"), np.array([f[1]["x"] for f in frames]),
-                                        attrs_for("x"))})
+                                        attrs_for("x")), **coords_r})
     ds.attrs.update(global_attrs("meso_ddt transient compaction run", toml_text))
     ds.attrs.update(info_attrs)
-    ds.attrs.update({k: v for k, v in summary.items() if isinstance(v, (int, float)) and k != "u_p"})
+    ds.attrs.update({k: v for k, v in summary.items()
+                     if isinstance(v, (int, float, str)) and k not in ("u_p", "output")})
     return ds
 
 
@@ -252,7 +374,10 @@ def run_from_toml(path, overrides=(), output=None, progress=True) -> dict:
 
 
 def format_summary(s: dict) -> str:
-    return "\n".join([
+    lines = []
+    if "ignited" in s and "sphere_N" in s:
+        lines += _ignition_lines(s)
+    return "\n".join(lines + [
         f"wave speed D = {s['D_measured']:.4f} m/s (steady {s['D_steady']:.4f}, rel. diff {s['D_rel_error']:+.2e})",
         f"end state phi_f = {s['phi_f']:.6f} (steady {s['phi_f_steady']:.6f}), "
         f"P_s = {s['P_s_f'] / 1e6:.4f} MPa (steady {s['P_s_f_steady'] / 1e6:.4f})",
@@ -260,3 +385,26 @@ def format_summary(s: dict) -> str:
         f"{s['steps']} steps, wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
         f"output: {s['output']}",
     ])
+
+
+def _ignition_lines(s: dict) -> list:
+    us, mm = 1e6, 1e3
+    kind = "inert" if s.get("inert") else "reactive"
+    out = [f"hot-spot spheres: N = {s['sphere_N']}, {kind}, {s['sphere_steps']} sphere steps "
+           f"({s['sphere_substeps']} hydro steps each), "
+           f"{s['sphere_node_updates_per_s'] / 1e6:.1f} M node-updates/s"]
+    if s.get("first_ignition_zone", "none") == "none":
+        out.append("no ignition")
+    else:
+        out.append(f"first ignition: cell {s['first_ignition_cell']} at t = {s['first_ignition_time'] * us:.3f} us, "
+                   f"{s['first_ignition_distance'] * mm:.3f} mm from the piston "
+                   f"(initially {s['first_ignition_x0'] * mm:.3f} mm): {s['first_ignition_zone']} ignition")
+        if s["ignition_zone"] == "none":
+            out.append(f"face ignition only (within x_face = {s['x_face'] * mm:.3f} mm of the piston): "
+                       f"ignited = 0")
+        elif s["ignition_cell"] != s["first_ignition_cell"]:
+            out.append(f"ignition beyond the face: cell {s['ignition_cell']} at t = {s['ignition_time'] * us:.3f} us, "
+                       f"{s['ignition_distance'] * mm:.3f} mm from the piston: {s['ignition_zone']} ignition")
+    out.append(f"peak centre T_hat: {s['T_hat_peak_face']:.1f} K at the face, {s['T_hat_peak_startup']:.1f} K "
+               f"in the start-up zone (to {s['x_startup'] * mm:.1f} mm), {s['T_hat_peak_beyond_startup']:.1f} K beyond")
+    return out

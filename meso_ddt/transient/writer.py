@@ -15,6 +15,9 @@ import numpy as np
 from ..output import global_attrs, var_attrs
 
 CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
+SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
+                 "sphere_state")
+PROFILE_FIELDS = ("T_hat", "lam_hat")
 FRAME_SCALARS = ("x_front", "x_piston", "u_piston", "P_piston")
 EXTRA_ATTRS = {
     "e_num": ("J kg-1", "cumulative numerical dissipation of the hydro step (thermal energy it adds)"),
@@ -23,7 +26,14 @@ EXTRA_ATTRS = {
     "u_piston": ("m s-1", "piston speed"),
     "P_piston": ("Pa", "granular pressure on the piston face"),
     "e_diss": ("J kg-1", "cumulative Eq. 5 dissipation per unit mass"),
-    "T": ("K", "bulk temperature T0 + (e - e_cold - B)/c_v"),
+    "T": ("K", "bulk temperature (with spheres: the sphere volume average, Eq. 17; "
+               "without: T0 + (e - e_cold - B)/c_v)"),
+    "T_hat_peak": ("K", "peak centre hot-spot temperature so far"),
+    "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
+    "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
+                            "dissipation of the hydro step)"),
+    "sphere_state": ("1", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
+    "S_hat": ("W m-3", "heating rate in the localization centre over the last sphere step (Eq. 21)"),
 }
 
 
@@ -37,7 +47,8 @@ def attrs_for(name):
 class FrameWriter:
     """Append frames of ``n_cells`` (already strided) cells to ``path``."""
 
-    def __init__(self, path, cell_index, title, config_toml="", attrs=None):
+    def __init__(self, path, cell_index, title, config_toml="", attrs=None, fields=CELL_FIELDS,
+                 r=None):
         self.path = str(path)
         self.nc = netCDF4.Dataset(self.path, "w", format="NETCDF4")
         nc = self.nc
@@ -53,7 +64,19 @@ class FrameWriter:
         cv = nc.createVariable("cell", "i4", ("cell",), fill_value=False)
         cv.setncatts(var_attrs("cell"))
         cv[:] = np.asarray(cell_index, dtype=np.int32)
-        for name in CELL_FIELDS:
+        self.fields = tuple(fields)
+        self.profiles = ()
+        if r is not None:
+            nc.createDimension("r", len(r))
+            rv = nc.createVariable("r", "f8", ("r",), fill_value=False)
+            rv.setncatts(var_attrs("r"))
+            rv[:] = np.asarray(r)
+            self.profiles = PROFILE_FIELDS
+            for name in PROFILE_FIELDS:
+                v = nc.createVariable(name, "f4", ("time", "cell", "r"), chunksizes=(1, n, len(r)),
+                                      zlib=True, complevel=1)
+                v.setncatts(attrs_for(name))
+        for name in self.fields:
             v = nc.createVariable(name, "f8", ("time", "cell"), chunksizes=(1, n))
             v.setncatts(attrs_for(name))
         for name in FRAME_SCALARS:
@@ -65,8 +88,10 @@ class FrameWriter:
     def write(self, t, fields, scalars):
         k = self.k
         self.nc["time"][k] = t
-        for name in CELL_FIELDS:
+        for name in self.fields:
             self.nc[name][k, :] = fields[name]
+        for name in self.profiles:
+            self.nc[name][k, :, :] = fields[name]
         for name in FRAME_SCALARS:
             self.nc[name][k] = scalars[name]
         self.k += 1

@@ -1,0 +1,423 @@
+"""Hot-spot spheres carried by every Lagrangian cell of the tube (issue 4,
+DESIGN 1.4-1.6, 3).
+
+Each cell ``i`` carries a sphere of ``N`` radial cells (``T_hat``,
+``lam_hat``) and its own ``sigma = (r_c/r_o)^3``. The bulk is advanced by
+the Strang-split hydro/source step of :mod:`~meso_ddt.transient.stepper`;
+every ``k`` hydro steps (a *chunk*) the spheres take one TR-BDF2 step of
+the chunk's length ``h`` with the kernel pieces the steady solver uses
+(:func:`meso_ddt.sphere.trbdf2_step`, :func:`meso_ddt.sphere.deposit`):
+
+* the Eq. 5 dissipation of the chunk (both Strang half steps of every hydro
+  step, DESIGN 3) is deposited localized inside ``r <= r_c`` (Eq. 21),
+  integrated exactly while ``r_c`` grows;
+* Eq. 12: ``dsigma = rho_s de_s / P_Y`` per hydro step, with the actual
+  ``rho_s`` (mean over the step);
+* the cumulative dissipation and ``sigma`` at the intermediate stage
+  ``t + GAMMA h`` come from a quadratic through the chunk start, the hydro
+  step nearest the stage and the chunk end (for a one-step chunk: the
+  previous hydro step, the start and the end);
+* whatever else the bulk thermal energy ``e_th = e - e_cold - B`` gained
+  (the hydro step's numerical dissipation, ``e_num``) is deposited
+  uniformly, so that ``c_v (T_avg - T0) - q lam_avg = e_th`` to round-off;
+* the energy convention (DESIGN 5): the sphere heats with ``rho_s0 c_v``
+  and receives the deposit per unit mass; reaction converts chemical to
+  thermal energy inside the sphere (``c_v T - q lam`` is unchanged by it),
+  so the bulk ``e`` (which includes ``-q lam``) is unchanged and, with no
+  thermal pressure, so is the mechanics; bulk ``T`` and ``lam`` are the
+  sphere's volume averages (Eqs. 17-18).
+
+Cells are skipped (``state`` 0) until their cumulative dissipation exceeds
+``skip_e`` (J/kg): such a sphere is uniform and unforced, so the little it
+receives is added uniformly (it stays uniform). A sphere that ignites
+(volume-averaged ``lam >= 0.5`` or ``T_hat > T_cut``, DESIGN 1.6) is frozen
+(``state`` 2): it still receives its deposits uniformly, so the energy
+identity holds in every cell throughout a run.
+
+Threads take cells in a strided pattern (thread ``j`` of ``m`` takes
+cells ``j, j + m, ...``): the wave concentrates the work in one block.
+All kernels take arrays and floats only.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import get_num_threads, njit, prange
+
+from ..closures import a_B
+from ..sphere import GAMMA, N_WORK, deposit, trbdf2_step
+from .relaxation import e_cold_fast, relax_all
+from .stepper import ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, cell_state, hydro_step
+
+# sphere states
+S_SKIP, S_ACTIVE, S_IGNITED = 0, 1, 2
+# per-cell diagnostics columns (diag[:, j])
+D_TPEAK, D_TPEAK_TIME, D_TMAX, D_TAVG, D_LAVG, D_SRATE, D_T_IGN, D_NEWTON, D_ENUM = range(9)
+N_DIAG = 9
+
+
+# ----------------------------------------------------------------------
+@njit(cache=True)
+def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
+                dm, cfl, order, limiter, drive, u_p, t_ramp, t_tab, u_tab, u_wall,
+                cp, ep, mu_c, mu_t, equilibrium, compaction, P_Y, rec_t, rec_E, rec_S, sig):
+    """Up to ``k`` Strang steps S(dt/2) H(dt) S(dt/2) (as
+    :func:`~meso_ddt.transient.stepper.advance`) from ``t``, stopping at
+    ``t_stop``. Records after step ``j`` (1-based) the time ``rec_t[j]``, the
+    dissipation since the chunk start ``rec_E[j, i]`` (J/kg) and ``sigma``
+    ``rec_S[j, i]``; row 0 is the start. ``sig`` is advanced by Eq. 12.
+    Returns (t, steps taken)."""
+    N = V.shape[0]
+    P = np.empty(N)
+    Z = np.empty(N)
+    dP = np.zeros(N)
+    du = np.zeros(N)
+    Pf = np.empty(N + 1)
+    uf = np.empty(N + 1)
+    iters = np.zeros(N, dtype=np.int64)
+    rs_old = np.empty(N)
+    rec_t[0] = t
+    for i in range(N):
+        rec_E[0, i] = 0.0
+        rec_S[0, i] = sig[i]
+    steps = 0
+    while t < t_stop and steps < k:
+        zmax = cell_state(V, phi, ep, P, Z)
+        dt = cfl * dm / zmax
+        last = False
+        if t + dt >= t_stop:
+            dt = t_stop - t
+            last = True
+        for i in range(N):
+            de_step[i] = 0.0
+            rs_old[i] = 1.0 / (phi[i] * V[i])
+        if compaction:
+            it, its, nf = relax_all(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
+            acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
+            acc[ACC_NEWTON_SUM] += its
+            acc[ACC_NEWTON_FAIL] += nf
+        hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
+                   u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc)
+        if compaction:
+            it, its, nf = relax_all(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
+            acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
+            acc[ACC_NEWTON_SUM] += its
+            acc[ACC_NEWTON_FAIL] += nf
+        t = t_stop if last else t + dt
+        steps += 1
+        rec_t[steps] = t
+        for i in range(N):
+            d = de_step[i]
+            e_diss[i] += d
+            rs = 0.5 * (rs_old[i] + 1.0 / (phi[i] * V[i]))
+            sig[i] += rs * d / P_Y
+            rec_E[steps, i] = rec_E[steps - 1, i] + d
+            rec_S[steps, i] = sig[i]
+    return t, steps
+
+
+@njit(cache=True)
+def thermal_energy(V, u, E, phi, pt, cp, ep, out):
+    """Bulk thermal energy e_th = E - u^2/2 - e_cold - B (J/kg) per cell."""
+    for i in range(V.shape[0]):
+        out[i] = E[i] - 0.5 * u[i] * u[i] - e_cold_fast(1.0 / (phi[i] * V[i]), ep) - a_B(phi[i], pt[i], cp)
+
+
+@njit(cache=True)
+def _quad_at(x1, y1, x2, y2, x):
+    """Quadratic through (0, 0), (x1, y1), (x2, y2), evaluated at x."""
+    return y1 * x * (x - x2) / (x1 * (x1 - x2)) + y2 * x * (x - x1) / (x2 * (x2 - x1))
+
+
+@njit(cache=True)
+def stage_values(rec_t, rec_E, rec_S, m, prev_dt, prev_dE, prev_dS, dE1, dE, sig0, sig1, sig2):
+    """Dissipation and sigma at the TR-BDF2 stage t + GAMMA h of a chunk of
+    ``m`` hydro steps (see the module docstring); clipped to the chunk's
+    range (both are monotone in time)."""
+    n = rec_E.shape[1]
+    h = rec_t[m] - rec_t[0]
+    if m >= 2:
+        j = 1
+        best = 1e300
+        for jj in range(1, m):
+            d = abs((rec_t[jj] - rec_t[0]) / h - GAMMA)
+            if d < best:
+                best = d
+                j = jj
+        th = (rec_t[j] - rec_t[0]) / h
+    else:
+        j = -1
+        th = -prev_dt / h
+    for i in range(n):
+        Ef = rec_E[m, i]
+        Sf = rec_S[m, i]
+        S0 = rec_S[0, i]
+        if j > 0:
+            Ej = rec_E[j, i]
+            Sj = rec_S[j, i] - S0
+        else:
+            Ej = -prev_dE[i]
+            Sj = -prev_dS[i]
+        if j < 0 and prev_dt <= 0.0:
+            e1 = GAMMA * Ef
+            s1 = GAMMA * (Sf - S0)
+        else:
+            e1 = _quad_at(th, Ej, 1.0, Ef, GAMMA)
+            s1 = _quad_at(th, Sj, 1.0, Sf - S0, GAMMA)
+        dE[i] = Ef
+        dE1[i] = min(max(e1, 0.0), Ef)
+        sig0[i] = S0
+        sig2[i] = Sf
+        sig1[i] = S0 + min(max(s1, 0.0), Sf - S0)
+
+
+@njit(cache=True)
+def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z, T_a,
+                maxit, tol, max_halvings, wk, bufs, t0, peak):
+    """One TR-BDF2 step of one sphere as :func:`meso_ddt.sphere.step_one_sphere`
+    (sub-steps where Newton fails, with the dissipation and sigma
+    interpolated quadratically through the three given points), tracking the
+    peak centre temperature: ``peak[0]`` (K), ``peak[1]`` (time) from the
+    quadratic through the centre values at t, t + GAMMA h', t + h' of every
+    (sub-)step. Returns the Newton iterations, or -1 (unchanged)."""
+    N = T.shape[0]
+    dep1 = bufs[0]
+    dep2 = bufs[1]
+    dept = bufs[2]
+    Tn = bufs[3]
+    Ln = bufs[4]
+    Tc = bufs[5]
+    Lc = bufs[6]
+    for level in range(max_halvings + 1):
+        m = 1 << level
+        for i in range(N):
+            Tc[i] = T[i]
+            Lc[i] = lam[i]
+        total = 0
+        ok = True
+        pk = peak[0]
+        pkt = peak[1]
+        for jstep in range(m):
+            if m > 1:
+                th0 = jstep / m
+                thg = (jstep + GAMMA) / m
+                th1 = (jstep + 1.0) / m
+                E0 = _qi(th0, 0.0, dE1, dE)
+                Eg = _qi(thg, 0.0, dE1, dE)
+                Ef = _qi(th1, 0.0, dE1, dE)
+                s0 = _qi(th0, sig0, sig1, sig2)
+                sg = _qi(thg, sig0, sig1, sig2)
+                sf = _qi(th1, sig0, sig1, sig2)
+            else:
+                th0 = 0.0
+                E0, Eg, Ef = 0.0, dE1, dE
+                s0, sg, sf = sig0, sig1, sig2
+            deposit(Eg - E0, s0, sg, a, b, c_v, dep1)
+            deposit(Ef - Eg, sg, sf, a, b, c_v, dep2)
+            for i in range(N):
+                dept[i] = dep1[i] + dep2[i]
+            hs = h / m
+            it = trbdf2_step(Tc, Lc, hs, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
+            if it < 0:
+                ok = False
+                break
+            total += it
+            # centre peak: quadratic through (0, T0), (GAMMA, T*), (1, T1)
+            v0 = Tc[0]
+            vg = wk[6, 0]
+            v1 = Tn[0]
+            if v1 > pk:
+                pk = v1
+                pkt = t0 + (th0 + 1.0 / m) * h
+            e1 = vg - v0
+            e2 = v1 - v0
+            B = (e1 - GAMMA * e2) / (GAMMA * GAMMA - GAMMA)
+            A = e2 - B
+            if B < 0.0:
+                th = -A / (2.0 * B)
+                if 0.0 < th < 1.0:
+                    p = v0 + A * th + B * th * th
+                    if p > pk:
+                        pk = p
+                        pkt = t0 + (th0 + th / m) * h
+            for i in range(N):
+                Tc[i] = Tn[i]
+                Lc[i] = Ln[i]
+        if ok:
+            for i in range(N):
+                T[i] = Tc[i]
+                lam[i] = Lc[i]
+            peak[0] = pk
+            peak[1] = pkt
+            return total
+    return -1
+
+
+@njit(cache=True)
+def _qi(theta, v0, vg, v1):
+    """Quadratic through (0, v0), (GAMMA, vg), (1, v1) at theta."""
+    e1 = vg - v0
+    e2 = v1 - v0
+    B = (e1 - GAMMA * e2) / (GAMMA * GAMMA - GAMMA)
+    return v0 + (e2 - B) * theta + B * theta * theta
+
+
+@njit(cache=True, parallel=True)
+def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
+                 a, b, w, L, U, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol, diag, fail, n_threads):
+    """Advance every cell's sphere over one chunk of length ``h`` (s) from ``t0``.
+
+    ``e_loc``: cumulative Eq. 5 dissipation (J/kg, updated here by ``dE``);
+    ``e_got``: bulk thermal energy at the last chunk end (J/kg); ``e_th``:
+    bulk thermal energy now. The localized deposit is ``dE``; the rest of
+    ``e_th`` minus the sphere's energy is deposited uniformly (the
+    numerical dissipation of the hydro step, plus the round-off of the
+    previous sphere step; summed in ``diag[:, D_ENUM]``). ``state``: 0 skipped, 1 active, 2 ignited (frozen).
+    ``diag`` per cell: see ``D_*``. ``fail[c] = 1`` where the step failed.
+    """
+    n, N = T.shape
+    for th in prange(n_threads):
+        wk = np.empty((N_WORK, N))
+        bufs = np.empty((7, N))
+        peak = np.empty(2)
+        for c in range(th, n, n_threads):
+            fail[c] = 0
+            d_loc = dE[c]
+            # the sphere's energy now (c_v (T_avg - T0) - q lam_avg): measured,
+            # so that round-off of the sphere steps cannot accumulate
+            es = 0.0
+            for i in range(N):
+                es += w[i] * (T[c, i] - qc * lam[c, i])
+            es = c_v * (es - T0)
+            d_num = e_th[c] - es - d_loc
+            e_loc[c] += d_loc
+            e_got[c] = e_th[c]
+            diag[c, D_ENUM] += d_num
+            diag[c, D_SRATE] = d_loc / h / min(sig2[c], 1.0) if h > 0.0 else 0.0
+            Tc = T[c]
+            if state[c] == S_SKIP and e_loc[c] > skip_e:
+                state[c] = S_ACTIVE
+            if state[c] != S_ACTIVE:
+                sh = (d_loc + d_num) / c_v
+                for i in range(N):
+                    Tc[i] += sh
+            else:
+                sh = d_num / c_v
+                for i in range(N):
+                    Tc[i] += sh
+                peak[0] = diag[c, D_TPEAK]
+                peak[1] = diag[c, D_TPEAK_TIME]
+                it = _step_track(Tc, lam[c], h, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, L, U,
+                                 c_v, qc, z, T_a, maxit, tol, 12, wk, bufs, t0, peak)
+                if it < 0:
+                    fail[c] = 1
+                    continue
+                diag[c, D_NEWTON] += it
+                diag[c, D_TPEAK] = peak[0]
+                diag[c, D_TPEAK_TIME] = peak[1]
+            tm = Tc[0]
+            ta = 0.0
+            la = 0.0
+            for i in range(N):
+                if Tc[i] > tm:
+                    tm = Tc[i]
+                ta += w[i] * Tc[i]
+                la += w[i] * lam[c, i]
+            if state[c] == S_SKIP and Tc[0] > diag[c, D_TPEAK]:
+                diag[c, D_TPEAK] = Tc[0]
+                diag[c, D_TPEAK_TIME] = t0 + h
+            diag[c, D_TMAX] = tm
+            diag[c, D_TAVG] = ta
+            diag[c, D_LAVG] = la
+            if state[c] == S_ACTIVE and z != 0.0 and (la >= 0.5 or tm > T_cut):
+                state[c] = S_IGNITED
+                diag[c, D_T_IGN] = t0 + h
+
+
+# ----------------------------------------------------------------------
+class Spheres:
+    """The spheres of all cells and the chunk bookkeeping (arrays only;
+    :mod:`~meso_ddt.transient.run` drives it)."""
+
+    def __init__(self, n_cells, grid, params, sigma0, inert=False, skip=True, skip_e=1e-3,
+                 T_cut=1500.0, k=1, maxit=25, tol=1e-10):
+        N = grid.N
+        p = params
+        self.grid = grid
+        self.N = N
+        self.n = n_cells
+        self.T = np.full((n_cells, N), float(p.T0))
+        self.lam = np.zeros((n_cells, N))
+        self.state = np.full(n_cells, S_SKIP if skip else S_ACTIVE, dtype=np.int64)
+        self.sig = np.full(n_cells, float(sigma0))
+        self.e_loc = np.zeros(n_cells)
+        self.e_got = np.zeros(n_cells)
+        self.e_th = np.zeros(n_cells)
+        self.diag = np.zeros((n_cells, N_DIAG))
+        self.diag[:, D_TPEAK] = p.T0
+        self.diag[:, D_TMAX] = p.T0
+        self.diag[:, D_TAVG] = p.T0
+        self.diag[:, D_T_IGN] = np.nan
+        self.fail = np.zeros(n_cells, dtype=np.int64)
+        self.c_v, self.qc, self.T_a, self.T0 = float(p.c_v), float(p.q / p.c_v), float(p.T_a), float(p.T0)
+        self.z = 0.0 if inert else float(p.z)
+        self.P_Y = float(p.P_Y)
+        self.skip_e = float(skip_e) if skip else -1.0
+        self.T_cut = float(T_cut)
+        self.k = int(k)
+        self.maxit, self.tol = int(maxit), float(tol)
+        self.rec_t = np.zeros(self.k + 1)
+        self.rec_E = np.zeros((self.k + 1, n_cells))
+        self.rec_S = np.zeros((self.k + 1, n_cells))
+        self.prev_dt = 0.0
+        self.prev_dE = np.zeros(n_cells)
+        self.prev_dS = np.zeros(n_cells)
+        self.bufs = [np.zeros(n_cells) for _ in range(5)]
+        self.n_threads = get_num_threads()
+        self.chunks = 0
+        self.node_updates = 0
+
+    def advance_chunk(self, b, t_stop):
+        """k hydro steps of the Bulk ``b`` (or fewer, to land on t_stop) and
+        one sphere step over them. Returns the hydro steps taken."""
+        t0 = b.t
+        t, m = hydro_chunk(b.V, b.u, b.E, b.phi, b.phi_tilde, b.x_f, b.e_diss, b.e_num, b.de_step, b.acc,
+                           b.t, float(t_stop), self.k, b.dm, b.cfl, b.order, b.limiter, b.drive, b.u_p,
+                           b.t_ramp, b.t_tab, b.u_tab, b.u_wall, b.cp, b.ep, b.mu_c, b.mu_tilde,
+                           b.equilibrium, b.compaction, self.P_Y, self.rec_t, self.rec_E, self.rec_S,
+                           self.sig)
+        b.t = t
+        b.steps += m
+        if m == 0:
+            return 0
+        dE1, dE, s0, s1, s2 = self.bufs
+        stage_values(self.rec_t, self.rec_E, self.rec_S, m, self.prev_dt, self.prev_dE, self.prev_dS,
+                     dE1, dE, s0, s1, s2)
+        self.prev_dt = self.rec_t[m] - self.rec_t[m - 1]
+        self.prev_dE[:] = self.rec_E[m] - self.rec_E[m - 1]
+        self.prev_dS[:] = self.rec_S[m] - self.rec_S[m - 1]
+        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.cp, b.ep, self.e_th)
+        g = self.grid
+        h = t - t0
+        self.node_updates += int(np.count_nonzero(self.state == S_ACTIVE)) * self.N
+        sphere_chunk(self.T, self.lam, self.state, self.e_loc, self.e_got, self.e_th, h, t0,
+                     dE1, dE, s0, s1, s2, g.a, g.b, g.w, g.L, g.U, self.c_v, self.qc, self.z, self.T_a,
+                     self.T0, self.skip_e, self.T_cut, self.maxit, self.tol, self.diag, self.fail,
+                     self.n_threads)
+        self.chunks += 1
+        if self.fail.any():
+            c = int(np.flatnonzero(self.fail)[0])
+            raise RuntimeError(f"hot-spot sphere step failed (Newton, 2^12 sub-steps) in cell {c} "
+                               f"at t = {t:.6e} s, h = {h:.3e} s")
+        return m
+
+    # diagnostics -------------------------------------------------------
+    def sphere_energy(self):
+        """c_v (T_avg - T0) - q lam_avg (J/kg) per cell."""
+        w = self.grid.w
+        return self.c_v * (self.T @ w - self.T0) - self.qc * self.c_v * (self.lam @ w)
+
+    @property
+    def r_c(self):
+        return self.grid.r_o * np.cbrt(np.minimum(self.sig, 1.0))

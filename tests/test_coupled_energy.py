@@ -1,0 +1,63 @@
+"""Every cell's hot-spot sphere (issue 4): sphere thermal energy equals the
+bulk thermal energy e - e_cold - B in every cell throughout a run, the
+numerical dissipation of the hydro step is deposited uniformly and written
+out as its own diagnostic, bulk T and lam are the sphere averages, and the
+output carries the sphere fields."""
+import numpy as np
+import pytest
+
+from meso_ddt.transient.config import config_from_dict
+from meso_ddt.transient.coupled import S_IGNITED, thermal_energy
+from meso_ddt.transient.run import initial_bulk, make_spheres, simulate
+
+
+def _cfg(drive="impulsive", N=24, k=5, skip=True, inert=False, length=2e-3, dx=20e-6, t_end=None,
+         **kw):
+    return config_from_dict({"piston": {"u_p": 85.6, "drive": drive},
+                             "grid": {"length": length, "dx": dx},
+                             "run": {} if t_end is None else {"t_end": t_end},
+                             "spheres": {"N": N, "substeps": k, "skip": skip, "inert": inert, **kw},
+                             "output": {"frame_every": 1e-6}})
+
+
+@pytest.mark.parametrize("k,skip,inert", [(1, False, False), (7, True, False), (5, True, True)])
+def test_sphere_energy_equals_bulk_thermal_energy(k, skip, inert):
+    """Checked after every sphere step of an impulsive start (the face
+    cells ignite and are frozen, the wave heats the spheres behind it)."""
+    cfg = _cfg(k=k, skip=skip, inert=inert)
+    b = initial_bulk(cfg)
+    s = make_spheres(cfg)
+    e_th = np.zeros(cfg.n_cells)
+    worst = 0.0
+    while b.t < 4e-6:
+        s.advance_chunk(b, 4e-6)
+        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.cp, b.ep, e_th)
+        worst = max(worst, np.max(np.abs(s.sphere_energy() - e_th)))
+    assert worst <= 1e-6, worst
+    assert np.max(e_th) > 1000.0                    # the wave has heated the bed
+    if not inert:
+        assert np.any(s.state == S_IGNITED)          # the impulsive face ignites
+    # the uniform deposit is the hydro step's numerical dissipation
+    from meso_ddt.transient.coupled import D_ENUM
+    assert np.max(np.abs(s.diag[:, D_ENUM] - b.e_num)) <= 1e-6
+    # e_th = Eq. 5 dissipation + numerical dissipation
+    assert np.max(np.abs(e_th - b.e_diss - b.e_num)) <= 1e-6
+
+
+def test_outputs_and_averages():
+    ds, summ, b = simulate(_cfg(drive="ramp", N=16, k=10, length=3e-3, t_end=3e-6, stop="never"))
+    for v in ("T", "lam", "r_c", "S_hat", "T_hat_max", "T_hat_peak", "e_num", "e_uniform"):
+        assert ds[v].dims == ("time", "cell") and ds[v].attrs["units"]
+    assert ds["T_hat"].dims == ("time", "cell", "r") and ds["lam_hat"].dims == ("time", "cell", "r")
+    w = b.spheres.grid.w
+    assert np.allclose(ds["T"].values, ds["T_hat"].values @ w, rtol=0, atol=1e-9)
+    assert np.allclose(ds["lam"].values, ds["lam_hat"].values @ w, rtol=0, atol=1e-12)
+    assert np.all(ds["T_hat_max"].values >= ds["T_hat"].values.max(axis=2) - 1e-9)
+    assert ds["r_c"].values[0, 0] == pytest.approx(0.930e-6, rel=1e-3)
+    assert np.all(np.diff(ds["r_c"].values, axis=0) >= 0)
+    for key in ("ignited", "face_ignited", "first_ignition_zone", "first_ignition_time",
+                "first_ignition_distance", "ignition_zone", "T_hat_peak_face"):
+        assert key in summ and key in ds.attrs
+    # a 2 us ramp at 85.6 m/s ignites the face cell first, at ~0.7 us (DESIGN 3)
+    assert summ["first_ignition_zone"] == "face" and summ["first_ignition_cell"] == 0
+    assert 0.5e-6 < summ["first_ignition_time"] < 0.9e-6
