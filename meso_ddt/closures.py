@@ -23,7 +23,7 @@ import math
 from typing import Protocol
 
 import numpy as np
-from numba import njit
+from ._numba import njit
 
 from .params import Params
 

@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from ._numba import njit, prange
 
 GAMMA = 2.0 - math.sqrt(2.0)               # TR-BDF2 stage fraction
 C_STAGE = 1.0 - 1.0 / math.sqrt(2.0)       # = GAMMA/2 = (1-GAMMA)/(2-GAMMA)

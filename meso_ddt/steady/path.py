@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .._numba import njit
 
 from ..closures import a_beta_eq, a_fprime
 from ..eos import murn_P_s, murn_dP_drho

@@ -1,0 +1,34 @@
+"""Numba decorators with the on-disk cache switchable by environment.
+
+``MESO_DDT_NUMBA_CACHE=0`` (or ``off``/``false``/``no``) turns Numba's
+on-disk cache off for every meso_ddt kernel: each process then compiles
+afresh. Use it when kernels were edited (Numba's cache does not see changes
+in imported modules) or the package directory is read-only. Kernels import
+``njit`` and ``prange`` from here, never from numba directly.
+"""
+from __future__ import annotations
+
+import os
+
+import numba
+from numba import prange
+
+ENV = "MESO_DDT_NUMBA_CACHE"
+
+
+def cache_enabled() -> bool:
+    """True unless ``MESO_DDT_NUMBA_CACHE`` says off."""
+    return os.environ.get(ENV, "1").strip().lower() not in ("0", "off", "false", "no")
+
+
+CACHE = cache_enabled()
+
+
+def njit(*args, **kwargs):
+    """``numba.njit`` whose ``cache=True`` is honoured only when the cache is on."""
+    if kwargs.get("cache"):
+        kwargs["cache"] = CACHE
+    return numba.njit(*args, **kwargs)
+
+
+__all__ = ["njit", "prange", "CACHE", "cache_enabled", "ENV"]
