@@ -124,10 +124,11 @@ def cmd_run(a):
 
 
 def cmd_sweep(a):
-    from .studies import summary_table, sweep_main
+    from .studies import make_security, summary_table, sweep_main
     _check_output(a.output)
+    security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
     t0 = time.perf_counter()
-    tree = sweep_main(a.config, a.output, a.scheduler, progress=not a.quiet)
+    tree = sweep_main(a.config, a.output, a.scheduler, progress=not a.quiet, security=security)
     print(summary_table(tree))
     at = tree.attrs
     print(f"{at.get('n_done', '?')} of {at.get('n_points', '?')} points done "
@@ -179,7 +180,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     w = sub.add_parser("sweep", help="parameter sweep of ignition thresholds on Dask")
     w.add_argument("config")
-    w.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    w.add_argument("--scheduler", default=None,
+                   help="address of a running Dask scheduler (tcp://HOST:PORT or tls://HOST:PORT)")
+    w.add_argument("--tls-ca", default=None, help="CA certificate (PEM) for a tls:// scheduler")
+    w.add_argument("--tls-cert", default=None, help="client certificate (PEM) for a tls:// scheduler")
+    w.add_argument("--tls-key", default=None, help="client key (PEM), if not in --tls-cert")
     w.add_argument("-o", "--output", required=True)
     w.add_argument("-q", "--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)

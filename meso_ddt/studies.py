@@ -568,12 +568,38 @@ class _Bar:
             sys.stderr.flush()
 
 
-def _connect(scheduler, n_workers):
-    """A Client, plus the LocalCluster we started (None for an existing one)."""
+def make_security(tls_ca=None, tls_cert=None, tls_key=None):
+    """``dask.distributed.Security`` for a ``tls://`` scheduler from
+    certificate files (PEM), or None when none are given. Missing files are
+    reported at once, one line each."""
+    files = {"tls_ca": tls_ca, "tls_cert": tls_cert, "tls_key": tls_key}
+    if not any(files.values()):
+        return None
+    errors = [f"{k} = {v!r}: no such file" for k, v in files.items() if v and not os.path.isfile(v)]
+    if not (tls_ca and tls_cert):
+        errors.append("TLS needs at least --tls-ca and --tls-cert (and --tls-key unless the "
+                      "certificate file holds the key)")
+    if errors:
+        raise ParameterError(errors)
+    from dask.distributed import Security
+    return Security(tls_ca_file=tls_ca, tls_client_cert=tls_cert, tls_client_key=tls_key,
+                    require_encryption=True)
+
+
+def _connect(scheduler, n_workers, security=None):
+    """A Client, plus the LocalCluster we started (None for an existing one).
+
+    ``scheduler`` may be ``tcp://`` or ``tls://`` (with ``security``, see
+    :func:`make_security`). The default LocalCluster listens on 127.0.0.1
+    only."""
     from dask.distributed import Client, LocalCluster
+    if security is not None and not (scheduler or "").startswith("tls://"):
+        raise ParameterError([f"scheduler = {scheduler!r}: TLS certificates need a tls:// address"])
+    if (scheduler or "").startswith("tls://") and security is None:
+        raise ParameterError([f"scheduler = {scheduler!r}: a tls:// address needs --tls-ca and --tls-cert"])
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="10s", security=security)
         except Exception as e:  # noqa: BLE001
             raise ParameterError([f"scheduler = {scheduler!r}: cannot connect: "
                                   f"{' '.join(str(e).split())}"]) from None
@@ -591,7 +617,8 @@ def _connect(scheduler, n_workers):
 
 
 def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
-               progress: bool = True, n_workers: int | None = None, on_result=None):
+               progress: bool = True, n_workers: int | None = None, on_result=None,
+               security=None):
     """Run every sweep of ``config`` (a :class:`SweepConfig` or a path) and
     write ``output`` (netCDF4, one group per sweep); returns the results as
     an ``xarray.DataTree`` (root: global attributes and the run summary
@@ -662,7 +689,7 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
     try:
         if todo:
             if client is None:
-                own_client, own_cluster = _connect(scheduler, n_workers)
+                own_client, own_cluster = _connect(scheduler, n_workers, security)
                 client = own_client
             client.run(_warm_worker)
             token = uuid.uuid4().hex[:12]
@@ -718,11 +745,11 @@ def _toml(doc: dict) -> str:
 
 
 def sweep_main(config_path: str, output: str, scheduler: str | None = None,
-               progress: bool = True):
+               progress: bool = True, security=None):
     """Entry point of ``meso-ddt sweep CONFIG.toml [--scheduler ADDRESS] -o FILE.nc``.
     Returns the results (``xarray.DataTree``, see :func:`run_sweeps`);
     raises :class:`ParameterError` for bad input."""
-    return run_sweeps(config_path, output, scheduler=scheduler, progress=progress)
+    return run_sweeps(config_path, output, scheduler=scheduler, progress=progress, security=security)
 
 
 def summary_table(tree_or_path) -> str:
@@ -754,5 +781,5 @@ def _fmt_param(name, v):
 
 
 __all__ = ["SweepSpec", "SweepConfig", "parse_config", "load_config", "compute_point",
-           "run_sweeps", "sweep_main", "open_sweeps", "is_sweep_file", "summary_table",
+           "run_sweeps", "sweep_main", "make_security", "open_sweeps", "is_sweep_file", "summary_table",
            "FLOAT_VARS", "VAR_ATTRS"]
