@@ -1,6 +1,6 @@
 """``meso-ddt`` command line (DESIGN 6).
 
-Subcommands: ``steady``, ``threshold``, ``run``, ``sweep``, ``plot``.
+Subcommands: ``steady``, ``threshold``, ``run``, ``validate``, ``sweep``, ``plot``.
 Units at this edge: speeds in m/s, lengths in the file are SI. Bad input
 gives one line naming the parameter, the value and the allowed range, exit
 code 2, and no traceback.
@@ -8,12 +8,14 @@ code 2, and no traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
 
 EXIT_USAGE = 2
+EXIT_FAILURE = 1
 
 
 class _Parser(argparse.ArgumentParser):
@@ -110,11 +112,34 @@ def cmd_threshold(a):
     return 0
 
 
+def _config_errors(path, e: ParameterError) -> ParameterError:
+    """The same errors, each pointed at its line of the TOML file."""
+    from .tomllines import annotate
+    try:
+        with open(path, encoding="utf-8") as f:
+            return ParameterError(annotate(e.errors, f.read()))
+    except OSError:
+        return e
+
+
+def cmd_validate(a):
+    from .transient import load_config
+    try:
+        cfg = load_config(a.config, a.set or [])
+    except ParameterError as e:
+        raise _config_errors(a.config, e) from None
+    print(f"{a.config}: valid ({cfg.n_cells} cells, u_p = {cfg.u_p:g} m/s, drive {cfg.drive})")
+    return 0
+
+
 def cmd_run(a):
     from .transient import run_from_toml
     if a.output:
         _check_output(a.output)
-    summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet)
+    try:
+        summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet)
+    except ParameterError as e:
+        raise _config_errors(a.config, e) from None
     if summary.get("text"):
         print(summary["text"])
     else:
@@ -178,6 +203,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
 
+    v = sub.add_parser("validate", help="check a run configuration, reporting every problem at once")
+    v.add_argument("config")
+    v.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    v.set_defaults(func=cmd_validate)
+
     w = sub.add_parser("sweep", help="parameter sweep of ignition thresholds on Dask")
     w.add_argument("config")
     w.add_argument("--scheduler", default=None,
@@ -207,6 +237,12 @@ def main(argv=None) -> int:
     except FileNotFoundError as e:
         print(f"meso-ddt: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_USAGE
+    except RuntimeError as e:               # a solver that could not go on: say why, in one line
+        if os.environ.get("MESO_DDT_TRACEBACK"):
+            raise
+        print(f"meso-ddt: solver failure: {' '.join(str(e).split())} "
+              f"(set MESO_DDT_TRACEBACK=1 for the traceback)", file=sys.stderr)
+        return EXIT_FAILURE
     except KeyboardInterrupt:
         print("meso-ddt: interrupted", file=sys.stderr)
         return 130
