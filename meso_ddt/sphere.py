@@ -195,6 +195,17 @@ def deposit(dE, sigma1, sigma2, a, b, c_v, out):
         out[i] = dE / c_v * (f_in * out[i] / (tot * (b[i] - a[i])) + (1.0 - f_in))
 
 
+@njit(cache=True)
+def step_deposits(dE1, dE, sig0, sig1, sig2, a, b, c_v, dep1, dep2, dept):
+    """Deposits (K) of one TR-BDF2 step: ``dep1`` over the first stage
+    (``dE1`` J/kg while sigma goes sig0 -> sig1), ``dept`` over the whole
+    step (``dE``, sig0 -> sig1 -> sig2); ``dep2`` is scratch."""
+    deposit(dE1, sig0, sig1, a, b, c_v, dep1)
+    deposit(dE - dE1, sig1, sig2, a, b, c_v, dep2)
+    for i in range(a.shape[0]):
+        dept[i] = dep1[i] + dep2[i]
+
+
 # ----------------------------------------------------------------------
 # implicit stage
 @njit(cache=True)
@@ -401,10 +412,7 @@ def step_one_sphere(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z
             s0 = _quad_interp(th0, sig0, sig1, sig2) if m > 1 else sig0
             sg = _quad_interp(thg, sig0, sig1, sig2) if m > 1 else sig1
             sf = _quad_interp(th1, sig0, sig1, sig2) if m > 1 else sig2
-            deposit(Eg - E0, s0, sg, a, b, c_v, dep1)
-            deposit(Ef - Eg, sg, sf, a, b, c_v, dep2)
-            for i in range(N):
-                dept[i] = dep1[i] + dep2[i]
+            step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
             it = trbdf2_step(Tc, Lc, h / m, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
             if it < 0:
                 ok = False

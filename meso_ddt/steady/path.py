@@ -24,7 +24,7 @@ from .._numba import njit
 
 from ..closures import a_beta_eq, a_fprime
 from ..eos import murn_P_s, murn_dP_drho
-from ..sphere import (GAMMA, N_WORK, deposit, error_norm, point_weights,
+from ..sphere import (GAMMA, N_WORK, error_norm, point_weights, step_deposits,
                       trbdf2_step)
 
 # status codes of march()
@@ -292,10 +292,7 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
         rho_1, sp2, ph2 = bulk_advance(y1, rho_g, (1.0 - GAMMA) * h, bc, cp, ep, jh)
         dE1 = yg[Y_E] - y[Y_E]
         dEt = y1[Y_E] - y[Y_E]
-        deposit(dE1, y[Y_SIG], yg[Y_SIG], a, b, c_v, dep1)
-        deposit(dEt - dE1, yg[Y_SIG], y1[Y_SIG], a, b, c_v, dep2)
-        for i in range(N):
-            dept[i] = dep1[i] + dep2[i]
+        step_deposits(dE1, dEt, y[Y_SIG], yg[Y_SIG], y1[Y_SIG], a, b, c_v, dep1, dep2, dept)
         it = trbdf2_step(T, lam, h, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, 25, newton_tol)
         if it < 0:
             n_rej += 1
