@@ -43,7 +43,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import get_num_threads, njit, prange
+from numba import get_num_threads
+
+from .._numba import njit, prange
 
 from ..closures import a_B
 from ..sphere import GAMMA, N_WORK, deposit, trbdf2_step
@@ -173,14 +175,21 @@ def stage_values(rec_t, rec_E, rec_S, m, prev_dt, prev_dE, prev_dS, dE1, dE, sig
 
 
 @njit(cache=True)
-def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z, T_a,
-                maxit, tol, max_halvings, wk, bufs, t0, peak):
-    """One TR-BDF2 step of one sphere as :func:`meso_ddt.sphere.step_one_sphere`
-    (sub-steps where Newton fails, with the dissipation and sigma
-    interpolated quadratically through the three given points), tracking the
-    peak centre temperature: ``peak[0]`` (K), ``peak[1]`` (time) from the
-    quadratic through the centre values at t, t + GAMMA h', t + h' of every
-    (sub-)step. Returns the Newton iterations, or -1 (unchanged)."""
+def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z, T_a, T_cut,
+                maxit, tol, wk, bufs, t0, peak, out):
+    """One TR-BDF2 step of one sphere over ``[t0, t0 + h]`` (the stage pieces
+    of :func:`meso_ddt.sphere.step_one_sphere`), adaptive where Newton fails
+    (a thermal runaway inside the step): the rest of the step is halved
+    (down to h / 2^50) and grown again after successes, with the
+    dissipation and sigma interpolated quadratically through the three
+    given points. Stops early once the sphere ignites (z != 0 and
+    ``T_hat > T_cut`` or volume-averaged ``lam >= 0.5``, DESIGN 1.6).
+
+    Tracks the peak centre temperature ``peak[0]`` (K) at ``peak[1]`` (s)
+    from the quadratic through the centre values at t, t + GAMMA h', t + h'
+    of every (sub-)step. ``out`` receives [Newton iterations, fraction of
+    the step done (1, or less where it ignited), ignited flag]. Returns
+    False (T, lam unchanged) if the step failed."""
     N = T.shape[0]
     dep1 = bufs[0]
     dep2 = bufs[1]
@@ -189,69 +198,82 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z, T_
     Ln = bufs[4]
     Tc = bufs[5]
     Lc = bufs[6]
-    for level in range(max_halvings + 1):
-        m = 1 << level
+    for i in range(N):
+        Tc[i] = T[i]
+        Lc[i] = lam[i]
+    pk = peak[0]
+    pkt = peak[1]
+    total = 0
+    th0 = 0.0
+    dth = 1.0
+    ignited = False
+    while th0 < 1.0:
+        th1 = min(th0 + dth, 1.0)
+        if 1.0 - th1 < 1e-12:
+            th1 = 1.0
+        thg = th0 + GAMMA * (th1 - th0)
+        if th0 == 0.0 and th1 == 1.0:
+            E0, Eg, Ef = 0.0, dE1, dE
+            s0, sg, sf = sig0, sig1, sig2
+        else:
+            E0 = _qi(th0, 0.0, dE1, dE)
+            Eg = _qi(thg, 0.0, dE1, dE)
+            Ef = _qi(th1, 0.0, dE1, dE)
+            s0 = _qi(th0, sig0, sig1, sig2)
+            sg = _qi(thg, sig0, sig1, sig2)
+            sf = _qi(th1, sig0, sig1, sig2)
+        deposit(Eg - E0, s0, sg, a, b, c_v, dep1)
+        deposit(Ef - Eg, sg, sf, a, b, c_v, dep2)
         for i in range(N):
-            Tc[i] = T[i]
-            Lc[i] = lam[i]
-        total = 0
-        ok = True
-        pk = peak[0]
-        pkt = peak[1]
-        for jstep in range(m):
-            if m > 1:
-                th0 = jstep / m
-                thg = (jstep + GAMMA) / m
-                th1 = (jstep + 1.0) / m
-                E0 = _qi(th0, 0.0, dE1, dE)
-                Eg = _qi(thg, 0.0, dE1, dE)
-                Ef = _qi(th1, 0.0, dE1, dE)
-                s0 = _qi(th0, sig0, sig1, sig2)
-                sg = _qi(thg, sig0, sig1, sig2)
-                sf = _qi(th1, sig0, sig1, sig2)
-            else:
-                th0 = 0.0
-                E0, Eg, Ef = 0.0, dE1, dE
-                s0, sg, sf = sig0, sig1, sig2
-            deposit(Eg - E0, s0, sg, a, b, c_v, dep1)
-            deposit(Ef - Eg, sg, sf, a, b, c_v, dep2)
-            for i in range(N):
-                dept[i] = dep1[i] + dep2[i]
-            hs = h / m
-            it = trbdf2_step(Tc, Lc, hs, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
-            if it < 0:
-                ok = False
-                break
-            total += it
-            # centre peak: quadratic through (0, T0), (GAMMA, T*), (1, T1)
-            v0 = Tc[0]
-            vg = wk[6, 0]
-            v1 = Tn[0]
-            if v1 > pk:
-                pk = v1
-                pkt = t0 + (th0 + 1.0 / m) * h
-            e1 = vg - v0
-            e2 = v1 - v0
-            B = (e1 - GAMMA * e2) / (GAMMA * GAMMA - GAMMA)
-            A = e2 - B
-            if B < 0.0:
-                th = -A / (2.0 * B)
-                if 0.0 < th < 1.0:
-                    p = v0 + A * th + B * th * th
-                    if p > pk:
-                        pk = p
-                        pkt = t0 + (th0 + th / m) * h
-            for i in range(N):
-                Tc[i] = Tn[i]
-                Lc[i] = Ln[i]
-        if ok:
-            for i in range(N):
-                T[i] = Tc[i]
-                lam[i] = Lc[i]
-            peak[0] = pk
-            peak[1] = pkt
-            return total
-    return -1
+            dept[i] = dep1[i] + dep2[i]
+        hs = (th1 - th0) * h
+        it = trbdf2_step(Tc, Lc, hs, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
+        if it < 0:
+            dth = 0.5 * (th1 - th0)
+            if dth < 1.0 / 1125899906842624.0:        # 2^-50
+                return False
+            continue
+        total += it
+        # centre peak: quadratic through (0, T0), (GAMMA, T*), (1, T1)
+        v0 = Tc[0]
+        vg = wk[6, 0]
+        v1 = Tn[0]
+        if v1 > pk:
+            pk = v1
+            pkt = t0 + th1 * h
+        e1 = vg - v0
+        e2 = v1 - v0
+        B = (e1 - GAMMA * e2) / (GAMMA * GAMMA - GAMMA)
+        A = e2 - B
+        if B < 0.0:
+            th = -A / (2.0 * B)
+            if 0.0 < th < 1.0:
+                p = v0 + A * th + B * th * th
+                if p > pk:
+                    pk = p
+                    pkt = t0 + (th0 + th * (th1 - th0)) * h
+        tm = Tn[0]
+        la = 0.0
+        for i in range(N):
+            Tc[i] = Tn[i]
+            Lc[i] = Ln[i]
+            if Tn[i] > tm:
+                tm = Tn[i]
+            la += w[i] * Ln[i]
+        th0 = th1
+        if z != 0.0 and (tm > T_cut or la >= 0.5):
+            ignited = True
+            break
+        dth = min(2.0 * dth, 1.0)
+    for i in range(N):
+        T[i] = Tc[i]
+        lam[i] = Lc[i]
+    peak[0] = pk
+    peak[1] = pkt
+    out[0] = total
+    out[1] = th0
+    out[2] = 1.0 if ignited else 0.0
+    return True
 
 
 @njit(cache=True)
@@ -281,6 +303,7 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
         wk = np.empty((N_WORK, N))
         bufs = np.empty((7, N))
         peak = np.empty(2)
+        res = np.empty(3)
         for c in range(th, n, n_threads):
             fail[c] = 0
             d_loc = dE[c]
@@ -308,14 +331,22 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
                     Tc[i] += sh
                 peak[0] = diag[c, D_TPEAK]
                 peak[1] = diag[c, D_TPEAK_TIME]
-                it = _step_track(Tc, lam[c], h, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, L, U,
-                                 c_v, qc, z, T_a, maxit, tol, 12, wk, bufs, t0, peak)
-                if it < 0:
+                ok = _step_track(Tc, lam[c], h, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w, L, U,
+                                 c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
+                if not ok:
                     fail[c] = 1
                     continue
-                diag[c, D_NEWTON] += it
+                diag[c, D_NEWTON] += res[0]
                 diag[c, D_TPEAK] = peak[0]
                 diag[c, D_TPEAK_TIME] = peak[1]
+                if res[2] != 0.0:
+                    # ignited inside the step: frozen from there; the rest of
+                    # the step's dissipation goes in uniformly (energy identity)
+                    state[c] = S_IGNITED
+                    diag[c, D_T_IGN] = t0 + res[1] * h
+                    sh = (d_loc - _qi(res[1], 0.0, dE1[c], d_loc)) / c_v
+                    for i in range(N):
+                        Tc[i] += sh
             tm = Tc[0]
             ta = 0.0
             la = 0.0
@@ -330,9 +361,6 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
             diag[c, D_TMAX] = tm
             diag[c, D_TAVG] = ta
             diag[c, D_LAVG] = la
-            if state[c] == S_ACTIVE and z != 0.0 and (la >= 0.5 or tm > T_cut):
-                state[c] = S_IGNITED
-                diag[c, D_T_IGN] = t0 + h
 
 
 # ----------------------------------------------------------------------
@@ -408,7 +436,7 @@ class Spheres:
         self.chunks += 1
         if self.fail.any():
             c = int(np.flatnonzero(self.fail)[0])
-            raise RuntimeError(f"hot-spot sphere step failed (Newton, 2^12 sub-steps) in cell {c} "
+            raise RuntimeError(f"hot-spot sphere step failed (Newton, sub-steps down to h/2^50) in cell {c} "
                                f"at t = {t:.6e} s, h = {h:.3e} s")
         return m
 
