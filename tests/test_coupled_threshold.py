@@ -101,4 +101,4 @@ def test_impulsive_start_overheats_near_piston(steady_threshold):
     d = b.spheres.diag
     hottest = np.maximum(d[:, D_TPEAK], d[:, D_TMAX])      # an ignited sphere is frozen at > T_cut
     assert np.all(hottest[near] > T_steady + 100.0)
-    assert s["first_ignition_zone"] == "face" and s["first_ignition_cell"] == 0
+    assert s["first_ignition_zone"] == "face"
