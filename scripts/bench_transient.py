@@ -4,6 +4,15 @@
 MUSCL-Hancock + SDIRK2 source step), showing cost linear in cells x steps.
 
     python scripts/bench_transient.py [--steps 3000] [--order 2] [--clear-cache]
+    python scripts/bench_transient.py --coupled [--inert] [--substeps 20] [--no-skip] [--clear-cache]
+
+``--coupled`` (issue 4): wall time of the reference run with every cell's
+hot-spot sphere (runs/hmx_piston_85p6.toml: 20 mm, dx = 10 um, N = 100,
+until the front reaches 15 mm; ignited spheres are frozen and the run goes
+on), compile excluded, and sphere node-updates per second against a plain
+C -O3 Thomas-algorithm loop of the same size (gcc via ctypes, compiled by
+this script; skipped if gcc is missing). Targets: reactive reference run
+<= 20 s on 2 cores; kernel >= 50 % of the C loop.
 
 Default: a 5 mm bed on 1,000-8,000 cells to t = 2 us (the elastic
 precursor has then loaded the whole bed, so every cell is active; steps
@@ -29,11 +38,19 @@ def main():
     ap.add_argument("--sizes", default="1000,2000,4000,8000")
     ap.add_argument("--clear-cache", action="store_true",
                     help="delete Numba's cache of meso_ddt.transient first (it does not see edits of imported modules)")
+    ap.add_argument("--coupled", action="store_true", help="benchmark the reference run with spheres")
+    ap.add_argument("--inert", action="store_true")
+    ap.add_argument("--substeps", type=int, default=None)
+    ap.add_argument("--no-skip", action="store_true")
+    ap.add_argument("--N", type=int, default=100)
+    ap.add_argument("--dx", type=float, default=None)
     a = ap.parse_args()
     if a.clear_cache:
-        here = os.path.join(os.path.dirname(__file__), "..", "meso_ddt", "transient", "__pycache__")
-        for f in glob.glob(os.path.join(here, "*.nb[ic]")):
+        here = os.path.join(os.path.dirname(__file__), "..", "meso_ddt")
+        for f in glob.glob(os.path.join(here, "**", "__pycache__", "*.nb[ic]"), recursive=True):
             os.remove(f)
+    if a.coupled:
+        return coupled(a)
     from meso_ddt.transient.config import config_from_dict
     from meso_ddt.transient.run import initial_bulk
 
@@ -66,6 +83,116 @@ def main():
     n, w, cs = np.array(rows).T
     slope = np.polyfit(np.log(cs), np.log(w), 1)[0]
     print(f"wall ~ (cells x steps)^{slope:.3f} (1 = linear)")
+
+
+C_THOMAS = r"""
+/* one TR-BDF2-like sweep per sphere: two tridiagonal (Thomas) solves of
+   N unknowns for each of n spheres, the same work shape as the sphere
+   kernel's inert step (each stage: residual + one Thomas solve) */
+void spheres(int n, int N, int steps, const double *L, const double *U, double ch,
+             double *T, double *cp, double *rhs)
+{
+    for (int s = 0; s < steps; ++s)
+        for (int c = 0; c < n; ++c) {
+            double *t = T + (long)c * N;
+            for (int stage = 0; stage < 2; ++stage) {
+                for (int i = 0; i < N; ++i) {
+                    double acc = 0.0;
+                    if (i > 0) acc += L[i] * (t[i - 1] - t[i]);
+                    if (i < N - 1) acc += U[i] * (t[i + 1] - t[i]);
+                    rhs[i] = t[i] + ch * acc + 1e-9;
+                }
+                double m = 1.0 + ch * (L[0] + U[0]);
+                cp[0] = -ch * U[0] / m;
+                rhs[0] /= m;
+                for (int i = 1; i < N; ++i) {
+                    m = 1.0 + ch * (L[i] + U[i]) + ch * L[i] * cp[i - 1];
+                    cp[i] = -ch * U[i] / m;
+                    rhs[i] = (rhs[i] + ch * L[i] * rhs[i - 1]) / m;
+                }
+                for (int i = N - 2; i >= 0; --i) rhs[i] -= cp[i] * rhs[i + 1];
+                for (int i = 0; i < N; ++i) t[i] = rhs[i];
+            }
+        }
+}
+"""
+
+
+def c_loop_rate(N, n_cells, steps, grid, ch):
+    """Node-updates per second of the C loop on one core, or None without gcc."""
+    import ctypes
+    import shutil
+    import subprocess
+    import tempfile
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    if gcc is None:
+        return None
+    d = tempfile.mkdtemp()
+    src, lib = os.path.join(d, "t.c"), os.path.join(d, "t.so")
+    with open(src, "w") as fh:
+        fh.write(C_THOMAS)
+    subprocess.run([gcc, "-O3", "-march=native", "-shared", "-fPIC", src, "-o", lib], check=True)
+    so = ctypes.CDLL(lib)
+    dp = ctypes.POINTER(ctypes.c_double)
+    T = np.full((n_cells, N), 300.0)
+    cp = np.zeros(N)
+    rhs = np.zeros(N)
+    args = [ctypes.c_int(n_cells), ctypes.c_int(N), ctypes.c_int(steps),
+            grid.L.ctypes.data_as(dp), grid.U.ctypes.data_as(dp), ctypes.c_double(ch),
+            T.ctypes.data_as(dp), cp.ctypes.data_as(dp), rhs.ctypes.data_as(dp)]
+    t0 = time.perf_counter()
+    so.spheres(*args)
+    w = time.perf_counter() - t0
+    return n_cells * N * steps / w
+
+
+def coupled(a):
+    """Reference run with spheres (compile excluded) and the C comparison."""
+    import numba
+
+    from meso_ddt.sphere import make_grid
+    from meso_ddt.transient import format_summary, simulate
+    from meso_ddt.transient.config import load_config
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    ref = os.path.join(here, "runs", "hmx_piston_85p6.toml")
+    sets = ["spheres.stop=never", f"spheres.N={a.N}", "output.profiles=false", "output.frame_every=1.0"]
+    if a.inert:
+        sets.append("spheres.inert=true")
+    if a.substeps:
+        sets.append(f"spheres.substeps={a.substeps}")
+    if a.no_skip:
+        sets.append("spheres.skip=false")
+    if a.dx:
+        sets.append(f"grid.dx={a.dx}")
+    # compile/load on a tiny bed first
+    t0 = time.perf_counter()
+    simulate(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]), keep_frames=False)
+    print(f"compile/load: {time.perf_counter() - t0:.2f} s; threads {numba.get_num_threads()}")
+    cfg = load_config(ref, sets)
+    t0 = time.perf_counter()
+    _, s, b = simulate(cfg, keep_frames=False)
+    wall = time.perf_counter() - t0
+    s["output"] = None
+    print(format_summary(s))
+    # the hydro alone, same run
+    cfg0 = load_config(ref, sets + ["spheres.enabled=false"])
+    t1 = time.perf_counter()
+    simulate(cfg0, keep_frames=False)
+    w0 = time.perf_counter() - t1
+    kind = "inert" if a.inert else "reactive"
+    rate = s["sphere_node_updates"] / max(wall - w0, 1e-9)
+    print(f"\n{kind} reference run: wall {wall:.2f} s (target <= 20 s on 2 cores), bulk alone {w0:.2f} s")
+    print(f"sphere node-updates: {s['sphere_node_updates']:.3e}, {rate / 1e6:.1f} M/s on "
+          f"{numba.get_num_threads()} threads (sphere time = wall - bulk alone)")
+    g = b.spheres.grid
+    ch = 0.29 * 20 * 3e-9
+    c = c_loop_rate(g.N, 2000, 20, g, ch)
+    if c is None:
+        print("gcc not found: no C comparison")
+        return
+    per_core = rate / numba.get_num_threads()
+    print(f"C -O3 Thomas loop (one core, two stage solves per step): {c / 1e6:.1f} M node-updates/s; "
+          f"kernel per core {per_core / 1e6:.1f} M/s = {100 * per_core / c:.0f} % of C (target >= 50 %)")
 
 
 if __name__ == "__main__":

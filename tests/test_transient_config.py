@@ -31,7 +31,7 @@ order = 3
 
 def test_reference_config_loads():
     cfg = load_config(REF)
-    assert cfg.u_p == 85.6 and cfg.drive == "ramp" and cfg.t_ramp == 2e-6
+    assert cfg.u_p == 85.6 and cfg.drive == "ramp" and abs(cfg.t_ramp - 20e-6) < 1e-15   # issue 4: 20 us ramp
     assert cfg.n_cells == 2000 and cfg.params.solid == "murnaghan"
     cfg2 = load_config(REF, ["piston.drive=steady-history", "grid.dx=2e-5", "params.mu_c=120"])
     assert cfg2.drive == "steady-history" and cfg2.n_cells == 1000 and cfg2.params.mu_c == 120.0
