@@ -136,15 +136,13 @@ def cmd_run(a):
     from .transient import run_from_toml
     if a.output:
         _check_output(a.output)
+    from .transient import format_summary
     try:
-        summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet)
+        summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet,
+                                restart=a.restart)
     except ParameterError as e:
         raise _config_errors(a.config, e) from None
-    if summary.get("text"):
-        print(summary["text"])
-    else:
-        for k, v in summary.items():
-            print(f"  {k:24s} {v}")
+    print(format_summary(summary))
     return 0
 
 
@@ -201,6 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
     r.add_argument("-o", "--output", default=None)
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--restart", default=None, metavar="FILE",
+                   help="continue from a restart file (OUTPUT.restart.nc, see output.checkpoint_every)")
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="check a run configuration, reporting every problem at once")
@@ -243,8 +243,8 @@ def main(argv=None) -> int:
         print(f"meso-ddt: solver failure: {' '.join(str(e).split())} "
               f"(set MESO_DDT_TRACEBACK=1 for the traceback)", file=sys.stderr)
         return EXIT_FAILURE
-    except KeyboardInterrupt:
-        print("meso-ddt: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        print(f"meso-ddt: interrupted{': ' + str(e) if str(e) else ''}", file=sys.stderr)
         return 130
 
 

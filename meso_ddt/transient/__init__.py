@@ -12,7 +12,7 @@ source step, Eqs. 2, 3, 5), ``stepper`` (Strang-split time step, kernels),
 ``run`` (orchestration), ``writer`` (streaming netCDF), ``config``.
 """
 from .config import RunConfig, config_from_dict, load_config
-from .run import format_summary, run, run_from_toml, simulate
+from .run import HealthError, format_summary, run, run_from_toml, simulate
 
 __all__ = ["run", "run_from_toml", "simulate", "load_config", "config_from_dict", "RunConfig",
-           "format_summary"]
+           "format_summary", "HealthError"]

@@ -25,7 +25,9 @@ Sections (SI units)::
                newton_tol (1e-10)
     [output]   frame_every (s, default 1e-6), cell_stride (default 1; also the
                stride of the T_hat/lam_hat profiles), profiles (true: write
-               T_hat(time, cell, r) and lam_hat)
+               T_hat(time, cell, r) and lam_hat), checkpoint_every (s of
+               simulated time between restart files OUTPUT.restart.nc; none
+               by default)
 
 :func:`load_config` reads a file, applies ``--set section.key=value``
 overrides and validates everything at once: a :class:`ParameterError`
@@ -78,6 +80,7 @@ SCHEMA = {
         "frame_every": (1e-6, "float", 0.0, None, True, True, None, "s"),
         "cell_stride": (1, "int", 1, None, False, True, None, ""),
         "profiles": (True, "bool", None, None, True, True, None, ""),
+        "checkpoint_every": (None, "float", 0.0, None, True, True, None, "s"),
     },
 }
 MAX_CELLS = 10_000_000
@@ -105,6 +108,7 @@ class RunConfig:
     cell_stride: int
     spheres: dict = field(default_factory=dict)
     profiles: bool = True
+    checkpoint_every: float | None = None
     data: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -253,7 +257,9 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
                      limiter=r["limiter"], equilibrium_phi_tilde=bool(r["equilibrium_phi_tilde"]),
                      compaction=bool(r["compaction"]), frame_every=float(o["frame_every"]),
                      cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
-                     profiles=bool(o["profiles"]), data=resolved)
+                     profiles=bool(o["profiles"]),
+                     checkpoint_every=None if o["checkpoint_every"] is None else float(o["checkpoint_every"]),
+                     data=resolved)
 
 
 def load_config(path, overrides=()) -> RunConfig:

@@ -161,11 +161,27 @@ def _as_config(config, overrides=()) -> RunConfig:
     return load_config(config, overrides)
 
 
-def simulate(config, output=None, progress=False, keep_frames=True, drive_table=None):
+def simulate(config, output=None, progress=False, keep_frames=True, drive_table=None,
+             restart=None):
     """Run one tube problem. Returns (Dataset of frames or None, summary dict, Bulk).
 
-    ``output``: netCDF path to stream frames to (optional)."""
+    ``output``: netCDF path to stream frames to (optional). ``restart``: a
+    restart file written by an earlier run of the same config (only
+    ``run.t_end`` and ``run.front_fraction`` may differ); the run continues
+    from it bit for bit, appending to ``output`` (which must hold the frames
+    written up to the checkpoint). With ``output.checkpoint_every`` set, a
+    restart file ``OUTPUT.restart.nc`` is written every that much simulated
+    time and at the end.
+
+    SIGINT/SIGTERM stop the run after the current chunk: a final frame is
+    written, the file closed, then KeyboardInterrupt is raised. A non-finite
+    state, phi or phi_tilde outside (0, 1), or a non-positive temperature
+    stops the run with :class:`HealthError` naming the variable, cell, time
+    and step; the last good frame stays in the file."""
     cfg = _as_config(config)
+    ck_state = None
+    if restart is not None:
+        ck_state = _read_restart(restart, cfg, output)
     if output is not None:
         msg = check_writable(output)
         if msg:
@@ -197,9 +213,16 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         info_attrs.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.k,
                           skip=int(sph.skip_e >= 0), x_face=x_face, x_startup=x_startup,
                           T_cut=sph.T_cut)
-    writer = FrameWriter(output, cells, "meso_ddt transient compaction run", toml_text, info_attrs,
-                         fields=fields, r=sph.grid.r if with_profiles else None) \
-        if output is not None else None
+    try:
+        writer = FrameWriter(output, cells, "meso_ddt transient compaction run", toml_text, info_attrs,
+                             fields=fields, r=sph.grid.r if with_profiles else None,
+                             append_at=None if ck_state is None else ck_state[1]["frames_written"]) \
+            if output is not None else None
+    except ValueError as e:
+        raise ParameterError([str(e)]) from None
+    ck_path = None
+    if cfg.checkpoint_every is not None and output is not None:
+        ck_path = f"{output}.restart.nc"
     frames = []
     bar = Progress() if progress else None
     hist_t, hist_x = [0.0], [0.0]
@@ -217,16 +240,37 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         sc = {"x_front": xfr, "x_piston": b.x_f[0],
               "u_piston": piston_velocity(b.t, b.drive, b.u_p, b.t_ramp, b.t_tab, b.u_tab),
               "P_piston": float(b.phi[0] * b.P_s()[0])}
+        bad = _bad_value("T", f["T"], b, lo=0.0, hi=None, cells=cells)
+        if bad:
+            raise HealthError(bad)
         if writer is not None:
             writer.write(b.t, f, sc)
         if keep_frames:
             frames.append((b.t, f, sc))
 
+    def checkpoint():
+        _write_restart(ck_path, b, sph, toml_text, {
+            "next_frame": next_frame, "next_ckpt": next_ckpt, "hist_t": np.array(hist_t),
+            "hist_x": np.array(hist_x), "frames_written": writer.k if writer is not None else 0,
+            "ign": ign})
+
     wall0 = _time.perf_counter()
+    signals = _SignalFlag()
     try:
-        frame()
-        next_frame = cfg.frame_every
         x_front = 0.0
+        if ck_state is None:
+            frame()
+            next_frame = cfg.frame_every
+            next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
+        else:
+            groups, loop = ck_state
+            from .checkpoint import restore
+            restore(b, groups["bulk"])
+            if sph is not None:
+                restore(sph, groups["spheres"])
+            next_frame, next_ckpt = loop["next_frame"], loop["next_ckpt"]
+            hist_t, hist_x = list(loop["hist_t"]), list(loop["hist_x"])
+            ign.update(loop["ign"])
         while True:
             t_stop = min(next_frame, t_end)
             stop_now = False
@@ -235,19 +279,30 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
             else:
                 sph.advance_chunk(b, t_stop)
                 stop_now = _record_ignition(sph, b, ign, x0_cells, x_face, x_startup, stop_mode)
+            bad = _health(b, sph)
+            if bad:
+                raise HealthError(bad)
             x_front = front_position(b.x_f, b.phi, phi_mid)
             hist_t.append(b.t)
             hist_x.append(x_front)
-            done = b.t >= t_end or x_front >= x_stop or stop_now
+            done = b.t >= t_end or x_front >= x_stop or stop_now or signals.caught is not None
             if b.t >= next_frame or done:
                 frame()
                 next_frame = (np.floor(b.t / cfg.frame_every + 1e-9) + 1.0) * cfg.frame_every
+                if ck_path is not None and (b.t >= next_ckpt or (done and signals.caught is None)):
+                    next_ckpt = (np.floor(b.t / cfg.checkpoint_every + 1e-9) + 1.0) * cfg.checkpoint_every
+                    checkpoint()
             if bar is not None:
                 frac = max(x_front / x_stop, b.t / t_end if np.isfinite(t_end) else 0.0)
                 bar.update(frac, b.t, x_front, force=done)
             if done:
                 break
+    except BaseException as e:
+        if writer is not None:
+            writer.close({"status": f"stopped: {type(e).__name__}: {' '.join(str(e).split())}"})
+        raise
     finally:
+        signals.restore()
         if bar is not None:
             bar.close()
     wall = _time.perf_counter() - wall0
@@ -269,13 +324,111 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         summary.update(_sphere_summary(sph, ign, x0_cells, x_face, x_startup, stop_mode, wall))
         info_attrs["ignited"] = summary["ignited"]
     summary["front_history"] = (hist_t, hist_x)
+    summary["status"] = "completed" if signals.caught is None else f"interrupted by {signals.caught}"
+    if ck_path is not None:
+        summary["restart_file"] = os.path.abspath(ck_path)
     if writer is not None:
         writer.close({k: v for k, v in summary.items()
                       if isinstance(v, (int, float, str)) and v is not None and k not in ("u_p", "output")})
+    if signals.caught is not None:
+        raise KeyboardInterrupt(f"{signals.caught}: stopped at t = {b.t:.6e} s after {b.steps} steps; "
+                                f"{summary['frames']} frames in {output}")
     ds = _dataset(frames, cells, info_attrs, toml_text, summary, fields,
                   sph.grid.r if with_profiles else None) if keep_frames else None
     b.spheres = sph
     return ds, summary, b
+
+
+class HealthError(RuntimeError):
+    """The solution left the physical range (NaN, phi outside (0, 1), T <= 0)."""
+
+
+class _SignalFlag:
+    """Turn SIGINT/SIGTERM into a flag the time loop checks after each chunk
+    (the kernels cannot be interrupted mid-step); a second signal stops at once."""
+
+    def __init__(self):
+        import signal
+        import threading
+        self.caught = None
+        self.old = {}
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self.old[sig] = signal.signal(sig, self._handler)
+
+    def _handler(self, signum, _frame):
+        import signal
+        if self.caught is not None:
+            raise KeyboardInterrupt(signal.Signals(signum).name)
+        self.caught = signal.Signals(signum).name
+
+    def restore(self):
+        import signal
+        for sig, h in self.old.items():
+            signal.signal(sig, h)
+        self.old = {}
+
+
+def _bad_value(name, a, b, lo=None, hi=None, cells=None):
+    """Message for the first non-finite or out-of-range entry of ``a``
+    (allowed: lo < a < hi where given), else None."""
+    a = np.asarray(a)
+    ok = np.isfinite(a)
+    if lo is not None:
+        ok &= a > lo
+    if hi is not None:
+        ok &= a < hi
+    if ok.all():
+        return None
+    i = np.unravel_index(int(np.argmin(ok)), a.shape)
+    c = int(i[0]) if cells is None else int(cells[i[0]])
+    allowed = "finite" + (f", > {lo:g}" if lo is not None else "") + (f", < {hi:g}" if hi is not None else "")
+    return (f"{name} = {float(a[i])!r} in cell {c} at t = {b.t:.6e} s, step {b.steps} "
+            f"(allowed: {allowed}): the run stopped; the last good frame is kept")
+
+
+def _health(b, sph):
+    """First problem of the state after a chunk, or None."""
+    for name, a, lo, hi in (("phi", b.phi, 0.0, 1.0), ("phi_tilde", b.phi_tilde, 0.0, 1.0),
+                            ("V", b.V, 0.0, None), ("u", b.u, None, None), ("E", b.E, None, None)):
+        msg = _bad_value(name, a, b, lo, hi)
+        if msg:
+            return msg
+    if sph is not None:
+        return _bad_value("T_hat", sph.T, b, lo=0.0)
+    return None
+
+
+def _write_restart(path, b, sph, toml_text, loop):
+    from .checkpoint import save
+    save(path, {"bulk": b, "spheres": sph}, loop, toml_text)
+
+
+CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
+
+
+def _read_restart(path, cfg, output):
+    """Checkpoint state for ``cfg``; refuses a file of another config."""
+    import tomllib
+    from .checkpoint import load
+    if not os.path.isfile(path):
+        raise ParameterError([f"restart = {str(path)!r}: file not found"])
+    try:
+        groups, loop, toml_text = load(path)
+    except (OSError, ValueError) as e:
+        raise ParameterError([f"restart = {str(path)!r}: {e}"]) from None
+    old, new = tomllib.loads(toml_text), tomllib.loads(cfg.to_toml())
+    for s_, k in CONTINUATION_KEYS:
+        for d in (old, new):
+            d.get(s_, {}).pop(k, None)
+    if old != new:
+        raise ParameterError([f"restart = {str(path)!r} was written by another configuration "
+                              f"(only run.t_end and run.front_fraction may change on restart)"])
+    if output is None or not os.path.isfile(output):
+        raise ParameterError([f"output = {output!r}: a restart appends to the output file of the "
+                              f"interrupted run, which must exist"])
+    return groups, loop
 
 
 def _record_ignition(sph, b, ign, x0, x_face, x_startup, stop_mode):
@@ -355,21 +508,20 @@ def run(config, output=None, progress=False) -> xr.Dataset:
     return ds
 
 
-def run_from_toml(path, overrides=(), output=None, progress=True) -> dict:
+def run_from_toml(path, overrides=(), output=None, progress=True, restart=None) -> dict:
     """``meso-ddt run CONFIG.toml [--set section.key=value ...] -o FILE.nc``.
 
     Validates everything before the run (a :class:`ParameterError` with one
     one-line message per violation), streams frames to ``output``, shows a
-    progress bar on stderr, prints a summary to stderr and returns it as a
+    progress bar on stderr, and returns the summary as a
     dict (``D_measured``, ``D_steady``, ``phi_f``, ``P_s_f``, ``wall_time``,
-    ``cells``, ``steps``, ``output``, ...)."""
+    ``cells``, ``steps``, ``output``, ...); :func:`format_summary` makes it text."""
     cfg = load_config(path, list(overrides or ()))
     if output is None:
         raise ParameterError(["output = None: an output file (-o FILE.nc) is required"])
-    _, summary, _ = simulate(cfg, output=output, progress=progress, keep_frames=False)
+    _, summary, _ = simulate(cfg, output=output, progress=progress, keep_frames=False,
+                             restart=restart)
     summary.pop("front_history", None)
-    if progress:
-        sys.stderr.write(format_summary(summary) + "\n")
     return summary
 
 
@@ -383,7 +535,7 @@ def format_summary(s: dict) -> str:
         f"P_s = {s['P_s_f'] / 1e6:.4f} MPa (steady {s['P_s_f_steady'] / 1e6:.4f})",
         f"front at {s['x_front'] * 1e3:.3f} mm, t = {s['t_end'] * 1e6:.3f} us; {s['cells']} cells, "
         f"{s['steps']} steps, wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
-        f"output: {s['output']}",
+        f"output: {s['output']}" + (f" (restart file {s['restart_file']})" if s.get("restart_file") else ""),
     ])
 
 

@@ -48,8 +48,13 @@ class FrameWriter:
     """Append frames of ``n_cells`` (already strided) cells to ``path``."""
 
     def __init__(self, path, cell_index, title, config_toml="", attrs=None, fields=CELL_FIELDS,
-                 r=None):
+                 r=None, append_at=None):
         self.path = str(path)
+        self.fields = tuple(fields)
+        self.profiles = PROFILE_FIELDS if r is not None else ()
+        if append_at is not None:
+            self._reopen(int(append_at), len(cell_index))
+            return
         self.nc = netCDF4.Dataset(self.path, "w", format="NETCDF4")
         nc = self.nc
         g = global_attrs(title, config_toml)
@@ -64,14 +69,11 @@ class FrameWriter:
         cv = nc.createVariable("cell", "i4", ("cell",), fill_value=False)
         cv.setncatts(var_attrs("cell"))
         cv[:] = np.asarray(cell_index, dtype=np.int32)
-        self.fields = tuple(fields)
-        self.profiles = ()
         if r is not None:
             nc.createDimension("r", len(r))
             rv = nc.createVariable("r", "f8", ("r",), fill_value=False)
             rv.setncatts(var_attrs("r"))
             rv[:] = np.asarray(r)
-            self.profiles = PROFILE_FIELDS
             for name in PROFILE_FIELDS:
                 v = nc.createVariable(name, "f4", ("time", "cell", "r"), chunksizes=(1, n, len(r)),
                                       zlib=True, complevel=1)
@@ -84,6 +86,18 @@ class FrameWriter:
             v.setncatts(attrs_for(name))
         self.k = 0
         nc.sync()
+
+    def _reopen(self, k, n_cells):
+        """Continue an existing file (restart): frames from index ``k`` on are
+        (re)written, earlier ones kept."""
+        self.nc = netCDF4.Dataset(self.path, "a")
+        have = len(self.nc.dimensions["time"])
+        missing = [f for f in self.fields + self.profiles if f not in self.nc.variables]
+        if have < k or len(self.nc.dimensions["cell"]) != n_cells or missing:
+            self.nc.close()
+            raise ValueError(f"output = {self.path!r} does not hold the {k} frames of the run being "
+                             f"restarted (it has {have}; cells or variables differ: {missing})")
+        self.k = k
 
     def write(self, t, fields, scalars):
         k = self.k

@@ -1,0 +1,150 @@
+"""Restart bit for bit, crash safety (SIGINT, SIGTERM, kill -9), and the
+health check on the state (issue 6)."""
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from meso_ddt.cli import main
+
+SMALL = """
+[params]
+phi0 = 0.655
+[piston]
+u_p = 85.6
+drive = "ramp"
+t_ramp = 2e-6
+[grid]
+length = 2.0e-3
+dx = 2.0e-5
+[run]
+t_end = {t_end}
+[spheres]
+N = 20
+substeps = 5
+stop = "never"
+[output]
+frame_every = 2.5e-7
+checkpoint_every = 1.0e-6
+"""
+
+
+def _cfg(tmp_path, name, t_end, text=SMALL):
+    f = tmp_path / name
+    f.write_text(text.format(t_end=t_end))
+    return str(f)
+
+
+def test_restart_is_bit_for_bit(tmp_path):
+    straight = str(tmp_path / "a.nc")
+    assert main(["run", _cfg(tmp_path, "a.toml", 2e-6), "-q", "-o", straight]) == 0
+    part = str(tmp_path / "b.nc")
+    assert main(["run", _cfg(tmp_path, "b.toml", 1e-6), "-q", "-o", part]) == 0
+    assert os.path.isfile(part + ".restart.nc")
+    with xr.open_dataset(part) as ds:
+        assert ds.sizes["time"] == 5
+    assert main(["run", _cfg(tmp_path, "b2.toml", 2e-6), "-q", "-o", part,
+                 "--restart", part + ".restart.nc"]) == 0
+    with xr.open_dataset(straight) as a, xr.open_dataset(part) as b:
+        assert a.sizes == b.sizes and a.sizes["time"] == 9
+        for name in list(a.variables):
+            np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+        for k in ("ignited", "steps", "D_measured", "sphere_steps"):
+            assert a.attrs[k] == b.attrs[k], k
+
+
+def test_restart_of_another_config_is_refused(tmp_path, capsys):
+    part = str(tmp_path / "b.nc")
+    assert main(["run", _cfg(tmp_path, "b.toml", 5e-7), "-q", "-o", part]) == 0
+    other = _cfg(tmp_path, "c.toml", 2e-6, SMALL.replace("u_p = 85.6", "u_p = 90.0"))
+    assert main(["run", other, "-q", "-o", part, "--restart", part + ".restart.nc"]) == 2
+    assert "another configuration" in capsys.readouterr().err
+
+
+def test_nan_stops_the_run_and_keeps_the_last_good_frame(tmp_path, monkeypatch):
+    import importlib
+    from meso_ddt.transient import coupled
+    run_mod = importlib.import_module("meso_ddt.transient.run")
+
+    orig = coupled.Spheres.advance_chunk
+
+    def poisoned(self, b, t_stop):
+        out = orig(self, b, t_stop)
+        if b.t > 6e-7:
+            b.phi[7] = np.nan
+        return out
+
+    monkeypatch.setattr(coupled.Spheres, "advance_chunk", poisoned)
+    out = str(tmp_path / "nan.nc")
+    with pytest.raises(run_mod.HealthError) as e:
+        run_mod.simulate(_cfg(tmp_path, "n.toml", 2e-6), output=out, keep_frames=False)
+    msg = str(e.value)
+    assert msg.startswith("phi = nan in cell 7 at t = ") and ", step " in msg
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["time"] == 3                     # frames at 0, 0.25, 0.5 us
+        assert np.all(np.isfinite(ds.phi.values))
+        assert "HealthError" in ds.attrs["status"]
+
+
+LONG = SMALL.replace("length = 2.0e-3", "length = 6.0e-3").replace("dx = 2.0e-5", "dx = 1.0e-5") \
+    .replace("N = 20", "N = 60").replace("substeps = 5", "substeps = 2")
+
+
+def _start(tmp_path, out):
+    cfg = _cfg(tmp_path, "long.toml", 4e-5, LONG)
+    p = subprocess.Popen([sys.executable, "-m", "meso_ddt.cli", "run", cfg, "-o", out],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = threading.Event()
+    err = []
+
+    def reader():
+        buf = ""
+        while True:
+            ch = p.stderr.read(1)
+            if not ch:
+                break
+            buf += ch
+            err.append(ch)
+            if ch == "s" and buf.endswith(" us"):
+                m = re.search(r"\bt =\s+([0-9.]+) us$", buf[-40:])
+                if m and float(m.group(1)) >= 1.0:
+                    seen.set()
+    th = threading.Thread(target=reader, daemon=True)
+    th.start()
+    assert seen.wait(120), "".join(err)
+    return p, err, th
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_writes_a_final_frame_and_closes(tmp_path, sig):
+    out = str(tmp_path / "sig.nc")
+    p, err, th = _start(tmp_path, out)
+    p.send_signal(sig)
+    p.wait(60)
+    th.join(5)
+    assert p.returncode == 130, "".join(err)
+    assert "Traceback" not in "".join(err)
+    with xr.open_dataset(out) as ds:
+        t = ds.time.values
+        assert t.size >= 5 and np.all(np.diff(t) > 0)
+        regular = np.isclose(t / 2.5e-7, np.round(t / 2.5e-7), rtol=0, atol=1e-6)
+        assert not regular[-1] and np.all(regular[:-1])   # the extra final frame
+        assert ds.attrs["status"].startswith("interrupted by SIG")
+
+
+def test_kill_9_leaves_a_readable_file(tmp_path):
+    out = str(tmp_path / "k.nc")
+    p, err, th = _start(tmp_path, out)
+    time.sleep(0.5)
+    p.kill()
+    p.wait(60)
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["time"] >= 4
+        assert np.all(np.isfinite(ds.phi.values))
