@@ -380,10 +380,29 @@ def _quad_interp(theta, v0, vg, v1):
 
 
 @njit(cache=True)
+def within_bounds(T_old, T_new, dept, z):
+    """Maximum principle of one step: heating and reaction never cool, so no
+    node may fall below the old minimum; without reaction none may rise
+    above the old maximum plus the largest deposit. TR-BDF2 can break this
+    for stiff modes with h |lambda| > ~2.3 (its stability function turns
+    negative there); such a step is redone in sub-steps."""
+    lo = T_old.min()
+    slack = 1e-9 * abs(lo)
+    if T_new.min() < lo - slack:
+        return False
+    if z == 0.0:
+        hi = T_old.max() + dept.max()
+        if T_new.max() > hi + 1e-9 * abs(hi):
+            return False
+    return True
+
+
+@njit(cache=True)
 def step_one_sphere(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z, T_a,
                     maxit, tol, max_halvings, wk, bufs):
     """One TR-BDF2 step of one sphere; where Newton fails (a thermal runaway
-    inside the step) the step is redone as 2, 4, ... sub-steps, with the
+    inside the step) or the step breaks the maximum principle (see
+    :func:`within_bounds`) it is redone as 2, 4, ... sub-steps, with the
     cumulative dissipation and ``sigma`` interpolated quadratically through
     the three given points. ``bufs``: (7, N) scratch. Updates ``T``, ``lam``
     in place on success; returns the Newton iterations, or -1 (unchanged)."""
@@ -414,7 +433,7 @@ def step_one_sphere(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z
             sf = _quad_interp(th1, sig0, sig1, sig2) if m > 1 else sig2
             step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
             it = trbdf2_step(Tc, Lc, h / m, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
-            if it < 0:
+            if it < 0 or not within_bounds(Tc, Tn, dept, z):
                 ok = False
                 break
             total += it

@@ -48,7 +48,7 @@ from numba import get_num_threads
 from .._numba import njit, prange
 
 from ..closures import a_B
-from ..sphere import GAMMA, N_WORK, _overlap_integral, point_weights, trbdf2_step
+from ..sphere import GAMMA, N_WORK, _overlap_integral, point_weights, trbdf2_step, within_bounds
 from .relaxation import e_cold_fast, relax_all
 from .stepper import ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, cell_state, hydro_step
 
@@ -228,7 +228,7 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
             dept[i] = dep1[i] + dep2[i]
         hs = (th1 - th0) * h
         it = trbdf2_step(Tc, Lc, hs, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
-        if it < 0:
+        if it < 0 or not within_bounds(Tc, Tn, dept, z):
             dth = 0.5 * (th1 - th0)
             if dth < 1.0 / 1125899906842624.0:        # 2^-50
                 return False
