@@ -114,3 +114,13 @@ def test_valid_configs_are_never_refused(tmp_path, capsys, phi0, u_p, cfl, dx, o
     f.write_text(tomli_w.dumps(doc))
     rc = main(["validate", str(f)])
     assert rc == 0, capsys.readouterr().err
+
+
+def test_inconsistent_settings_are_reported_with_the_rest(capsys):
+    rc = main(["validate", "runs/hmx_piston_85p6.toml", "--set", "output.cell_stride=5000",
+               "--set", "run.cfl=3"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 2
+    assert any("output.cell_stride = 5000" in e and "number of cells, 2000" in e for e in err)
+    assert main(["validate", "runs/hmx_piston_85p6.toml", "--set", "grid.dx=0.5"]) == 2
+    assert "grid.dx = 0.5 is out of range: must be <= length/4" in capsys.readouterr().err

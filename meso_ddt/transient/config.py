@@ -239,13 +239,18 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
             errors.append(f"params: {e}")
     # cross checks
     g = resolved["grid"]
-    if not errors:
+    ok = lambda sec, key: _check(sec, key, resolved[sec][key], SCHEMA[sec][key]) is None \
+        and resolved[sec][key] is not None
+    if ok("grid", "length") and ok("grid", "dx"):      # consistency, whatever else is wrong
         n = g["length"] / g["dx"]
         if n < 4:
             errors.append(f"grid.dx = {g['dx']!r} is out of range: must be <= length/4 = {g['length'] / 4:g} m")
         elif n > MAX_CELLS:
             errors.append(f"grid.dx = {g['dx']!r} is out of range: must be >= length/{MAX_CELLS} = "
                           f"{g['length'] / MAX_CELLS:g} m")
+        elif ok("output", "cell_stride") and resolved["output"]["cell_stride"] > round(n):
+            errors.append(f"output.cell_stride = {resolved['output']['cell_stride']!r} is out of range: "
+                          f"must be <= the number of cells, {round(n)}")
     if errors:
         raise ParameterError(errors)
     resolved = {"params": {k: v for k, v in params.as_dict().items() if v is not None}, **resolved}
