@@ -168,7 +168,8 @@ def deposit(dE, sigma1, sigma2, a, b, c_v, out):
 
     Integrated exactly over the growth (r_c^3 is linear in the cumulative
     dissipation); beyond r_c = r_o the deposit is uniform. The volume-weighted
-    sum of ``out`` equals ``dE / c_v`` to round-off.
+    sum of ``out`` equals ``dE / c_v`` to round-off. Cells wholly inside the
+    old ``r_c`` share one ``log1p``; cells outside the new one get zero.
     """
     n = a.shape[0]
     if dE == 0.0:
@@ -187,9 +188,15 @@ def deposit(dE, sigma1, sigma2, a, b, c_v, out):
         return
     # fraction of dE spent while r_c < r_o (sigma linear in E)
     f_in = 1.0 if sigma2 <= 1.0 else (s2 - s1) / (sigma2 - sigma1)
+    lg = math.log1p((s2 - s1) / s1)
     tot = 0.0
     for i in range(n):
-        out[i] = _overlap_integral(s1, s2, a[i], b[i])
+        if b[i] <= s1:
+            out[i] = (b[i] - a[i]) * lg
+        elif a[i] >= s2:
+            out[i] = 0.0
+        else:
+            out[i] = _overlap_integral(s1, s2, a[i], b[i])
         tot += out[i]
     for i in range(n):
         out[i] = dE / c_v * (f_in * out[i] / (tot * (b[i] - a[i])) + (1.0 - f_in))
@@ -382,16 +389,18 @@ def _quad_interp(theta, v0, vg, v1):
 @njit(cache=True)
 def within_bounds(T_old, T_new, dept, z):
     """Maximum principle of one step: heating and reaction never cool, so no
-    node may fall below the old minimum; without reaction none may rise
-    above the old maximum plus the largest deposit. TR-BDF2 can break this
+    node may fall below the old minimum (less the most negative deposit);
+    without reaction none may rise above the old maximum plus the largest
+    deposit. TR-BDF2 can break this
     for stiff modes with h |lambda| > ~2.3 (its stability function turns
     negative there); such a step is redone in sub-steps."""
-    lo = T_old.min()
-    slack = 1e-9 * abs(lo)
-    if T_new.min() < lo - slack:
+    d_lo = dept.min()
+    d_hi = dept.max()
+    lo = T_old.min() + min(d_lo, 0.0)     # interpolated sub-step deposits may be < 0
+    if T_new.min() < lo - 1e-9 * abs(lo):
         return False
     if z == 0.0:
-        hi = T_old.max() + dept.max()
+        hi = T_old.max() + max(d_hi, 0.0)
         if T_new.max() > hi + 1e-9 * abs(hi):
             return False
     return True

@@ -19,7 +19,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from numba import njit
+from .._numba import njit
 
 DRIVES = {"impulsive": 0, "ramp": 1, "steady-history": 2}
 

@@ -40,7 +40,6 @@ All kernels take arrays and floats only.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import get_num_threads
@@ -48,7 +47,7 @@ from numba import get_num_threads
 from .._numba import njit, prange
 
 from ..closures import a_B
-from ..sphere import GAMMA, N_WORK, _overlap_integral, point_weights, trbdf2_step, within_bounds
+from ..sphere import GAMMA, N_WORK, _quad_interp, step_deposits, trbdf2_step, within_bounds
 from .relaxation import e_cold_fast, relax_all
 from .stepper import ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, cell_state, hydro_step
 
@@ -216,16 +215,13 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
             E0, Eg, Ef = 0.0, dE1, dE
             s0, sg, sf = sig0, sig1, sig2
         else:
-            E0 = _qi(th0, 0.0, dE1, dE)
-            Eg = _qi(thg, 0.0, dE1, dE)
-            Ef = _qi(th1, 0.0, dE1, dE)
-            s0 = _qi(th0, sig0, sig1, sig2)
-            sg = _qi(thg, sig0, sig1, sig2)
-            sf = _qi(th1, sig0, sig1, sig2)
-        deposit(Eg - E0, s0, sg, a, b, c_v, dep1)
-        deposit(Ef - Eg, sg, sf, a, b, c_v, dep2)
-        for i in range(N):
-            dept[i] = dep1[i] + dep2[i]
+            E0 = _quad_interp(th0, 0.0, dE1, dE)
+            Eg = _quad_interp(thg, 0.0, dE1, dE)
+            Ef = _quad_interp(th1, 0.0, dE1, dE)
+            s0 = _quad_interp(th0, sig0, sig1, sig2)
+            sg = _quad_interp(thg, sig0, sig1, sig2)
+            sf = _quad_interp(th1, sig0, sig1, sig2)
+        step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
         hs = (th1 - th0) * h
         it = trbdf2_step(Tc, Lc, hs, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
         if it < 0 or not within_bounds(Tc, Tn, dept, z):
@@ -274,52 +270,6 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
     out[1] = th0
     out[2] = 1.0 if ignited else 0.0
     return True
-
-
-@njit(cache=True)
-def deposit(dE, sigma1, sigma2, a, b, c_v, out):
-    """:func:`meso_ddt.sphere.deposit` with the same arithmetic, but the
-    overlap integral of the cells wholly inside ``r_c`` (``b_i <= sigma1``:
-    ``(b_i - a_i) log1p((sigma2 - sigma1)/sigma1)``) shares one ``log1p``
-    and the cells outside (``a_i >= sigma2``) are zero without a call: the
-    result is the same to the last bit, ~10x cheaper for N = 100."""
-    n = a.shape[0]
-    if dE == 0.0:
-        for i in range(n):
-            out[i] = 0.0
-        return
-    s1 = min(sigma1, 1.0)
-    s2 = min(sigma2, 1.0)
-    if s2 - s1 <= 1e-13 * s1:
-        point_weights(s1, a, b, out)
-        tot = 0.0
-        for i in range(n):
-            tot += (b[i] - a[i]) * out[i]
-        for i in range(n):
-            out[i] *= dE / (c_v * tot)
-        return
-    f_in = 1.0 if sigma2 <= 1.0 else (s2 - s1) / (sigma2 - sigma1)
-    lg = math.log1p((s2 - s1) / s1) if s2 > s1 else 0.0
-    tot = 0.0
-    for i in range(n):
-        if b[i] <= s1:
-            out[i] = (b[i] - a[i]) * lg if s2 > s1 else 0.0
-        elif a[i] >= s2:
-            out[i] = 0.0
-        else:
-            out[i] = _overlap_integral(s1, s2, a[i], b[i])
-        tot += out[i]
-    for i in range(n):
-        out[i] = dE / c_v * (f_in * out[i] / (tot * (b[i] - a[i])) + (1.0 - f_in))
-
-
-@njit(cache=True)
-def _qi(theta, v0, vg, v1):
-    """Quadratic through (0, v0), (GAMMA, vg), (1, v1) at theta."""
-    e1 = vg - v0
-    e2 = v1 - v0
-    B = (e1 - GAMMA * e2) / (GAMMA * GAMMA - GAMMA)
-    return v0 + (e2 - B) * theta + B * theta * theta
 
 
 @njit(cache=True, parallel=True)
@@ -381,7 +331,7 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
                     # the step's dissipation goes in uniformly (energy identity)
                     state[c] = S_IGNITED
                     diag[c, D_T_IGN] = t0 + res[1] * h
-                    sh = (d_loc - _qi(res[1], 0.0, dE1[c], d_loc)) / c_v
+                    sh = (d_loc - _quad_interp(res[1], 0.0, dE1[c], d_loc)) / c_v
                     for i in range(N):
                         Tc[i] += sh
             tm = Tc[0]

@@ -7,7 +7,7 @@ kernels): 0 minmod, 1 van Leer, 2 monotonized central (MC), 3 superbee.
 """
 from __future__ import annotations
 
-from numba import njit
+from .._numba import njit
 
 LIMITERS = {"minmod": 0, "vanleer": 1, "mc": 2, "superbee": 3}
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, prange
+from .._numba import njit, prange
 
 from ..closures import CP_PSI_STAR, a_B, a_beta, a_beta_eq, a_dbeta_dphi, a_f, a_fprime
 from ..eos import murn_dP_drho, murn_e_cold, murn_P_s

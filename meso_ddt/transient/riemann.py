@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .._numba import njit
 from scipy.optimize import brentq
 
 from ..eos import EP_K0, EP_N, EP_RHO_S0

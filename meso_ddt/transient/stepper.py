@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from .._numba import njit
 
 from .boundaries import piston_face, piston_velocity, wall_face
 from .muscl import limited_slope
