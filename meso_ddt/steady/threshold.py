@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 
 import xarray as xr
 
+from ..bisection import bisect
 from ..output import global_attrs
 from ..params import DEFAULT, Params, ParameterError
 from ..tomlio import params_toml
@@ -61,10 +62,5 @@ def threshold(params: Params | None = None, N: int = 100, tol: float = 0.01,
         lo, hi = hi, 2.0 * hi
     else:
         raise ParameterError([f"no ignition up to u_p = {hi / 2:g} m/s: give a higher bracket"])
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if test(mid):
-            hi = mid
-        else:
-            lo = mid
+    lo, hi = bisect(test, lo, hi, tol)
     return ThresholdResult(0.5 * (lo + hi), lo, hi, tol, n, params, N, method)

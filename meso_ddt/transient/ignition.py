@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field
 
+from ..bisection import bisect
 from ..params import ParameterError
 
 
@@ -61,10 +62,5 @@ def threshold(base: dict, lo: float, hi: float, tol: float = 0.005, x_min: float
             raise ParameterError([f"lo = {lo!r} m/s already ignites beyond {x_min:g} m: give a lower bracket"])
         if not test(hi):
             raise ParameterError([f"hi = {hi!r} m/s does not ignite beyond {x_min:g} m: give a higher bracket"])
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if test(mid):
-            hi = mid
-        else:
-            lo = mid
+    lo, hi = bisect(test, lo, hi, tol)
     return TubeThreshold(0.5 * (lo + hi), lo, hi, tol, len(runs), x_min, runs)
