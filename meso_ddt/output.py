@@ -75,17 +75,20 @@ def global_attrs(title: str, config_toml: str = "") -> dict:
 def apply_attrs(ds: xr.Dataset) -> xr.Dataset:
     """Fill in ``units``/``long_name`` of every variable and coordinate."""
     for name in list(ds.variables):
-        attrs = var_attrs(str(name))
-        for k, v in attrs.items():
+        for k, v in var_attrs(str(name)).items():
             ds[name].attrs.setdefault(k, v)
     return ds
 
 
-def _nc_attr(v):
+def nc_attr(v):
+    """A value netCDF can store as an attribute: bools as 0/1, None as "",
+    NumPy scalars as Python scalars."""
     if isinstance(v, (bool, np.bool_)):
         return int(v)
     if v is None:
         return ""
+    if isinstance(v, np.generic):
+        return v.item()
     return v
 
 
@@ -94,13 +97,13 @@ def write_netcdf(ds: xr.Dataset, path: str) -> str:
     coordinates). Writes to a temporary file first, then renames, so a crash
     never leaves a half-written file under ``path``."""
     ds = ds.copy()
-    ds.attrs = {k: _nc_attr(v) for k, v in ds.attrs.items()}
+    ds.attrs = {k: nc_attr(v) for k, v in ds.attrs.items()}
     encoding = {}
     for name in ds.variables:
         if name in ds.coords or name in ds.dims:
             encoding[name] = {"_FillValue": None}
         for k, v in list(ds[name].attrs.items()):
-            ds[name].attrs[k] = _nc_attr(v)
+            ds[name].attrs[k] = nc_attr(v)
     tmp = f"{path}.part{os.getpid()}"
     try:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=encoding)

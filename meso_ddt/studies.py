@@ -80,7 +80,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from .output import VAR_ATTRS, check_writable, global_attrs
+from .output import VAR_ATTRS, check_writable, global_attrs, nc_attr
 from .params import DEFAULT, FIELD_META, FIELD_NAMES, ParameterError, check_value, unknown_message
 
 KIND = "sweep"
@@ -482,16 +482,6 @@ def is_sweep_file(path: str) -> bool:
         return False
 
 
-def _attr_value(v):
-    if isinstance(v, (bool, np.bool_)):
-        return int(v)
-    if v is None:
-        return ""
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
-
-
 def _write(path: str, root_attrs: dict, sweeps: dict) -> None:
     """Atomic write of all sweeps as netCDF4 groups (tmp file + rename).
 
@@ -503,17 +493,17 @@ def _write(path: str, root_attrs: dict, sweeps: dict) -> None:
     try:
         with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
             for k, v in root_attrs.items():
-                nc.setncattr(k, _attr_value(v))
+                nc.setncattr(k, nc_attr(v))
             for name, ds in sweeps.items():
                 g = nc.createGroup(name)
                 for k, v in ds.attrs.items():
-                    g.setncattr(k, _attr_value(v))
+                    g.setncattr(k, nc_attr(v))
                 for d in ds.dims:
                     g.createDimension(d, ds.sizes[d])
                 for c in ds.coords:
                     var = g.createVariable(c, "f8", ds[c].dims)       # no _FillValue (CF)
                     var[:] = ds[c].values
-                    var.setncatts({k: _attr_value(v) for k, v in ds[c].attrs.items()})
+                    var.setncatts({k: nc_attr(v) for k, v in ds[c].attrs.items()})
                 for vname, da in ds.data_vars.items():
                     if vname == "error" or da.dtype.kind in "OUS":
                         var = g.createVariable(vname, str, da.dims)
@@ -522,7 +512,7 @@ def _write(path: str, root_attrs: dict, sweeps: dict) -> None:
                     else:
                         var = g.createVariable(vname, "f8", da.dims, fill_value=False)
                         var[...] = da.values
-                    var.setncatts({k: _attr_value(v) for k, v in da.attrs.items()
+                    var.setncatts({k: nc_attr(v) for k, v in da.attrs.items()
                                    if k != "_FillValue"})
         os.replace(tmp, path)
     finally:

@@ -48,8 +48,8 @@ from .._numba import njit, prange
 
 from ..closures import a_B
 from ..sphere import GAMMA, N_WORK, _quad_interp, step_deposits, trbdf2_step, within_bounds
-from .relaxation import e_cold_fast, relax_all
-from .stepper import ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, cell_state, hydro_step
+from .relaxation import e_cold_fast
+from .stepper import cell_state, strang_step
 
 # sphere states
 S_SKIP, S_ACTIVE, S_IGNITED = 0, 1, 2
@@ -91,20 +91,10 @@ def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
             dt = t_stop - t
             last = True
         for i in range(N):
-            de_step[i] = 0.0
             rs_old[i] = 1.0 / (phi[i] * V[i])
-        if compaction:
-            it, its, nf = relax_all(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
-            acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
-            acc[ACC_NEWTON_SUM] += its
-            acc[ACC_NEWTON_FAIL] += nf
-        hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-                   u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc)
-        if compaction:
-            it, its, nf = relax_all(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
-            acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
-            acc[ACC_NEWTON_SUM] += its
-            acc[ACC_NEWTON_FAIL] += nf
+        strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
+                    u_p, t_ramp, t_tab, u_tab, u_wall, cp, ep, mu_c, mu_t, equilibrium, compaction,
+                    P, Z, dP, du, Pf, uf, iters)
         t = t_stop if last else t + dt
         steps += 1
         rec_t[steps] = t

@@ -121,6 +121,32 @@ def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
 
 
 @njit(cache=True)
+def _source_half(V, phi, pt, dt_half, cp, ep, mu_c, mu_t, equilibrium, de_step, iters, acc):
+    """One compaction source half step (Eqs. 2-3, 5) with its Newton statistics."""
+    it, its, nf = relax_all(V, phi, pt, dt_half, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
+    acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
+    acc[ACC_NEWTON_SUM] += its
+    acc[ACC_NEWTON_FAIL] += nf
+
+
+@njit(cache=True)
+def strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
+                u_p, t_ramp, t_tab, u_tab, u_wall, cp, ep, mu_c, mu_t, equilibrium, compaction,
+                P, Z, dP, du, Pf, uf, iters):
+    """One Strang step S(dt/2) H(dt) S(dt/2); ``de_step`` receives the Eq. 5
+    dissipation of both source halves (J/kg). ``P, Z, dP, du, Pf, uf, iters``
+    are scratch (``P``, ``Z`` as filled by :func:`cell_state`)."""
+    for i in range(V.shape[0]):
+        de_step[i] = 0.0
+    if compaction:
+        _source_half(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters, acc)
+    hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
+               u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc)
+    if compaction:
+        _source_half(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters, acc)
+
+
+@njit(cache=True)
 def advance(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, max_steps,
             dm, cfl, order, limiter, drive, u_p, t_ramp, t_tab, u_tab, u_wall,
             cp, ep, mu_c, mu_t, equilibrium, compaction):
@@ -144,20 +170,9 @@ def advance(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, max_st
         if t + dt >= t_stop:
             dt = t_stop - t
             last = True
-        for i in range(N):
-            de_step[i] = 0.0
-        if compaction:
-            it, its, nf = relax_all(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
-            acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
-            acc[ACC_NEWTON_SUM] += its
-            acc[ACC_NEWTON_FAIL] += nf
-        hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-                   u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc)
-        if compaction:
-            it, its, nf = relax_all(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
-            acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
-            acc[ACC_NEWTON_SUM] += its
-            acc[ACC_NEWTON_FAIL] += nf
+        strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
+                    u_p, t_ramp, t_tab, u_tab, u_wall, cp, ep, mu_c, mu_t, equilibrium, compaction,
+                    P, Z, dP, du, Pf, uf, iters)
         for i in range(N):
             e_diss[i] += de_step[i]
         t = t_stop if last else t + dt

@@ -12,7 +12,7 @@ from __future__ import annotations
 import netCDF4
 import numpy as np
 
-from ..output import global_attrs, var_attrs
+from ..output import global_attrs, nc_attr, var_attrs
 
 CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
 SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
@@ -60,7 +60,7 @@ class FrameWriter:
         g = global_attrs(title, config_toml)
         g.update(attrs or {})
         for k, v in g.items():
-            nc.setncattr(k, _attr(v))
+            nc.setncattr(k, nc_attr(v))
         n = len(cell_index)
         nc.createDimension("time", None)
         nc.createDimension("cell", n)
@@ -115,16 +115,6 @@ class FrameWriter:
         if self.nc is None:
             return
         for k, v in (attrs or {}).items():
-            self.nc.setncattr(k, _attr(v))
+            self.nc.setncattr(k, nc_attr(v))
         self.nc.close()
         self.nc = None
-
-
-def _attr(v):
-    if isinstance(v, (bool, np.bool_)):
-        return int(v)
-    if v is None:
-        return ""
-    if isinstance(v, np.floating):
-        return float(v)
-    return v
