@@ -40,8 +40,13 @@ E1 = (math.sqrt(2.0) - 1.0) / 3.0
 E2 = -1.0 / 3.0
 E3 = (2.0 - math.sqrt(2.0)) / 3.0
 
-# rows of the per-sphere workspace (shape (N_WORK, N))
-N_WORK = 12
+# rows of the per-sphere workspace (shape (N_WORK, N)); rows 12-14 hold the
+# factors of I - C_STAGE h A for trbdf2_step
+N_WORK = 15
+# reaction heating (K per stage) below which a node is treated as inert
+EPS_REACT = 1e-12
+# Newton corrections below TAIL * tolerance are not carried outwards
+TAIL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -169,112 +174,283 @@ def deposit(dE, sigma1, sigma2, a, b, c_v, out):
     Integrated exactly over the growth (r_c^3 is linear in the cumulative
     dissipation); beyond r_c = r_o the deposit is uniform. The volume-weighted
     sum of ``out`` equals ``dE / c_v`` to round-off. Cells wholly inside the
-    old ``r_c`` share one ``log1p``; cells outside the new one get zero.
+    old ``r_c`` all get the same increment (one ``log1p``), cells outside the
+    new one zero; only the few cells ``r_c`` crosses need the overlap
+    integral. Returns (min, max) of ``out``.
     """
     n = a.shape[0]
     if dE == 0.0:
         for i in range(n):
             out[i] = 0.0
-        return
+        return 0.0, 0.0
     s1 = min(sigma1, 1.0)
     s2 = min(sigma2, 1.0)
-    if s2 - s1 <= 1e-13 * s1:
-        point_weights(s1, a, b, out)
-        tot = 0.0
-        for i in range(n):
-            tot += (b[i] - a[i]) * out[i]
-        for i in range(n):
-            out[i] *= dE / (c_v * tot)
-        return
-    # fraction of dE spent while r_c < r_o (sigma linear in E)
-    f_in = 1.0 if sigma2 <= 1.0 else (s2 - s1) / (sigma2 - sigma1)
-    lg = math.log1p((s2 - s1) / s1)
-    tot = 0.0
-    for i in range(n):
-        if b[i] <= s1:
-            out[i] = (b[i] - a[i]) * lg
-        elif a[i] >= s2:
-            out[i] = 0.0
-        else:
+    k1 = 0                       # cells 0..k1-1 lie inside the old r_c
+    while k1 < n and b[k1] <= s1:
+        k1 += 1
+    point = s2 - s1 <= 1e-13 * s1
+    k2 = k1                      # cells k2.. lie outside the new r_c
+    while k2 < n and a[k2] < (s1 if point else s2):
+        k2 += 1
+    if point:                    # point weights (Eq. 21) at s1
+        f_in = 1.0
+        v_in = 1.0
+        for i in range(k1, k2):
+            out[i] = min(max(s1 - a[i], 0.0), b[i] - a[i])
+    else:
+        # fraction of dE spent while r_c < r_o (sigma linear in E)
+        f_in = 1.0 if sigma2 <= 1.0 else (s2 - s1) / (sigma2 - sigma1)
+        v_in = math.log1p((s2 - s1) / s1)
+        for i in range(k1, k2):
             out[i] = _overlap_integral(s1, s2, a[i], b[i])
+    # overlap per unit volume: v_in inside, out[i]/(b_i - a_i) where r_c crosses
+    tot = v_in * (b[k1 - 1] if k1 > 0 else 0.0)      # sum of (b_i - a_i) telescopes
+    for i in range(k1, k2):
         tot += out[i]
-    for i in range(n):
-        out[i] = dE / c_v * (f_in * out[i] / (tot * (b[i] - a[i])) + (1.0 - f_in))
+    g = dE / c_v * f_in / tot
+    u = dE / c_v * (1.0 - f_in)
+    v = g * v_in + u
+    for i in range(k1):
+        out[i] = v
+    d_lo = v if k1 > 0 else math.inf
+    d_hi = v if k1 > 0 else -math.inf
+    for i in range(k1, k2):
+        out[i] = g * out[i] / (b[i] - a[i]) + u
+        d_lo = min(d_lo, out[i])
+        d_hi = max(d_hi, out[i])
+    for i in range(k2, n):
+        out[i] = u
+    if k2 < n:
+        d_lo = min(d_lo, u)
+        d_hi = max(d_hi, u)
+    return d_lo, d_hi
 
 
 @njit(cache=True)
 def step_deposits(dE1, dE, sig0, sig1, sig2, a, b, c_v, dep1, dep2, dept):
     """Deposits (K) of one TR-BDF2 step: ``dep1`` over the first stage
     (``dE1`` J/kg while sigma goes sig0 -> sig1), ``dept`` over the whole
-    step (``dE``, sig0 -> sig1 -> sig2); ``dep2`` is scratch."""
+    step (``dE``, sig0 -> sig1 -> sig2); ``dep2`` is scratch. Returns
+    (min, max) of ``dept``."""
     deposit(dE1, sig0, sig1, a, b, c_v, dep1)
     deposit(dE - dE1, sig1, sig2, a, b, c_v, dep2)
+    d_lo = math.inf
+    d_hi = -math.inf
     for i in range(a.shape[0]):
         dept[i] = dep1[i] + dep2[i]
+        d_lo = min(d_lo, dept[i])
+        d_hi = max(d_hi, dept[i])
+    return d_lo, d_hi
 
 
 # ----------------------------------------------------------------------
 # implicit stage
 @njit(cache=True)
-def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, qc, z, T_a, wk, maxit, tol):
-    """Solve one implicit stage ``X - ch F(X) = rhs`` in place.
+def linear_limit(ch, qc, z, T_a):
+    """Temperature (K) at or below which the reaction is negligible in a
+    stage of coefficient ``ch`` (s): there ``ch qc k <= EPS_REACT`` (K), with
+    ``k = z exp(-T_a/T)``, far below the Newton tolerance (~1e-8 K), so such
+    nodes are treated as inert (no ``exp``, no Jacobian term; their
+    ``lam_hat`` moves by less than ``EPS_REACT / qc``). ``inf`` when no
+    temperature makes the reaction count (``z = 0``, or ``ch qc z`` itself
+    negligible)."""
+    x = z * ch * qc / EPS_REACT
+    if not (x > 1.0):
+        return math.inf
+    return T_a / math.log(x)
 
-    On entry ``T`` holds the Newton guess; on exit ``T``, ``lam`` hold the
+
+@njit(cache=True)
+def factor_conduction(ch, L, U, cf, im, qf):
+    """Factor ``M = I - ch A`` by elimination from the outer face inwards,
+    so that a change of the diagonal at the hot centre nodes ``0..ih`` only
+    needs those nodes re-factored (:func:`solve_partial`): ``im[i] = 1/m_i``,
+    ``cf[i] = lo_i/m_i``, ``qf[i] = -up_i/m_i`` with ``m_i = d_i - up_i cf[i+1]``
+    (``lo = -ch L``, ``up = -ch U``, ``d = 1 + ch (L + U)``)."""
+    n = L.shape[0]
+    c_next = 0.0
+    for i in range(n - 1, -1, -1):
+        m = 1.0 + ch * (L[i] + U[i]) + ch * U[i] * c_next
+        im[i] = 1.0 / m
+        cf[i] = -ch * L[i] / m
+        qf[i] = ch * U[i] / m
+        c_next = cf[i]
+
+
+@njit(cache=True, fastmath={"contract"})
+def solve_partial(r, x, ch, L, U, cf, im, qf, jac, ih, cfh):
+    """Solve ``(I - ch A - ch diag(jac)) x = r``, ``jac = 0`` above node
+    ``ih``: the shared factors ``cf, im, qf`` (:func:`factor_conduction`)
+    serve nodes ``ih+1..N-1`` (one fused multiply-add per node and sweep on
+    the dependency chain), fresh ones (``cfh``, scratch) nodes ``0..ih``.
+    ``x`` may alias ``r``."""
+    n = r.shape[0]
+    y_next = 0.0
+    for i in range(n - 1, ih, -1):
+        y_next = r[i] * im[i] + qf[i] * y_next
+        x[i] = y_next
+    _hot_sweep(r, x, ch, L, U, cf, jac, ih, y_next, cfh)
+    for i in range(max(ih + 1, 1), n):
+        x[i] -= cf[i] * x[i - 1]
+
+
+@njit(cache=True, fastmath={"contract"})
+def _hot_sweep(r, x, ch, L, U, cf, jac, ih, y_next, cfh):
+    """Backward elimination of nodes ``ih..0`` (fresh factors into ``cfh``)
+    given ``y_{ih+1} = y_next``, then the forward substitution of nodes
+    ``1..ih``."""
+    n = r.shape[0]
+    c_next = cf[ih + 1] if ih + 1 < n else 0.0
+    for i in range(ih, -1, -1):
+        m = 1.0 + ch * (L[i] + U[i] - jac[i]) + ch * U[i] * c_next
+        c_next = -ch * L[i] / m
+        cfh[i] = c_next
+        y_next = (r[i] + ch * U[i] * y_next) / m
+        x[i] = y_next
+    for i in range(1, ih + 1):
+        x[i] -= cfh[i] * x[i - 1]
+
+
+@njit(cache=True)
+def _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top):
+    """Newton residual ``-(T - ch (A T + qc k (1 - rhs_L)/(1 + ch k)) - rhs_T)``
+    and reaction Jacobian ``jac`` of rows ``0..top``; returns the highest
+    row above ``T_lin`` (-1 if none)."""
+    n = T.shape[0]
+    ih = -1
+    for i in range(top + 1):
+        acc = 0.0
+        if i > 0:
+            acc += L[i] * (T[i - 1] - T[i])
+        if i < n - 1:
+            acc += U[i] * (T[i + 1] - T[i])
+        jac[i] = 0.0
+        if T[i] > T_lin:
+            kk = z * math.exp(-T_a / T[i])
+            den = 1.0 / (1.0 + ch * kk)
+            acc += qc * kk * (1.0 - rhs_L[i]) * den
+            # d/dT of qc k (1-rhs_L)/(1+ch k), k' = k T_a/T^2
+            jac[i] = qc * (1.0 - rhs_L[i]) * kk * T_a / (T[i] * T[i]) * den * den
+            ih = i
+        res[i] = -(T[i] - ch * acc - rhs_T[i])
+    return ih
+
+
+@njit(cache=True)
+def _hottest(T, T_lin, top):
+    """Highest node in ``0..top`` above ``T_lin`` (-1 if none)."""
+    i = top
+    while i >= 0 and not (T[i] > T_lin):
+        i -= 1
+    return i
+
+
+@njit(cache=True)
+def _finish(T, lam, rhs_L, ch, z, T_a, T_lin, iters):
+    """``lam`` from the converged ``T`` (exact elimination); returns
+    ``iters``, or -1 if some ``T <= 0`` (or NaN)."""
+    for i in range(T.shape[0]):
+        if not (T[i] > 0.0):
+            return -1
+        if T[i] > T_lin:
+            kk = ch * z * math.exp(-T_a / T[i])
+            lam[i] = (rhs_L[i] + kk) / (1.0 + kk)
+        else:
+            lam[i] = rhs_L[i]
+    return iters
+
+
+@njit(cache=True)
+def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, wk, maxit, tol):
+    """Solve one implicit stage ``X - ch F(X) = rhs`` in place by Newton.
+
+    On entry ``T`` holds the guess; on exit ``T``, ``lam`` hold the
     solution. ``lam`` is eliminated exactly per cell:
     ``lam = (rhs_L + ch k) / (1 + ch k)``, ``k = z exp(-T_a/T)``, which stays
-    in [0, 1] for ``rhs_L`` in [0, 1].
-    ``qc = q / c_v`` (K). Uses workspace rows 0-4 of ``wk``. Returns the
+    in [0, 1] for ``rhs_L`` in [0, 1]. Nodes at or below ``T_lin``
+    (:func:`linear_limit`) are inert, so their rows are linear: the first
+    Newton step satisfies them exactly, and a sphere with no hot node is
+    done after it. Later steps only have residuals in the hot rows
+    ``0..ih``; their correction decays outwards by ``|cf| < 1`` per node and
+    is carried until it is below ``TAIL`` of the tolerance. ``cf, im, qf``: the
+    factors of ``I - ch A`` (:func:`factor_conduction`). ``qc = q / c_v``
+    (K). Convergence: the correction within ``tol (1 + max |T|)``. Past the fold of a thermal runaway (``ch jac >= 1``)
+    a stage may have only the burnt root; if Newton stops contracting it
+    restarts once with such nodes at ``rhs_T + qc (1 - rhs_L)``. Uses
+    workspace rows 0, 1 and 3 of ``wk``. Returns the
     number of Newton iterations, or -1 if Newton did not converge (or went
     non-finite) within ``maxit`` iterations.
     """
     n = T.shape[0]
-    lo = wk[0]
-    di = wk[1]
-    up = wk[2]
+    jac = wk[0]
+    cfh = wk[1]
     res = wk[3]
-    dx = wk[4]
-    scratch = wk[5]
     for i in range(n):
-        lo[i] = -ch * L[i]
-        up[i] = -ch * U[i]
         # BDF2 extrapolation can ask for lam > 1: take the excess back out of
         # T too, so that c_v T - q lam (the energy) is unchanged and lam <= 1
         if rhs_L[i] > 1.0:
             rhs_T[i] -= qc * (rhs_L[i] - 1.0)
             rhs_L[i] = 1.0
-    for it in range(maxit):
-        # residual G = T - ch (A T + qc k (1 - rhs_L)/(1 + ch k)) - rhs_T
+    big_prev = 1.0
+    t_hi = 0.0
+    ih_new = n - 1
+    start = 0
+    if _hottest(T, T_lin, n - 1) < 0:
+        # inert guess: the first Newton step is the linear solve M T = rhs_T
+        solve_partial(rhs_T, T, ch, L, U, cf, im, qf, jac, -1, cfh)
+        ih_new = -1
         for i in range(n):
-            acc = 0.0
-            if i > 0:
-                acc += L[i] * (T[i - 1] - T[i])
-            if i < n - 1:
-                acc += U[i] * (T[i + 1] - T[i])
-            jac = 0.0
-            if z != 0.0:
-                kk = z * math.exp(-T_a / T[i])
-                den = 1.0 / (1.0 + ch * kk)
-                acc += qc * kk * (1.0 - rhs_L[i]) * den
-                # d/dT of qc k (1-rhs_L)/(1+ch k), k' = k T_a/T^2
-                jac = qc * (1.0 - rhs_L[i]) * kk * T_a / (T[i] * T[i]) * den * den
-            res[i] = -(T[i] - ch * acc - rhs_T[i])
-            di[i] = 1.0 + ch * (L[i] + U[i]) - ch * jac
-        thomas(lo, di, up, res, dx, scratch)
-        big = 0.0
-        for i in range(n):
-            T[i] += dx[i]
-            d = abs(dx[i]) / (tol * (1.0 + abs(T[i])))
-            if not (d <= big):          # NaN-propagating max
-                big = d
-        if not (big <= 1e30):
+            t_hi = max(t_hi, abs(T[i]))
+            if T[i] > T_lin:
+                ih_new = i
+        if not (t_hi < math.inf):
             return -1
-        if z == 0.0 or big <= 1.0:
-            for i in range(n):
-                if not (T[i] > 0.0):
-                    return -1
-                kk = z * math.exp(-T_a / T[i]) if z != 0.0 else 0.0
-                lam[i] = (rhs_L[i] + ch * kk) / (1.0 + ch * kk)
-            return it + 1
+        if ih_new < 0:
+            return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
+        start = 1
+    full = start == 0
+    retried = False
+    for it in range(start, maxit):
+        top = n - 1 if full else ih_new
+        ih = _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top)
+        if full:
+            solve_partial(res, res, ch, L, U, cf, im, qf, jac, ih, cfh)
+            end = n - 1
+        else:
+            # rows above `top` are linear and were satisfied by the last step
+            _hot_sweep(res, res, ch, L, U, cf, jac, top, 0.0, cfh)
+            cut = TAIL * tol * (1.0 + t_hi)
+            end = top
+            while end < n - 1 and abs(res[end]) > cut:
+                end += 1
+                res[end] = -cf[end] * res[end - 1]
+        d_max = 0.0
+        ih_new = -1
+        for i in range(end + 1):
+            T[i] += res[i]
+            d_max = max(d_max, abs(res[i]))
+            t_hi = max(t_hi, abs(T[i]))
+            if T[i] > T_lin:
+                ih_new = i
+        big = d_max / (tol * (1.0 + t_hi))       # correction / tolerance
+        if not (big <= 1e30):                      # NaN or divergence
+            return -1
+        # converged: linear (the step was exact), or a correction within
+        # tolerance (the residual left is then ~ its square: the stage keeps
+        # c_v T - q lam to round-off)
+        if (ih < 0 and ih_new < 0) or big <= 1.0:
+            return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, it + 1)
+        full = False
+        if not retried and it >= 2 and big >= big_prev:
+            # no contraction: past the fold of a thermal runaway the stage has
+            # only the burnt root (T + q/c_v (1 - lam)); restart there
+            retried = True
+            for i in range(ih + 1):
+                if ch * jac[i] >= 1.0:
+                    T[i] = rhs_T[i] + qc * (1.0 - rhs_L[i])
+                    full = True
+        big_prev = big
+        ih_new = max(ih_new, ih)
     return -1
 
 
@@ -291,7 +467,18 @@ def full_rate(T, lam, srate, L, U, qc, z, T_a, outT, outL):
 
 @njit(cache=True)
 def trbdf2_step(T, lam, h, dep1, dep_tot, L, U, qc, z, T_a, T_out, lam_out, wk, maxit, tol):
-    """One TR-BDF2 step of one sphere (no error estimate).
+    """One TR-BDF2 step of one sphere (no error estimate): factors
+    ``I - C_STAGE h A`` into ``wk[12:15]``, then :func:`trbdf2_step_f`."""
+    factor_conduction(C_STAGE * h, L, U, wk[12], wk[13], wk[14])
+    return trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, wk[12], wk[13], wk[14], qc, z, T_a,
+                         T_out, lam_out, wk, maxit, tol)
+
+
+@njit(cache=True)
+def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out, lam_out, wk, maxit, tol):
+    """One TR-BDF2 step of one sphere with the factors ``cf, im, qf`` of
+    ``I - C_STAGE h A`` (:func:`factor_conduction`; many spheres stepping
+    with the same ``h`` share them).
 
     ``dep1``: temperature increments (K) deposited over the first stage
     ``[t, t + GAMMA h]``; ``dep_tot``: over the whole step. Stage values are
@@ -303,17 +490,22 @@ def trbdf2_step(T, lam, h, dep1, dep_tot, L, U, qc, z, T_a, T_out, lam_out, wk, 
     Ls = wk[7]
     rT = wk[8]
     rL = wk[9]
-    fT = wk[10]
-    fL = wk[11]
     ch = C_STAGE * h
-    # stage 1: trapezoid
-    apply_conduction(T, L, U, fT)
+    T_lin = linear_limit(ch, qc, z, T_a)
+    # stage 1: trapezoid (explicit half; the reaction only where it counts)
+    rT[0] = T[0] + ch * U[0] * (T[1] - T[0]) + dep1[0]
+    for i in range(1, n - 1):
+        rT[i] = T[i] + ch * (L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])) + dep1[i]
+    rT[n - 1] = T[n - 1] + ch * L[n - 1] * (T[n - 2] - T[n - 1]) + dep1[n - 1]
     for i in range(n):
-        w = reaction_rate(T[i], lam[i], z, T_a)
-        rT[i] = T[i] + ch * (fT[i] + qc * w) + dep1[i]
-        rL[i] = lam[i] + ch * w
+        rL[i] = lam[i]
         Ts[i] = T[i] + dep1[i]
-    it1 = stage_solve(Ts, Ls, rT, rL, ch, L, U, qc, z, T_a, wk, maxit, tol)
+    for i in range(_hottest(T, T_lin, n - 1) + 1):
+        if T[i] > T_lin:
+            w = z * (1.0 - lam[i]) * math.exp(-T_a / T[i])
+            rT[i] += ch * qc * w
+            rL[i] += ch * w
+    it1 = stage_solve(Ts, Ls, rT, rL, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, wk, maxit, tol)
     if it1 < 0:
         return -1
     # stage 2: BDF2 through t, t + GAMMA h, t + h
@@ -321,7 +513,7 @@ def trbdf2_step(T, lam, h, dep1, dep_tot, L, U, qc, z, T_a, T_out, lam_out, wk, 
         rT[i] = W_STAR * Ts[i] - W_N * T[i] + (dep_tot[i] - W_STAR * dep1[i])
         rL[i] = W_STAR * Ls[i] - W_N * lam[i]
         T_out[i] = Ts[i] + (Ts[i] - T[i]) * (1.0 - GAMMA) / GAMMA
-    it2 = stage_solve(T_out, lam_out, rT, rL, ch, L, U, qc, z, T_a, wk, maxit, tol)
+    it2 = stage_solve(T_out, lam_out, rT, rL, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, wk, maxit, tol)
     if it2 < 0:
         return -1
     return it1 + it2
@@ -387,21 +579,24 @@ def _quad_interp(theta, v0, vg, v1):
 
 
 @njit(cache=True)
-def within_bounds(T_old, T_new, dept, z):
+def within_bounds(lo_old, hi_old, T_new, d_lo, d_hi, z):
     """Maximum principle of one step: heating and reaction never cool, so no
-    node may fall below the old minimum (less the most negative deposit);
-    without reaction none may rise above the old maximum plus the largest
-    deposit. TR-BDF2 can break this
+    node may fall below the old minimum ``lo_old`` (less the most negative
+    deposit ``d_lo``); without reaction none may rise above the old maximum
+    ``hi_old`` plus the largest deposit ``d_hi``. TR-BDF2 can break this
     for stiff modes with h |lambda| > ~2.3 (its stability function turns
     negative there); such a step is redone in sub-steps."""
-    d_lo = dept.min()
-    d_hi = dept.max()
-    lo = T_old.min() + min(d_lo, 0.0)     # interpolated sub-step deposits may be < 0
-    if T_new.min() < lo - 1e-9 * abs(lo):
+    t_lo = T_new[0]
+    t_hi = T_new[0]
+    for i in range(T_new.shape[0]):
+        t_lo = min(t_lo, T_new[i])
+        t_hi = max(t_hi, T_new[i])
+    lo = lo_old + min(d_lo, 0.0)     # interpolated sub-step deposits may be < 0
+    if t_lo < lo - 1e-9 * abs(lo):
         return False
     if z == 0.0:
-        hi = T_old.max() + max(d_hi, 0.0)
-        if T_new.max() > hi + 1e-9 * abs(hi):
+        hi = hi_old + max(d_hi, 0.0)
+        if t_hi > hi + 1e-9 * abs(hi):
             return False
     return True
 
@@ -440,9 +635,9 @@ def step_one_sphere(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, L, U, c_v, qc, z
             s0 = _quad_interp(th0, sig0, sig1, sig2) if m > 1 else sig0
             sg = _quad_interp(thg, sig0, sig1, sig2) if m > 1 else sig1
             sf = _quad_interp(th1, sig0, sig1, sig2) if m > 1 else sig2
-            step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
+            d_lo, d_hi = step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
             it = trbdf2_step(Tc, Lc, h / m, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
-            if it < 0 or not within_bounds(Tc, Tn, dept, z):
+            if it < 0 or not within_bounds(Tc.min(), Tc.max(), Tn, d_lo, d_hi, z):
                 ok = False
                 break
             total += it

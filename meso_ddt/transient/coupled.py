@@ -47,7 +47,8 @@ from numba import get_num_threads
 from .._numba import njit, prange
 
 from ..closures import a_B
-from ..sphere import GAMMA, N_WORK, _quad_interp, step_deposits, trbdf2_step, within_bounds
+from ..sphere import (C_STAGE, GAMMA, N_WORK, _quad_interp, factor_conduction, step_deposits,
+                      trbdf2_step_f, within_bounds)
 from .relaxation import e_cold_fast
 from .stepper import cell_state, strang_step
 
@@ -164,7 +165,7 @@ def stage_values(rec_t, rec_E, rec_S, m, prev_dt, prev_dE, prev_dS, dE1, dE, sig
 
 
 @njit(cache=True)
-def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z, T_a, T_cut,
+def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T_cut,
                 maxit, tol, wk, bufs, t0, peak, out):
     """One TR-BDF2 step of one sphere over ``[t0, t0 + h]`` (the stage pieces
     of :func:`meso_ddt.sphere.step_one_sphere`), adaptive where Newton fails
@@ -177,8 +178,10 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
     Tracks the peak centre temperature ``peak[0]`` (K) at ``peak[1]`` (s)
     from the quadratic through the centre values at t, t + GAMMA h', t + h'
     of every (sub-)step. ``out`` receives [Newton iterations, fraction of
-    the step done (1, or less where it ignited), ignited flag]. Returns
-    False (T, lam unchanged) if the step failed."""
+    the step done (1, or less where it ignited), ignited flag]. ``cf, im, qf``:
+    the factors of ``I - C_STAGE h A`` (shared by all cells of a chunk;
+    sub-steps factor their own into ``wk[12:15]``). Returns False (T, lam
+    unchanged) if the step failed."""
     N = T.shape[0]
     dep1 = bufs[0]
     dep2 = bufs[1]
@@ -187,9 +190,13 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
     Ln = bufs[4]
     Tc = bufs[5]
     Lc = bufs[6]
+    t_lo = T[0]
+    t_hi = T[0]
     for i in range(N):
         Tc[i] = T[i]
         Lc[i] = lam[i]
+        t_lo = min(t_lo, T[i])
+        t_hi = max(t_hi, T[i])
     pk = peak[0]
     pkt = peak[1]
     total = 0
@@ -211,10 +218,15 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
             s0 = _quad_interp(th0, sig0, sig1, sig2)
             sg = _quad_interp(thg, sig0, sig1, sig2)
             sf = _quad_interp(th1, sig0, sig1, sig2)
-        step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
+        d_lo, d_hi = step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
         hs = (th1 - th0) * h
-        it = trbdf2_step(Tc, Lc, hs, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, maxit, tol)
-        if it < 0 or not within_bounds(Tc, Tn, dept, z):
+        if th0 == 0.0 and th1 == 1.0:
+            it = trbdf2_step_f(Tc, Lc, hs, dep1, dept, L, U, cf, im, qf, qc, z, T_a, Tn, Ln, wk, maxit, tol)
+        else:
+            factor_conduction(C_STAGE * hs, L, U, wk[12], wk[13], wk[14])
+            it = trbdf2_step_f(Tc, Lc, hs, dep1, dept, L, U, wk[12], wk[13], wk[14], qc, z, T_a, Tn, Ln, wk,
+                               maxit, tol)
+        if it < 0 or not within_bounds(t_lo, t_hi, Tn, d_lo, d_hi, z):
             dth = 0.5 * (th1 - th0)
             if dth < 1.0 / 1125899906842624.0:        # 2^-50
                 return False
@@ -238,16 +250,17 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
                 if p > pk:
                     pk = p
                     pkt = t0 + (th0 + th * (th1 - th0)) * h
-        tm = Tn[0]
+        t_lo = Tn[0]
+        t_hi = Tn[0]
         la = 0.0
         for i in range(N):
             Tc[i] = Tn[i]
             Lc[i] = Ln[i]
-            if Tn[i] > tm:
-                tm = Tn[i]
+            t_lo = min(t_lo, Tn[i])
+            t_hi = max(t_hi, Tn[i])
             la += w[i] * Ln[i]
         th0 = th1
-        if z != 0.0 and (tm > T_cut or la >= 0.5):
+        if z != 0.0 and (t_hi > T_cut or la >= 0.5):
             ignited = True
             break
         dth = min(2.0 * dth, 1.0)
@@ -260,6 +273,72 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, c_v, qc, z,
     out[1] = th0
     out[2] = 1.0 if ignited else 0.0
     return True
+
+
+@njit(cache=True)
+def _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
+                a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol, diag, fail,
+                wk, bufs, peak, res):
+    """The chunk of cell ``c`` (see :func:`sphere_chunk`); a plain function,
+    so that the parallel region only hands out cells (loops compiled inside
+    a parallel region ran several times slower)."""
+    N = T.shape[1]
+    fail[c] = 0
+    d_loc = dE[c]
+    # the sphere's energy now (c_v (T_avg - T0) - q lam_avg): measured,
+    # so that round-off of the sphere steps cannot accumulate
+    es = 0.0
+    for i in range(N):
+        es += w[i] * (T[c, i] - qc * lam[c, i])
+    es = c_v * (es - T0)
+    d_num = e_th[c] - es - d_loc
+    e_loc[c] += d_loc
+    e_got[c] = e_th[c]
+    diag[c, D_ENUM] += d_num
+    diag[c, D_SRATE] = d_loc / h / min(sig2[c], 1.0) if h > 0.0 else 0.0
+    Tc = T[c]
+    if state[c] == S_SKIP and e_loc[c] > skip_e:
+        state[c] = S_ACTIVE
+    if state[c] != S_ACTIVE:
+        sh = (d_loc + d_num) / c_v
+        for i in range(N):
+            Tc[i] += sh
+    else:
+        sh = d_num / c_v
+        for i in range(N):
+            Tc[i] += sh
+        peak[0] = diag[c, D_TPEAK]
+        peak[1] = diag[c, D_TPEAK_TIME]
+        ok = _step_track(Tc, lam[c], h, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w, L, U,
+                         cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
+        if not ok:
+            fail[c] = 1
+            return
+        diag[c, D_NEWTON] += res[0]
+        diag[c, D_TPEAK] = peak[0]
+        diag[c, D_TPEAK_TIME] = peak[1]
+        if res[2] != 0.0:
+            # ignited inside the step: frozen from there; the rest of
+            # the step's dissipation goes in uniformly (energy identity)
+            state[c] = S_IGNITED
+            diag[c, D_T_IGN] = t0 + res[1] * h
+            sh = (d_loc - _quad_interp(res[1], 0.0, dE1[c], d_loc)) / c_v
+            for i in range(N):
+                Tc[i] += sh
+    tm = Tc[0]
+    ta = 0.0
+    la = 0.0
+    for i in range(N):
+        if Tc[i] > tm:
+            tm = Tc[i]
+        ta += w[i] * Tc[i]
+        la += w[i] * lam[c, i]
+    if state[c] == S_SKIP and Tc[0] > diag[c, D_TPEAK]:
+        diag[c, D_TPEAK] = Tc[0]
+        diag[c, D_TPEAK_TIME] = t0 + h
+    diag[c, D_TMAX] = tm
+    diag[c, D_TAVG] = ta
+    diag[c, D_LAVG] = la
 
 
 @njit(cache=True, parallel=True)
@@ -276,68 +355,19 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
     ``diag`` per cell: see ``D_*``. ``fail[c] = 1`` where the step failed.
     """
     n, N = T.shape
+    cf = np.empty(N)
+    im = np.empty(N)
+    qf = np.empty(N)
+    factor_conduction(C_STAGE * h, L, U, cf, im, qf)
     for th in prange(n_threads):
         wk = np.empty((N_WORK, N))
         bufs = np.empty((7, N))
         peak = np.empty(2)
         res = np.empty(3)
         for c in range(th, n, n_threads):
-            fail[c] = 0
-            d_loc = dE[c]
-            # the sphere's energy now (c_v (T_avg - T0) - q lam_avg): measured,
-            # so that round-off of the sphere steps cannot accumulate
-            es = 0.0
-            for i in range(N):
-                es += w[i] * (T[c, i] - qc * lam[c, i])
-            es = c_v * (es - T0)
-            d_num = e_th[c] - es - d_loc
-            e_loc[c] += d_loc
-            e_got[c] = e_th[c]
-            diag[c, D_ENUM] += d_num
-            diag[c, D_SRATE] = d_loc / h / min(sig2[c], 1.0) if h > 0.0 else 0.0
-            Tc = T[c]
-            if state[c] == S_SKIP and e_loc[c] > skip_e:
-                state[c] = S_ACTIVE
-            if state[c] != S_ACTIVE:
-                sh = (d_loc + d_num) / c_v
-                for i in range(N):
-                    Tc[i] += sh
-            else:
-                sh = d_num / c_v
-                for i in range(N):
-                    Tc[i] += sh
-                peak[0] = diag[c, D_TPEAK]
-                peak[1] = diag[c, D_TPEAK_TIME]
-                ok = _step_track(Tc, lam[c], h, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w, L, U,
-                                 c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
-                if not ok:
-                    fail[c] = 1
-                    continue
-                diag[c, D_NEWTON] += res[0]
-                diag[c, D_TPEAK] = peak[0]
-                diag[c, D_TPEAK_TIME] = peak[1]
-                if res[2] != 0.0:
-                    # ignited inside the step: frozen from there; the rest of
-                    # the step's dissipation goes in uniformly (energy identity)
-                    state[c] = S_IGNITED
-                    diag[c, D_T_IGN] = t0 + res[1] * h
-                    sh = (d_loc - _quad_interp(res[1], 0.0, dE1[c], d_loc)) / c_v
-                    for i in range(N):
-                        Tc[i] += sh
-            tm = Tc[0]
-            ta = 0.0
-            la = 0.0
-            for i in range(N):
-                if Tc[i] > tm:
-                    tm = Tc[i]
-                ta += w[i] * Tc[i]
-                la += w[i] * lam[c, i]
-            if state[c] == S_SKIP and Tc[0] > diag[c, D_TPEAK]:
-                diag[c, D_TPEAK] = Tc[0]
-                diag[c, D_TPEAK_TIME] = t0 + h
-            diag[c, D_TMAX] = tm
-            diag[c, D_TAVG] = ta
-            diag[c, D_LAVG] = la
+            _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
+                        a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol, diag,
+                        fail, wk, bufs, peak, res)
 
 
 # ----------------------------------------------------------------------
