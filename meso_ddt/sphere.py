@@ -302,10 +302,10 @@ def _hot_sweep(r, x, ch, L, U, cf, jac, ih, y_next, cfh):
     n = r.shape[0]
     c_next = cf[ih + 1] if ih + 1 < n else 0.0
     for i in range(ih, -1, -1):
-        m = 1.0 + ch * (L[i] + U[i] - jac[i]) + ch * U[i] * c_next
-        c_next = -ch * L[i] / m
+        inv = 1.0 / (1.0 + ch * (L[i] + U[i] - jac[i]) + ch * U[i] * c_next)
+        c_next = -ch * L[i] * inv
         cfh[i] = c_next
-        y_next = (r[i] + ch * U[i] * y_next) / m
+        y_next = (r[i] + ch * U[i] * y_next) * inv
         x[i] = y_next
     for i in range(1, ih + 1):
         x[i] -= cfh[i] * x[i - 1]
@@ -326,11 +326,13 @@ def _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top):
             acc += U[i] * (T[i + 1] - T[i])
         jac[i] = 0.0
         if T[i] > T_lin:
-            kk = z * math.exp(-T_a / T[i])
+            u = 1.0 / T[i]
+            kk = z * math.exp(-T_a * u)
             den = 1.0 / (1.0 + ch * kk)
-            acc += qc * kk * (1.0 - rhs_L[i]) * den
+            g = qc * kk * (1.0 - rhs_L[i]) * den
+            acc += g
             # d/dT of qc k (1-rhs_L)/(1+ch k), k' = k T_a/T^2
-            jac[i] = qc * (1.0 - rhs_L[i]) * kk * T_a / (T[i] * T[i]) * den * den
+            jac[i] = g * T_a * u * u * den
             ih = i
         res[i] = -(T[i] - ch * acc - rhs_T[i])
     return ih
@@ -391,26 +393,40 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, w
         if rhs_L[i] > 1.0:
             rhs_T[i] -= qc * (rhs_L[i] - 1.0)
             rhs_L[i] = 1.0
-    big_prev = 1.0
+    # first Newton step in direct form, (M - ch J) T1 = rhs_T + ch (R - J T)
+    # (R, J: reaction term and its derivative, on the hot rows only)
+    ih = _hottest(T, T_lin, n - 1)
+    for i in range(n):
+        res[i] = rhs_T[i]
+    for i in range(ih + 1):
+        jac[i] = 0.0
+        if T[i] > T_lin:
+            u = 1.0 / T[i]
+            kk = z * math.exp(-T_a * u)
+            den = 1.0 / (1.0 + ch * kk)
+            g = qc * kk * (1.0 - rhs_L[i]) * den
+            jac[i] = g * T_a * u * u * den
+            res[i] += ch * (g - jac[i] * T[i])
+    solve_partial(res, res, ch, L, U, cf, im, qf, jac, ih, cfh)
+    d_max = 0.0
     t_hi = 0.0
-    ih_new = n - 1
-    start = 0
-    if _hottest(T, T_lin, n - 1) < 0:
-        # inert guess: the first Newton step is the linear solve M T = rhs_T
-        solve_partial(rhs_T, T, ch, L, U, cf, im, qf, jac, -1, cfh)
-        ih_new = -1
-        for i in range(n):
-            t_hi = max(t_hi, abs(T[i]))
-            if T[i] > T_lin:
-                ih_new = i
-        if not (t_hi < math.inf):
-            return -1
-        if ih_new < 0:
-            return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
-        start = 1
-    full = start == 0
+    ih_new = -1
+    for i in range(n):
+        d_max = max(d_max, abs(res[i] - T[i]))
+        T[i] = res[i]
+        t_hi = max(t_hi, abs(T[i]))
+        if T[i] > T_lin:
+            ih_new = i
+    big = d_max / (tol * (1.0 + t_hi))
+    if not (big <= 1e30):
+        return -1
+    if (ih < 0 and ih_new < 0) or big <= 1.0:    # linear: the step was exact
+        return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
+    big_prev = big
+    ih_new = max(ih_new, ih)
+    full = False
     retried = False
-    for it in range(start, maxit):
+    for it in range(1, maxit):
         top = n - 1 if full else ih_new
         ih = _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top)
         if full:

@@ -190,9 +190,13 @@ def coupled(a):
     if c is None:
         print("gcc not found: no C comparison")
         return
-    per_core = rate / numba.get_num_threads()
-    print(f"C -O3 Thomas loop (one core, two stage solves per step): {c / 1e6:.1f} M node-updates/s; "
-          f"kernel per core {per_core / 1e6:.1f} M/s = {100 * per_core / c:.0f} % of C (target >= 50 %)")
+    nt = numba.get_num_threads()
+    per_core = rate / nt
+    k_core = s["sphere_node_updates"] / b.spheres.kernel_time / nt
+    print(f"C -O3 Thomas loop (one core, two stage solves per step): {c / 1e6:.1f} M node-updates/s")
+    print(f"sphere kernel (time inside sphere_chunk, {b.spheres.kernel_time:.2f} s): {k_core / 1e6:.1f} M/s "
+          f"per core = {100 * k_core / c:.0f} % of C (target >= 50 %)")
+    print(f"all sphere costs (wall - bulk alone): {per_core / 1e6:.1f} M/s per core = {100 * per_core / c:.0f} % of C")
 
 
 if __name__ == "__main__":

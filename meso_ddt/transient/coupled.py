@@ -34,12 +34,15 @@ receives is added uniformly (it stays uniform). A sphere that ignites
 (``state`` 2): it still receives its deposits uniformly, so the energy
 identity holds in every cell throughout a run.
 
-Threads take cells in a strided pattern (thread ``j`` of ``m`` takes
-cells ``j, j + m, ...``): the wave concentrates the work in one block.
+Threads take blocks of ``BLOCK`` cells in a strided pattern (thread ``j``
+of ``m`` takes blocks ``j, j + m, ...``): the wave concentrates the work in
+one stretch of cells, and whole blocks keep threads off each other's cache
+lines.
 All kernels take arrays and floats only.
 """
 from __future__ import annotations
 
+import time
 
 import numpy as np
 from numba import get_num_threads
@@ -57,6 +60,7 @@ S_SKIP, S_ACTIVE, S_IGNITED = 0, 1, 2
 # per-cell diagnostics columns (diag[:, j])
 D_TPEAK, D_TPEAK_TIME, D_TMAX, D_TAVG, D_LAVG, D_SRATE, D_T_IGN, D_NEWTON, D_ENUM = range(9)
 N_DIAG = 9
+BLOCK = 8          # cells per thread work unit
 
 
 # ----------------------------------------------------------------------
@@ -165,36 +169,37 @@ def stage_values(rec_t, rec_E, rec_S, m, prev_dt, prev_dE, prev_dS, dE1, dE, sig
 
 
 @njit(cache=True)
-def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T_cut,
-                maxit, tol, wk, bufs, t0, peak, out):
-    """One TR-BDF2 step of one sphere over ``[t0, t0 + h]`` (the stage pieces
-    of :func:`meso_ddt.sphere.step_one_sphere`), adaptive where Newton fails
-    (a thermal runaway inside the step): the rest of the step is halved
-    (down to h / 2^50) and grown again after successes, with the
-    dissipation and sigma interpolated quadratically through the three
-    given points. Stops early once the sphere ignites (z != 0 and
-    ``T_hat > T_cut`` or volume-averaged ``lam >= 0.5``, DESIGN 1.6).
+def _step_track(T, lam, h, sh, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a,
+                T_cut, maxit, tol, wk, bufs, t0, peak, out):
+    """One TR-BDF2 step of one sphere over ``[t0, t0 + h]`` in place (the
+    stage pieces of :func:`meso_ddt.sphere.step_one_sphere`), after a
+    uniform shift ``sh`` (K), adaptive where Newton fails (a thermal
+    runaway inside the step): the rest of the step is halved (down to
+    h / 2^50) and grown again after successes, with the dissipation and
+    sigma interpolated quadratically through the three given points. Stops
+    early once the sphere ignites (z != 0 and ``T_hat > T_cut`` or
+    volume-averaged ``lam >= 0.5``, DESIGN 1.6).
 
     Tracks the peak centre temperature ``peak[0]`` (K) at ``peak[1]`` (s)
     from the quadratic through the centre values at t, t + GAMMA h', t + h'
     of every (sub-)step. ``out`` receives [Newton iterations, fraction of
-    the step done (1, or less where it ignited), ignited flag]. ``cf, im, qf``:
-    the factors of ``I - C_STAGE h A`` (shared by all cells of a chunk;
-    sub-steps factor their own into ``wk[12:15]``). Returns False (T, lam
-    unchanged) if the step failed."""
+    the step done (1, or less where it ignited), ignited flag, max T_hat,
+    volume-averaged T_hat, volume-averaged lam_hat]. ``cf, im, qf``: the
+    factors of ``I - C_STAGE h A`` (shared by all cells of a chunk;
+    sub-steps factor their own into ``wk[12:15]``). Returns False if the
+    step failed (the run then stops; ``T``, ``lam`` hold where it got)."""
     N = T.shape[0]
     dep1 = bufs[0]
     dep2 = bufs[1]
     dept = bufs[2]
     Tn = bufs[3]
     Ln = bufs[4]
-    Tc = bufs[5]
-    Lc = bufs[6]
-    t_lo = T[0]
-    t_hi = T[0]
+    t_lo = T[0] + sh
+    t_hi = t_lo
+    ta = 0.0
+    la = 0.0
     for i in range(N):
-        Tc[i] = T[i]
-        Lc[i] = lam[i]
+        T[i] += sh
         t_lo = min(t_lo, T[i])
         t_hi = max(t_hi, T[i])
     pk = peak[0]
@@ -221,10 +226,10 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf,
         d_lo, d_hi = step_deposits(Eg - E0, Ef - E0, s0, sg, sf, a, b, c_v, dep1, dep2, dept)
         hs = (th1 - th0) * h
         if th0 == 0.0 and th1 == 1.0:
-            it = trbdf2_step_f(Tc, Lc, hs, dep1, dept, L, U, cf, im, qf, qc, z, T_a, Tn, Ln, wk, maxit, tol)
+            it = trbdf2_step_f(T, lam, hs, dep1, dept, L, U, cf, im, qf, qc, z, T_a, Tn, Ln, wk, maxit, tol)
         else:
             factor_conduction(C_STAGE * hs, L, U, wk[12], wk[13], wk[14])
-            it = trbdf2_step_f(Tc, Lc, hs, dep1, dept, L, U, wk[12], wk[13], wk[14], qc, z, T_a, Tn, Ln, wk,
+            it = trbdf2_step_f(T, lam, hs, dep1, dept, L, U, wk[12], wk[13], wk[14], qc, z, T_a, Tn, Ln, wk,
                                maxit, tol)
         if it < 0 or not within_bounds(t_lo, t_hi, Tn, d_lo, d_hi, z):
             dth = 0.5 * (th1 - th0)
@@ -233,7 +238,7 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf,
             continue
         total += it
         # centre peak: quadratic through (0, T0), (GAMMA, T*), (1, T1)
-        v0 = Tc[0]
+        v0 = T[0]
         vg = wk[6, 0]
         v1 = Tn[0]
         if v1 > pk:
@@ -252,26 +257,28 @@ def _step_track(T, lam, h, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf,
                     pkt = t0 + (th0 + th * (th1 - th0)) * h
         t_lo = Tn[0]
         t_hi = Tn[0]
+        ta = 0.0
         la = 0.0
         for i in range(N):
-            Tc[i] = Tn[i]
-            Lc[i] = Ln[i]
+            T[i] = Tn[i]
+            lam[i] = Ln[i]
             t_lo = min(t_lo, Tn[i])
             t_hi = max(t_hi, Tn[i])
+            ta += w[i] * Tn[i]
             la += w[i] * Ln[i]
         th0 = th1
         if z != 0.0 and (t_hi > T_cut or la >= 0.5):
             ignited = True
             break
         dth = min(2.0 * dth, 1.0)
-    for i in range(N):
-        T[i] = Tc[i]
-        lam[i] = Lc[i]
     peak[0] = pk
     peak[1] = pkt
     out[0] = total
     out[1] = th0
     out[2] = 1.0 if ignited else 0.0
+    out[3] = t_hi
+    out[4] = ta
+    out[5] = la
     return True
 
 
@@ -297,42 +304,40 @@ def _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1
     diag[c, D_ENUM] += d_num
     diag[c, D_SRATE] = d_loc / h / min(sig2[c], 1.0) if h > 0.0 else 0.0
     Tc = T[c]
+    Lc = lam[c]
     if state[c] == S_SKIP and e_loc[c] > skip_e:
         state[c] = S_ACTIVE
-    if state[c] != S_ACTIVE:
-        sh = (d_loc + d_num) / c_v
-        for i in range(N):
-            Tc[i] += sh
-    else:
-        sh = d_num / c_v
-        for i in range(N):
-            Tc[i] += sh
+    if state[c] == S_ACTIVE:
         peak[0] = diag[c, D_TPEAK]
         peak[1] = diag[c, D_TPEAK_TIME]
-        ok = _step_track(Tc, lam[c], h, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w, L, U,
-                         cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
+        ok = _step_track(Tc, Lc, h, d_num / c_v, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w, L,
+                         U, cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
         if not ok:
             fail[c] = 1
             return
         diag[c, D_NEWTON] += res[0]
         diag[c, D_TPEAK] = peak[0]
         diag[c, D_TPEAK_TIME] = peak[1]
-        if res[2] != 0.0:
-            # ignited inside the step: frozen from there; the rest of
-            # the step's dissipation goes in uniformly (energy identity)
-            state[c] = S_IGNITED
-            diag[c, D_T_IGN] = t0 + res[1] * h
-            sh = (d_loc - _quad_interp(res[1], 0.0, dE1[c], d_loc)) / c_v
-            for i in range(N):
-                Tc[i] += sh
-    tm = Tc[0]
+        if res[2] == 0.0:
+            diag[c, D_TMAX] = res[3]
+            diag[c, D_TAVG] = res[4]
+            diag[c, D_LAVG] = res[5]
+            return
+        # ignited inside the step: frozen from there; the rest of the
+        # step's dissipation goes in uniformly (energy identity)
+        state[c] = S_IGNITED
+        diag[c, D_T_IGN] = t0 + res[1] * h
+        sh = (d_loc - _quad_interp(res[1], 0.0, dE1[c], d_loc)) / c_v
+    else:
+        sh = (d_loc + d_num) / c_v
+    tm = Tc[0] + sh
     ta = 0.0
     la = 0.0
     for i in range(N):
-        if Tc[i] > tm:
-            tm = Tc[i]
+        Tc[i] += sh
+        tm = max(tm, Tc[i])
         ta += w[i] * Tc[i]
-        la += w[i] * lam[c, i]
+        la += w[i] * Lc[i]
     if state[c] == S_SKIP and Tc[0] > diag[c, D_TPEAK]:
         diag[c, D_TPEAK] = Tc[0]
         diag[c, D_TPEAK_TIME] = t0 + h
@@ -361,13 +366,14 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
     factor_conduction(C_STAGE * h, L, U, cf, im, qf)
     for th in prange(n_threads):
         wk = np.empty((N_WORK, N))
-        bufs = np.empty((7, N))
+        bufs = np.empty((5, N))
         peak = np.empty(2)
-        res = np.empty(3)
-        for c in range(th, n, n_threads):
-            _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
-                        a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol, diag,
-                        fail, wk, bufs, peak, res)
+        res = np.empty(6)
+        for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
+            for c in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+                _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
+                            a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol,
+                            diag, fail, wk, bufs, peak, res)
 
 
 # ----------------------------------------------------------------------
@@ -412,6 +418,7 @@ class Spheres:
         self.n_threads = get_num_threads()
         self.chunks = 0
         self.node_updates = 0
+        self.kernel_time = 0.0      # wall time (s) inside sphere_chunk
 
     def advance_chunk(self, b, t_stop):
         """k hydro steps of the Bulk ``b`` (or fewer, to land on t_stop) and
@@ -436,10 +443,12 @@ class Spheres:
         g = self.grid
         h = t - t0
         self.node_updates += int(np.count_nonzero(self.state == S_ACTIVE)) * self.N
+        tk = time.perf_counter()
         sphere_chunk(self.T, self.lam, self.state, self.e_loc, self.e_got, self.e_th, h, t0,
                      dE1, dE, s0, s1, s2, g.a, g.b, g.w, g.L, g.U, self.c_v, self.qc, self.z, self.T_a,
                      self.T0, self.skip_e, self.T_cut, self.maxit, self.tol, self.diag, self.fail,
                      self.n_threads)
+        self.kernel_time += time.perf_counter() - tk
         self.chunks += 1
         if self.fail.any():
             c = int(np.flatnonzero(self.fail)[0])
