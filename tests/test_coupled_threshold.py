@@ -102,3 +102,20 @@ def test_impulsive_start_overheats_near_piston(steady_threshold):
     hottest = np.maximum(d[:, D_TPEAK], d[:, D_TMAX])      # an ignited sphere is frozen at > T_cut
     assert np.all(hottest[near] > T_steady + 100.0)
     assert s["first_ignition_zone"] == "face"
+    # beyond the face the wave that heated them was still forming
+    assert s["ignition_zone"] == "start-up"
+    assert not np.isfinite(s["t_steady"]) or s["t_steady"] > 1e-6
+
+
+def test_steady_history_ignition_is_the_steady_waves(steady_threshold):
+    """Above the threshold with the steady-history drive the wave is steady
+    (|D/D_steady - 1| <= 1e-3) within the first 2 mm, and hot spots it
+    passed from then on ignite as steady-wave ignition."""
+    cfg = _base(20e-6)
+    cfg["piston"]["u_p"] = round(steady_threshold + 0.3, 2)
+    cfg["spheres"]["stop"] = "never"
+    cfg["output"] = {"frame_every": 1.0, "profiles": False}
+    _, s, b = simulate(cfg, keep_frames=False)
+    assert s["x_front_steady"] < 2e-3, s["x_front_steady"]
+    assert s["T_hat_peak_steady"] > 1500.0          # a steady-wave hot spot ignited
+    assert s["ignition_zone"] in ("start-up", "steady-wave")

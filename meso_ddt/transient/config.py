@@ -20,9 +20,12 @@ Sections (SI units)::
                "beyond-face" (default) | "never": stop the run at the first
                ignition, at the first beyond x_face, or never), x_face (m,
                default 4 R: ignition this close to the piston is face
-               ignition), x_startup (m, default 4e-3: ignition of material
-               initially within this distance is start-up-zone ignition),
-               newton_tol (1e-10)
+               ignition), steady_tol (1e-3: beyond x_face, a hot spot is
+               the steady wave's if the local wave speed stayed within this
+               relative tolerance of the steady D from the front's arrival
+               to its peak, else start-up, meso_ddt.transient.zones),
+               x_startup (m, none by default: if set, zones by initial
+               distance instead), newton_tol (1e-10)
     [output]   frame_every (s, default 1e-6), cell_stride (default 1; also the
                stride of the T_hat/lam_hat profiles), profiles (true: write
                T_hat(time, cell, r) and lam_hat), checkpoint_every (s of
@@ -73,7 +76,8 @@ SCHEMA = {
         "T_cut": (1500.0, "float", 0.0, None, True, True, None, "K"),
         "stop": ("beyond-face", "choice", None, None, True, True, ("any", "beyond-face", "never"), ""),
         "x_face": (None, "float", 0.0, None, False, True, None, "m"),
-        "x_startup": (4e-3, "float", 0.0, None, False, True, None, "m"),
+        "x_startup": (None, "float", 0.0, None, False, True, None, "m"),
+        "steady_tol": (1e-3, "float", 0.0, 1.0, False, False, None, ""),
         "newton_tol": (1e-10, "float", 0.0, 1e-3, True, False, None, ""),
     },
     "output": {

@@ -25,6 +25,7 @@ from .config import RunConfig, config_from_dict, load_config
 from .muscl import LIMITERS
 from .stepper import ACC_NEWTON_MAX, Bulk, front_position
 from .writer import CELL_FIELDS, FRAME_SCALARS, PROFILE_FIELDS, SPHERE_FIELDS, FrameWriter, attrs_for
+from .zones import speed_deviation, steady_since, zone, zones_of_cells
 
 CHUNK_STEPS = 50     # steps between front samples / progress updates
 
@@ -92,16 +93,6 @@ def sphere_fields(s, params) -> dict:
             "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, D_TPEAK].copy(),
             "e_uniform": d[:, D_ENUM].copy(), "sphere_state": s.state.astype(float),
             "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
-
-
-def ignition_zone(x0, x_face, x_startup):
-    """'face' (initially within x_face of the piston), 'start-up' (within
-    x_startup) or 'steady-wave'."""
-    if x0 <= x_face:
-        return "face"
-    if x0 <= x_startup:
-        return "start-up"
-    return "steady-wave"
 
 
 def wave_speed(t, x_front, x_lo, x_hi):
@@ -196,7 +187,11 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
     dx = cfg.length / cfg.n_cells
     x0_cells = (np.arange(cfg.n_cells) + 0.5) * dx          # initial distance from the piston
     x_face = cfg.spheres.get("x_face") or 4.0 * p.R
-    x_startup = float(cfg.spheres.get("x_startup", 4e-3))
+    x_startup = cfg.spheres.get("x_startup")
+    x_startup = None if x_startup is None else float(x_startup)
+    zone_args = {"x0": x0_cells, "x_face": x_face, "x_startup": x_startup, "D_s": es.D,
+                 "tol": float(cfg.spheres.get("steady_tol", 1e-3))}
+    t_pass = np.full(cfg.n_cells, np.nan)       # when the front reached each cell (s)
     stop_mode = cfg.spheres.get("stop", "beyond-face")
     ign = {"first": None, "beyond_face": None, "n_ignited": 0}
     fields = CELL_FIELDS + (SPHERE_FIELDS if sph is not None else ())
@@ -211,8 +206,10 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
     toml_text = cfg.to_toml()
     if sph is not None:
         info_attrs.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.k,
-                          skip=int(sph.skip_e >= 0), x_face=x_face, x_startup=x_startup,
-                          T_cut=sph.T_cut)
+                          skip=int(sph.skip_e >= 0), x_face=x_face, T_cut=sph.T_cut,
+                          steady_tol=zone_args["tol"])
+        if x_startup is not None:
+            info_attrs["x_startup"] = x_startup
     try:
         writer = FrameWriter(output, cells, "meso_ddt transient compaction run", toml_text, info_attrs,
                              fields=fields, r=sph.grid.r if with_profiles else None,
@@ -252,7 +249,7 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         _write_restart(ck_path, b, sph, toml_text, {
             "next_frame": next_frame, "next_ckpt": next_ckpt, "hist_t": np.array(hist_t),
             "hist_x": np.array(hist_x), "frames_written": writer.k if writer is not None else 0,
-            "ign": ign})
+            "ign": ign, "t_pass": t_pass})
 
     wall0 = _time.perf_counter()
     signals = _SignalFlag()
@@ -271,6 +268,7 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
             next_frame, next_ckpt = loop["next_frame"], loop["next_ckpt"]
             hist_t, hist_x = list(loop["hist_t"]), list(loop["hist_x"])
             ign.update(loop["ign"])
+            t_pass[:] = loop["t_pass"]
         while True:
             t_stop = min(next_frame, t_end)
             stop_now = False
@@ -278,13 +276,18 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
                 b.advance(t_stop, CHUNK_STEPS)
             else:
                 sph.advance_chunk(b, t_stop)
-                stop_now = _record_ignition(sph, b, ign, x0_cells, x_face, x_startup, stop_mode)
             bad = _health(b, sph)
             if bad:
                 raise HealthError(bad)
             x_front = front_position(b.x_f, b.phi, phi_mid)
             hist_t.append(b.t)
             hist_x.append(x_front)
+            passed = np.flatnonzero(b.phi >= phi_mid)
+            if passed.size:
+                new = passed[-1] + 1
+                t_pass[:new][np.isnan(t_pass[:new])] = b.t
+            if sph is not None:
+                stop_now = _record_ignition(sph, b, ign, zone_args, t_pass, hist_t, hist_x, stop_mode)
             done = b.t >= t_end or x_front >= x_stop or stop_now or signals.caught is not None
             if b.t >= next_frame or done:
                 frame()
@@ -321,7 +324,7 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
         "piston_impulse": float(b.acc[0]), "piston_work": float(b.acc[1]),
     }
     if sph is not None:
-        summary.update(_sphere_summary(sph, ign, x0_cells, x_face, x_startup, stop_mode, wall))
+        summary.update(_sphere_summary(sph, ign, zone_args, t_pass, hist_t, hist_x, stop_mode, wall))
         info_attrs["ignited"] = summary["ignited"]
     summary["front_history"] = (hist_t, hist_x)
     summary["status"] = "completed" if signals.caught is None else f"interrupted by {signals.caught}"
@@ -431,21 +434,27 @@ def _read_restart(path, cfg, output):
     return groups, loop
 
 
-def _record_ignition(sph, b, ign, x0, x_face, x_startup, stop_mode):
-    """Note newly ignited spheres; returns True if the run should stop."""
+def _record_ignition(sph, b, ign, za, t_pass, hist_t, hist_x, stop_mode):
+    """Note newly ignited spheres and their zones (:mod:`.zones`); returns
+    True if the run should stop."""
     from .coupled import D_T_IGN, S_IGNITED
     ig = np.flatnonzero(sph.state == S_IGNITED)
     if ig.size == ign["n_ignited"]:
         return False
     ign["n_ignited"] = int(ig.size)
     xc = b.x
-    for key, sel in (("first", ig), ("beyond_face", ig[x0[ig] > x_face])):
+    x0 = za["x0"]
+    t = np.asarray(hist_t)
+    dev = speed_deviation(t, hist_x, za["D_s"])
+    for key, sel in (("first", ig), ("beyond_face", ig[x0[ig] > za["x_face"]])):
         if ign[key] is None and sel.size:
             t_i = sph.diag[sel, D_T_IGN]
             c = int(sel[np.argmin(t_i)])
-            ign[key] = {"cell": c, "time": float(sph.diag[c, D_T_IGN]), "x0": float(x0[c]),
+            t_ign = float(sph.diag[c, D_T_IGN])
+            ign[key] = {"cell": c, "time": t_ign, "x0": float(x0[c]),
                         "distance": float(xc[c] - b.x_f[0]), "x": float(xc[c]),
-                        "zone": ignition_zone(x0[c], x_face, x_startup)}
+                        "zone": zone(x0[c], za["x_face"], za["x_startup"], t_pass[c], t_ign, t, dev,
+                                     za["tol"])}
     if stop_mode == "any":
         return True
     if stop_mode == "beyond-face":
@@ -453,23 +462,31 @@ def _record_ignition(sph, b, ign, x0, x_face, x_startup, stop_mode):
     return False
 
 
-def _sphere_summary(sph, ign, x0, x_face, x_startup, stop_mode, wall):
-    from .coupled import D_TPEAK
+def _sphere_summary(sph, ign, za, t_pass, hist_t, hist_x, stop_mode, wall):
+    from .coupled import D_TPEAK, D_TPEAK_TIME
+    t = np.asarray(hist_t)
+    dev = speed_deviation(t, hist_x, za["D_s"])
+    t_st, x_st = steady_since(t, np.asarray(hist_x), dev, za["tol"])
     out = {"ignited": int(ign["beyond_face"] is not None),
            "face_ignited": int(ign["first"] is not None and ign["first"]["zone"] == "face"),
-           "n_ignited_cells": ign["n_ignited"], "x_face": x_face, "x_startup": x_startup,
+           "n_ignited_cells": ign["n_ignited"], "x_face": za["x_face"], "steady_tol": za["tol"],
+           "t_steady": t_st, "x_front_steady": x_st,
            "stop": stop_mode, "sphere_N": sph.N, "sphere_substeps": sph.k,
            "sphere_steps": sph.chunks, "sphere_node_updates": sph.node_updates,
            "sphere_node_updates_per_s": sph.node_updates / wall if wall > 0 else float("nan"),
            "inert": int(sph.z == 0.0)}
+    if za["x_startup"] is not None:
+        out["x_startup"] = za["x_startup"]
     for key, pre in (("first", "first_ignition"), ("beyond_face", "ignition")):
         g = ign[key]
         out[f"{pre}_zone"] = "none" if g is None else g["zone"]
         for f in ("cell", "time", "x0", "distance"):
             out[f"{pre}_{f}"] = (-1 if f == "cell" else float("nan")) if g is None else g[f]
     pk = sph.diag[:, D_TPEAK]
-    for name, sel in (("face", x0 <= x_face), ("startup", (x0 > x_face) & (x0 <= x_startup)),
-                      ("beyond_startup", x0 > x_startup)):
+    zc = zones_of_cells(za["x0"], za["x_face"], za["x_startup"], t_pass, sph.diag[:, D_TPEAK_TIME], t,
+                        dev, za["tol"])
+    for k, name in enumerate(("face", "startup", "steady")):
+        sel = zc == k
         out[f"T_hat_peak_{name}"] = float(pk[sel].max()) if sel.any() else float("nan")
     return out
 
@@ -558,5 +575,14 @@ def _ignition_lines(s: dict) -> list:
             out.append(f"ignition beyond the face: cell {s['ignition_cell']} at t = {s['ignition_time'] * us:.3f} us, "
                        f"{s['ignition_distance'] * mm:.3f} mm from the piston: {s['ignition_zone']} ignition")
     out.append(f"peak centre T_hat: {s['T_hat_peak_face']:.1f} K at the face, {s['T_hat_peak_startup']:.1f} K "
-               f"in the start-up zone (to {s['x_startup'] * mm:.1f} mm), {s['T_hat_peak_beyond_startup']:.1f} K beyond")
+               f"in the start-up zone, {s['T_hat_peak_steady']:.1f} K in the steady wave")
+    tol = s["steady_tol"]
+    if "x_startup" in s:
+        out.append(f"zones by distance: start-up to x_startup = {s['x_startup'] * mm:.3f} mm")
+    elif np.isfinite(s["t_steady"]):
+        out.append(f"wave steady (|D/D_steady - 1| <= {tol:g}) from t = {s['t_steady'] * us:.3f} us, "
+                   f"front at {s['x_front_steady'] * mm:.3f} mm")
+    else:
+        out.append(f"wave not yet steady (|D/D_steady - 1| > {tol:g} at the end): all ignition beyond "
+                   f"the face is start-up ignition")
     return out
