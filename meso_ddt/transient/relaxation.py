@@ -401,18 +401,23 @@ def _pass_stage2(lo, hi, V, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_g2, s_a, s_x)
         s_x[i] = _newton1(xg, s_a[i], g, G, dG)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def e_cold_k(rho_s, rs0, K0, n, kn, hn):
+    """:func:`e_cold_fast` (J/kg) with n - 1 = kn + hn/2 resolved outside the
+    cell loop (vectorizable), bit for bit the same."""
+    eta = rho_s / rs0
+    return K0 / (n * rs0) * ((_upow(eta, kn, hn) - 1.0) / (n - 1.0) + 1.0 / eta - 1.0)
+
+
 @njit(cache=True, error_model="numpy")
 def _pass_cold(lo, hi, V, phi, ep, kn, hn, s_x, s_eo, s_ec):
     """Pass 4: e_cold (J/kg, as :func:`e_cold_fast`) at the old phi to
     ``s_eo`` and at the new phi ``s_x`` to ``s_ec``."""
     rs0, K0, n = ep[0], ep[1], ep[2]
-    co = K0 / (n * rs0)
     for i in range(lo, hi):
         Vi = V[i]
-        eo = 1.0 / (phi[i] * Vi) / rs0
-        en = 1.0 / (s_x[i] * Vi) / rs0
-        s_eo[i] = co * ((_upow(eo, kn, hn) - 1.0) / (n - 1.0) + 1.0 / eo - 1.0)
-        s_ec[i] = co * ((_upow(en, kn, hn) - 1.0) / (n - 1.0) + 1.0 / en - 1.0)
+        s_eo[i] = e_cold_k(1.0 / (phi[i] * Vi), rs0, K0, n, kn, hn)
+        s_ec[i] = e_cold_k(1.0 / (s_x[i] * Vi), rs0, K0, n, kn, hn)
 
 
 @njit(cache=True)

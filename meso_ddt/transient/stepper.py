@@ -34,64 +34,111 @@ from .._numba import njit
 
 from .boundaries import piston_face, piston_velocity, wall_face
 from .muscl import limited_slope
-from .relaxation import _pow, e_cold_fast, relax_all
+from .relaxation import _pow, _split_exponent, _upow, e_cold_fast, e_cold_k, relax_all
 from .riemann import acoustic_flux
 
 ACC_PISTON_IMPULSE, ACC_PISTON_WORK, ACC_WALL_IMPULSE, ACC_WALL_WORK, ACC_NEWTON_MAX, ACC_NEWTON_FAIL, ACC_NEWTON_SUM = range(7)
 N_ACC = 7
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cell_state(V, phi, ep, P, Z):
     """Pressure P = phi P_s (Pa) and impedance Z = rho c_s (kg m-2 s-1) per cell;
     returns max Z."""
-    zmax = 0.0
     rs0, K0, n = ep[0], ep[1], ep[2]
-    for i in range(V.shape[0]):
-        eta = 1.0 / (phi[i] * V[i] * rs0)
-        en1 = _pow(eta, n - 1.0)          # Murnaghan P_s and c_s^2 (meso_ddt.eos)
-        P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
-        Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
+    N = V.shape[0]
+    kn, hn, okn = _split_exponent(n - 1.0)
+    if okn:
+        # Murnaghan P_s and c_s^2 (meso_ddt.eos) with the power resolved
+        # outside the loop (vectorizes; bit for bit _pow)
+        for i in range(N):
+            eta = 1.0 / (phi[i] * V[i] * rs0)
+            en1 = _upow(eta, kn, hn)
+            P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
+            Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
+    else:
+        for i in range(N):
+            eta = 1.0 / (phi[i] * V[i] * rs0)
+            en1 = _pow(eta, n - 1.0)
+            P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
+            Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
+    zmax = 0.0
+    for i in range(N):
         if Z[i] > zmax:
             zmax = Z[i]
     return zmax
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _edge_slope(i, N, P, u, u_pist_n, u_wall, limiter):
+    """Limited slopes (dP, du) of cell i with the mirror ghosts at the piston
+    and at the wall (used for the end cells)."""
+    if i > 0:
+        Pm, um = P[i - 1], u[i - 1]
+    else:
+        Pm, um = P[0], 2.0 * u_pist_n - u[0]
+    if i < N - 1:
+        Pp, up = P[i + 1], u[i + 1]
+    else:
+        Pp, up = P[N - 1], 2.0 * u_wall - u[N - 1]
+    return limited_slope(P[i] - Pm, Pp - P[i], limiter), limited_slope(u[i] - um, up - u[i], limiter)
+
+
+@njit(cache=True, error_model="numpy")
 def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
                u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc):
-    """One hydro step of length dt (s) from time t (s), phi frozen (Eq. 1)."""
+    """One hydro step of length dt (s) from time t (s), phi frozen (Eq. 1).
+
+    The loops are written so that LLVM vectorizes them (end cells apart,
+    few arrays per loop, no data-dependent branches); every value is
+    computed by the same operations as a cell-by-cell loop would. ``dP``
+    holds the old thermal energy in the update."""
     N = V.shape[0]
+    rs0, K0, n = ep[0], ep[1], ep[2]
+    kn, hn, okn = _split_exponent(n - 1.0)
     cell_state(V, phi, ep, P, Z)
     u_pist_n = piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab)
     u_pist_h = piston_velocity(t + 0.5 * dt, drive, u_p, t_ramp, t_tab, u_tab)
     lam = dt / dm
     # slopes (mirror ghosts at the piston and at the wall)
     if order >= 2:
-        for i in range(N):
-            if i > 0:
-                Pm, um = P[i - 1], u[i - 1]
-            else:
-                Pm, um = P[0], 2.0 * u_pist_n - u[0]
-            if i < N - 1:
-                Pp, up = P[i + 1], u[i + 1]
-            else:
-                Pp, up = P[N - 1], 2.0 * u_wall - u[N - 1]
-            dP[i] = limited_slope(P[i] - Pm, Pp - P[i], limiter)
-            du[i] = limited_slope(u[i] - um, up - u[i], limiter)
+        dP[0], du[0] = _edge_slope(0, N, P, u, u_pist_n, u_wall, limiter)
+        if limiter == 1:
+            for i in range(1, N - 1):       # van Leer, as muscl.limited_slope
+                a = P[i] - P[i - 1]
+                b = P[i + 1] - P[i]
+                dP[i] = 0.0 if a * b <= 0.0 else 2.0 * a * b / (a + b)
+                a = u[i] - u[i - 1]
+                b = u[i + 1] - u[i]
+                du[i] = 0.0 if a * b <= 0.0 else 2.0 * a * b / (a + b)
+        else:
+            for i in range(1, N - 1):
+                dP[i] = limited_slope(P[i] - P[i - 1], P[i + 1] - P[i], limiter)
+                du[i] = limited_slope(u[i] - u[i - 1], u[i + 1] - u[i], limiter)
+        if N > 1:
+            dP[N - 1], du[N - 1] = _edge_slope(N - 1, N, P, u, u_pist_n, u_wall, limiter)
     else:
         for i in range(N):
             dP[i] = 0.0
             du[i] = 0.0
-    # faces: interior from the Hancock-predicted edge states
+    # faces: interior from the Hancock-predicted edge states (acoustic_flux;
+    # P* and u* in two loops, each vectorizes)
     for j in range(1, N):
         iL = j - 1
         PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
         ubL = u[iL] - 0.5 * lam * dP[iL]
         PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
         ubR = u[j] - 0.5 * lam * dP[j]
-        Pf[j], uf[j] = acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
-                                     PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])
+        Pf[j] = acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
+                              PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])[0]
+    for j in range(1, N):
+        iL = j - 1
+        PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
+        ubL = u[iL] - 0.5 * lam * dP[iL]
+        PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
+        ubR = u[j] - 0.5 * lam * dP[j]
+        uf[j] = acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
+                              PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])[1]
     # piston face
     Pb0 = P[0] - 0.5 * lam * Z[0] * Z[0] * du[0]
     ub0 = u[0] - 0.5 * lam * dP[0]
@@ -103,15 +150,26 @@ def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
     ubN = u[k] - 0.5 * lam * dP[k]
     uf[N] = u_wall
     Pf[N] = wall_face(u_wall, PbN + 0.5 * dP[k], ubN + 0.5 * du[k], Z[k])
-    # conservative update
+    # conservative update; e_num gains what the update adds to e_th = E - u^2/2 - e_cold
+    eth_old = dP                            # slopes no longer needed
+    if okn:
+        for i in range(N):
+            eth_old[i] = E[i] - 0.5 * u[i] * u[i] - e_cold_k(1.0 / (phi[i] * V[i]), rs0, K0, n, kn, hn)
+    else:
+        for i in range(N):
+            eth_old[i] = E[i] - 0.5 * u[i] * u[i] - e_cold_fast(1.0 / (phi[i] * V[i]), ep)
     for i in range(N):
-        ec_old = e_cold_fast(1.0 / (phi[i] * V[i]), ep)
-        eth_old = E[i] - 0.5 * u[i] * u[i] - ec_old
         V[i] += lam * (uf[i + 1] - uf[i])
+    for i in range(N):
         u[i] -= lam * (Pf[i + 1] - Pf[i])
+    for i in range(N):
         E[i] -= lam * (Pf[i + 1] * uf[i + 1] - Pf[i] * uf[i])
-        ec_new = e_cold_fast(1.0 / (phi[i] * V[i]), ep)
-        e_num[i] += (E[i] - 0.5 * u[i] * u[i] - ec_new) - eth_old
+    if okn:
+        for i in range(N):
+            e_num[i] += (E[i] - 0.5 * u[i] * u[i] - e_cold_k(1.0 / (phi[i] * V[i]), rs0, K0, n, kn, hn)) - eth_old[i]
+    else:
+        for i in range(N):
+            e_num[i] += (E[i] - 0.5 * u[i] * u[i] - e_cold_fast(1.0 / (phi[i] * V[i]), ep)) - eth_old[i]
     for j in range(N + 1):
         xf[j] += dt * uf[j]
     acc[ACC_PISTON_IMPULSE] += dt * Pf[0]
