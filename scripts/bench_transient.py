@@ -5,6 +5,7 @@ MUSCL-Hancock + SDIRK2 source step), showing cost linear in cells x steps.
 
     python scripts/bench_transient.py [--steps 3000] [--order 2] [--clear-cache]
     python scripts/bench_transient.py --coupled [--inert] [--substeps 20] [--no-skip] [--clear-cache]
+    python scripts/bench_transient.py --reference [--repeat 3] [--clear-cache]
 
 ``--coupled`` (issue 4): wall time of the reference run with every cell's
 hot-spot sphere (runs/hmx_piston_85p6.toml: 20 mm, dx = 10 um, N = 100,
@@ -13,6 +14,14 @@ on), compile excluded, and sphere node-updates per second against a plain
 C -O3 Thomas-algorithm loop of the same size (gcc via ctypes, compiled by
 this script; skipped if gcc is missing). Targets: reactive reference run
 <= 20 s on 2 cores; kernel >= 50 % of the C loop.
+
+``--reference``: wall time of the bulk reference run alone
+(runs/hmx_piston_85p6.toml with ``spheres.enabled=false``, compile
+excluded; target <= 7 s on 2 cores), then, on its end state (every cell
+active), ns per cell of one source half step (relaxation.relax_all) and of
+one hydro step. Parallel kernels are sensitive to other load on the cores
+(a descheduled thread stalls every fork-join): compare runs made in the
+same process, or with NUMBA_NUM_THREADS=1.
 
 Default: a 5 mm bed on 1,000-8,000 cells to t = 2 us (the elastic
 precursor has then loaded the whole bed, so every cell is active; steps
@@ -39,6 +48,8 @@ def main():
     ap.add_argument("--clear-cache", action="store_true",
                     help="delete Numba's cache of meso_ddt.transient first (it does not see edits of imported modules)")
     ap.add_argument("--coupled", action="store_true", help="benchmark the reference run with spheres")
+    ap.add_argument("--reference", action="store_true", help="benchmark the bulk reference run (no spheres)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs (with --reference)")
     ap.add_argument("--inert", action="store_true")
     ap.add_argument("--substeps", type=int, default=None)
     ap.add_argument("--no-skip", action="store_true")
@@ -51,6 +62,8 @@ def main():
             os.remove(f)
     if a.coupled:
         return coupled(a)
+    if a.reference:
+        return reference(a)
     from meso_ddt.transient.config import config_from_dict
     from meso_ddt.transient.run import initial_bulk
 
@@ -144,6 +157,61 @@ def c_loop_rate(N, n_cells, steps, grid, ch):
     so.spheres(*args)
     w = time.perf_counter() - t0
     return n_cells * N * steps / w
+
+
+def reference(a):
+    """Bulk reference run (no spheres), compile excluded, and the per-cell
+    cost of the source half step and of the hydro step on its end state."""
+    import numba
+
+    from meso_ddt.transient import simulate
+    from meso_ddt.transient.config import load_config
+    from meso_ddt.transient.relaxation import relax_all
+    from meso_ddt.transient.stepper import cell_state, hydro_step
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    ref = os.path.join(here, "runs", "hmx_piston_85p6.toml")
+    sets = ["spheres.enabled=false", "output.profiles=false", "output.frame_every=1.0"]
+    t0 = time.perf_counter()
+    simulate(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]), keep_frames=False)
+    print(f"compile/load: {time.perf_counter() - t0:.2f} s; threads {numba.get_num_threads()}")
+    walls = []
+    for _ in range(a.repeat):
+        t0 = time.perf_counter()
+        _, s, b = simulate(load_config(ref, sets), keep_frames=False)
+        walls.append(time.perf_counter() - t0)
+    n = b.V.size
+    print(f"bulk reference run: wall {' '.join(f'{w:.2f}' for w in walls)} s (best {min(walls):.2f}; "
+          f"target <= 7 s on 2 cores); {b.steps} steps x {n} cells = "
+          f"{n * b.steps / min(walls) / 1e6:.2f} M cell-updates/s; Newton max {s['newton_max_iterations']}")
+    P, Z = np.empty(n), np.empty(n)
+    dt = b.cfl * b.dm / cell_state(b.V, b.phi, b.ep, P, Z)
+    iters = np.zeros(n, dtype=np.int64)
+    diss = np.zeros(n)
+    scratch = [np.empty(n), np.empty(n), np.zeros(n), np.zeros(n), np.empty(n + 1), np.empty(n + 1)]
+
+    def per_cell(f, reps=500):
+        best = np.inf
+        for _ in range(5):
+            t1 = time.perf_counter()
+            for _ in range(reps):
+                f()
+            best = min(best, (time.perf_counter() - t1) / reps / n * 1e9)
+        return best
+
+    def src():
+        phi, pt = b.phi.copy(), b.phi_tilde.copy()      # the same half step every time
+        relax_all(b.V, phi, pt, 0.5 * dt, b.cp, b.ep, b.mu_c, b.mu_tilde, b.equilibrium, diss, iters)
+
+    V, u, E, xf, e_num, acc = b.V.copy(), b.u.copy(), b.E.copy(), b.x_f.copy(), np.zeros(n), np.zeros(7)
+
+    def hyd():
+        hydro_step(V, u, E, b.phi, xf, b.t, dt, b.dm, b.order, b.limiter, b.drive, b.u_p, b.t_ramp,
+                   b.t_tab, b.u_tab, b.u_wall, b.ep, *scratch, e_num, acc)
+
+    src()
+    active = int(np.sum(iters != 0))
+    print(f"end state ({active} of {n} cells active): source half step {per_cell(src):.1f} ns/cell "
+          f"(incl. copying phi, phi_tilde), hydro step {per_cell(hyd):.1f} ns/cell")
 
 
 def coupled(a):

@@ -1,0 +1,202 @@
+"""Array-at-a-time kernels of the bulk step against their cell-by-cell
+definitions, bit for bit: relaxation.relax_all (passes over blocks, threads)
+against relaxation.relax_cell per cell, and stepper.hydro_step against the
+former cell-by-cell hydro loop (kept here as the reference)."""
+import math
+
+import numpy as np
+import pytest
+
+from meso_ddt._numba import njit
+from meso_ddt.closures import ClosureA
+from meso_ddt.eos import eos_params
+from meso_ddt.params import Params
+from meso_ddt.transient.boundaries import piston_face, piston_velocity, wall_face
+from meso_ddt.transient.muscl import limited_slope
+from meso_ddt.transient.relaxation import BLOCK, _pow, e_cold_fast, relax_all, relax_cell
+from meso_ddt.transient.riemann import acoustic_flux
+from meso_ddt.transient.stepper import cell_state, hydro_step
+
+P = Params(solid="murnaghan")
+CP = ClosureA(P).cp
+EP = eos_params(P)
+
+
+def _states(n, seed=1):
+    """Cells at rest (phi0, at rest: skipped), cells on and off the
+    equilibrium manifold over the whole compaction range, and rho_s from
+    1 to 1.04 rho_s0 -- a mix that has one-iteration cells, cells needing
+    more Newton iterations and skipped cells in the same blocks."""
+    rng = np.random.default_rng(seed)
+    phi = rng.uniform(P.phi0, 0.97, n)
+    x = (phi - P.phi0) / (1.0 - P.phi0)
+    f = phi - CP[1] * x ** CP[2]
+    # on the manifold, below it (equilibrium branch) and above it (psi below
+    # its equilibrium value, down to psi = 0 and slightly below)
+    pt = np.where(rng.random(n) < 0.3, f, f + rng.uniform(-0.5, 1.05, n) * (phi - f))
+    rs = P.rho_s0 * rng.uniform(1.0, 1.04, n)
+    rest = rng.random(n) < 0.15
+    phi[rest] = P.phi0
+    pt[rest] = P.phi0
+    rs[rest] = P.rho_s0
+    V = 1.0 / (phi * rs)
+    return V, phi, pt
+
+
+def _per_cell(V, phi, pt, h, cp, ep, mu_t, equilibrium):
+    out = [np.empty_like(phi), np.empty_like(phi), np.empty_like(phi), np.empty(phi.size, np.int64)]
+    for i in range(phi.size):
+        p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, cp, ep, P.mu_c, mu_t, equilibrium)
+        out[0][i], out[1][i], out[2][i], out[3][i] = p2, q2, d, it if ok else -1
+    return out
+
+
+@pytest.mark.parametrize("n", [1, BLOCK - 1, 3 * BLOCK + 5, 2000])
+@pytest.mark.parametrize("h", [1e-9, 3e-8, 1e-6])
+@pytest.mark.parametrize("equilibrium", [True, False])
+def test_relax_all_is_relax_cell(n, h, equilibrium):
+    """Every cell gets exactly relax_cell's (phi, phi_tilde, dissipation,
+    iterations); the totals follow. Large h makes Newton iterate and damp
+    (the cells relax_all hands to relax_cell)."""
+    V, phi, pt = _states(n)
+    ref = _per_cell(V, phi, pt, h, CP, EP, P.mu_tilde, equilibrium)
+    d0 = np.linspace(0.0, 1.0, n)
+    diss = d0.copy()
+    iters = np.zeros(n, np.int64)
+    p, q = phi.copy(), pt.copy()
+    it_max, it_sum, fails = relax_all(V, p, q, h, CP, EP, P.mu_c, P.mu_tilde, equilibrium, diss, iters)
+    assert np.array_equal(p, ref[0], equal_nan=True)
+    assert np.array_equal(q, ref[1], equal_nan=True)
+    assert np.array_equal(diss, d0 + ref[2], equal_nan=True)
+    assert np.array_equal(iters, ref[3])
+    good = ref[3] >= 0
+    assert fails == np.sum(~good)
+    assert it_sum == ref[3][good].sum()
+    assert it_max == (ref[3][good].max() if good.any() else 0)
+    if equilibrium and h == 1e-6 and n == 2000:
+        assert ref[3].max() > 2          # the fallback was exercised
+    if equilibrium and n >= BLOCK and h == 1e-9:     # skipped and one-iteration cells side by side
+        assert np.sum(ref[3] == 0) > 0 and np.sum(ref[3] == 2) > 0
+
+
+def test_relax_all_generic_exponents():
+    """Exponents outside _pow's fast paths (n = 8.3, q = 1.7) take the
+    cell-by-cell path: still relax_cell's result."""
+    ep = EP.copy()
+    ep[2] = 8.3
+    cp = CP.copy()
+    cp[2] = 1.7
+    V, phi, pt = _states(300, seed=3)
+    ref = _per_cell(V, phi, pt, 1e-9, cp, ep, P.mu_tilde, True)
+    diss = np.zeros(300)
+    iters = np.zeros(300, np.int64)
+    relax_all(V, phi, pt, 1e-9, cp, ep, P.mu_c, P.mu_tilde, True, diss, iters)
+    for a, b in zip((phi, pt, diss), ref):
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+# ----------------------------------------------------------------------
+# the cell-by-cell hydro step as it was before the loops were vectorized
+@njit
+def _cell_state_ref(V, phi, ep, P, Z):
+    rs0, K0, n = ep[0], ep[1], ep[2]
+    zmax = 0.0
+    for i in range(V.shape[0]):
+        eta = 1.0 / (phi[i] * V[i] * rs0)
+        en1 = _pow(eta, n - 1.0)
+        P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
+        Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
+        if Z[i] > zmax:
+            zmax = Z[i]
+    return zmax
+
+
+@njit
+def _hydro_ref(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
+               u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc):
+    N = V.shape[0]
+    _cell_state_ref(V, phi, ep, P, Z)
+    u_pist_n = piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab)
+    u_pist_h = piston_velocity(t + 0.5 * dt, drive, u_p, t_ramp, t_tab, u_tab)
+    lam = dt / dm
+    if order >= 2:
+        for i in range(N):
+            if i > 0:
+                Pm, um = P[i - 1], u[i - 1]
+            else:
+                Pm, um = P[0], 2.0 * u_pist_n - u[0]
+            if i < N - 1:
+                Pp, up = P[i + 1], u[i + 1]
+            else:
+                Pp, up = P[N - 1], 2.0 * u_wall - u[N - 1]
+            dP[i] = limited_slope(P[i] - Pm, Pp - P[i], limiter)
+            du[i] = limited_slope(u[i] - um, up - u[i], limiter)
+    else:
+        for i in range(N):
+            dP[i] = 0.0
+            du[i] = 0.0
+    for j in range(1, N):
+        iL = j - 1
+        PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
+        ubL = u[iL] - 0.5 * lam * dP[iL]
+        PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
+        ubR = u[j] - 0.5 * lam * dP[j]
+        Pf[j], uf[j] = acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
+                                     PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])
+    Pb0 = P[0] - 0.5 * lam * Z[0] * Z[0] * du[0]
+    ub0 = u[0] - 0.5 * lam * dP[0]
+    uf[0] = u_pist_h
+    Pf[0] = piston_face(u_pist_h, Pb0 - 0.5 * dP[0], ub0 - 0.5 * du[0], Z[0])
+    k = N - 1
+    PbN = P[k] - 0.5 * lam * Z[k] * Z[k] * du[k]
+    ubN = u[k] - 0.5 * lam * dP[k]
+    uf[N] = u_wall
+    Pf[N] = wall_face(u_wall, PbN + 0.5 * dP[k], ubN + 0.5 * du[k], Z[k])
+    for i in range(N):
+        ec_old = e_cold_fast(1.0 / (phi[i] * V[i]), ep)
+        eth_old = E[i] - 0.5 * u[i] * u[i] - ec_old
+        V[i] += lam * (uf[i + 1] - uf[i])
+        u[i] -= lam * (Pf[i + 1] - Pf[i])
+        E[i] -= lam * (Pf[i + 1] * uf[i + 1] - Pf[i] * uf[i])
+        ec_new = e_cold_fast(1.0 / (phi[i] * V[i]), ep)
+        e_num[i] += (E[i] - 0.5 * u[i] * u[i] - ec_new) - eth_old
+    for j in range(N + 1):
+        xf[j] += dt * uf[j]
+    acc[0] += dt * Pf[0]
+    acc[1] += dt * Pf[0] * uf[0]
+    acc[2] += dt * Pf[N]
+    acc[3] += dt * Pf[N] * uf[N]
+
+
+@pytest.mark.parametrize("N", [1, 2, 3, 257])
+@pytest.mark.parametrize("order,limiter", [(2, 0), (2, 1), (2, 2), (2, 3), (1, 1)])
+@pytest.mark.parametrize("n_exp", [9.0, 7.3])
+def test_hydro_step_is_cell_by_cell(N, order, limiter, n_exp):
+    """hydro_step (vectorized loops) equals the cell-by-cell loop bit for bit
+    on a rough state (all limiter branches), every limiter and order, the
+    Murnaghan exponent on and off the fast path."""
+    rng = np.random.default_rng(N + 10 * limiter)
+    ep = EP.copy()
+    ep[2] = n_exp
+    phi = rng.uniform(P.phi0, 0.95, N)
+    V = 1.0 / (phi * P.rho_s0 * rng.uniform(1.0, 1.03, N))
+    u = rng.uniform(0.0, 90.0, N)
+    E = 0.5 * u * u + rng.uniform(0.0, 2e4, N)
+    xf = np.concatenate([[0.0], np.cumsum(V * 1e-2)])
+    dt, dm = 2e-9, 1e-2
+    args = dict(t=3e-6, dt=dt, dm=dm, order=order, limiter=limiter, drive=1, u_p=85.6, t_ramp=2e-5,
+                t_tab=np.zeros(2), u_tab=np.zeros(2), u_wall=0.0, ep=ep)
+    res = []
+    for f in (hydro_step, _hydro_ref):
+        st = [a.copy() for a in (V, u, E, phi, xf)]
+        sc = [np.empty(N), np.empty(N), np.zeros(N), np.zeros(N), np.empty(N + 1), np.empty(N + 1)]
+        e_num = np.full(N, 0.25)
+        acc = np.zeros(7)
+        f(st[0], st[1], st[2], st[3], st[4], args["t"], dt, dm, order, limiter, 1, 85.6, 2e-5,
+          args["t_tab"], args["u_tab"], 0.0, ep, *sc, e_num, acc)
+        res.append(st + [sc[4], sc[5], e_num, acc])
+    for a, b in zip(*res):
+        assert np.array_equal(a, b)
+    Pa, Za, Pb, Zb = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    assert cell_state(V, phi, ep, Pa, Za) == _cell_state_ref(V, phi, ep, Pb, Zb)
+    assert np.array_equal(Pa, Pb) and np.array_equal(Za, Zb)
