@@ -21,6 +21,13 @@ the step; it is returned in J/kg.
 Closure A is assumed to have ``beta`` proportional to ``rho_s`` (so that
 ``beta = rho K y/(1-y)/rho_s0`` at fixed ``V``), which gives the partial
 derivatives used by Newton.
+
+:func:`relax_all` (all cells) does the equilibrium case array-at-a-time:
+passes over blocks of cells that LLVM vectorizes, threads over blocks, and
+:func:`relax_cell` for the cells that need more than one undamped Newton
+iteration per stage; every cell's result is bit for bit relax_cell's. The
+pass kernels use Numba's numpy error model (a zero divisor gives inf/NaN,
+which Newton then rejects, instead of raising).
 """
 from __future__ import annotations
 
@@ -257,8 +264,8 @@ def relax_cell(V, phi, pt, h, cp, ep, mu_c, mu_t, equilibrium):
 # Every formula below is eval_eq / relax_cell's, operation for operation, so
 # the result of a cell is bit for bit the same as relax_cell's.
 
-BLOCK = 64        # cells per block: the scratch of a block stays in L1, and
-                  # blocks are dealt to threads in turn (strided), because the
+BLOCK = 64        # cells per block: a block's scratch stays in L1, and the
+                  # blocks are spread over the threads (relax_all) because the
                   # active cells lie in one part of the bed (behind the wave)
 IPOW_MAX = 15     # integer parts of the exponents handled by _ipow (4 bits)
 
