@@ -509,7 +509,13 @@ def _spread_step(m):
     return 1
 
 
-@njit(cache=True, parallel=True)
+# Not cached on disk (the callers are): a cached caller compiled against a
+# cached parallel callee loaded from another process's cache segfaults when
+# both are loaded from the cache later (the parfor kernel names do not match;
+# numba/numba issues 8578, 10128). Uncached, relax_all's code is linked into
+# the cached callers (stepper.strang_step, advance, coupled.hydro_chunk), and
+# only a direct call (tests, benchmarks) compiles it afresh.
+@njit(parallel=True)
 def relax_all(V, phi, pt, h, cp, ep, mu_c, mu_t, equilibrium, diss, iters):
     """Source step of length h (s) in every cell; adds the Eq. 5 dissipation
     (J/kg) to ``diss``. ``iters`` (int64 scratch, one per cell) gets the
