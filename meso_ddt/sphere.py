@@ -43,6 +43,10 @@ E3 = (2.0 - math.sqrt(2.0)) / 3.0
 # rows of the per-sphere workspace (shape (N_WORK, N)); rows 12-14 hold the
 # factors of I - C_STAGE h A for trbdf2_step
 N_WORK = 15
+# floating-point freedoms of the sphere kernels: reassociation (vector
+# reductions) and fused multiply-adds; no finite-math assumptions (the NaN
+# checks stay)
+FAST = {"reassoc", "contract", "nsz", "arcp"}
 # reaction heating (K per stage) below which a node is treated as inert
 EPS_REACT = 1e-12
 # Newton corrections below TAIL * tolerance are not carried outwards
@@ -166,7 +170,7 @@ def point_weights(sigma, a, b, out):
         out[i] = ov / (s * (b[i] - a[i]))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def deposit(dE, sigma1, sigma2, a, b, c_v, out):
     """Temperature increments (K) for depositing ``dE`` (J/kg) while
     ``sigma = (r_c/r_o)^3`` grows from ``sigma1`` to ``sigma2`` (Eqs. 12, 21).
@@ -226,7 +230,7 @@ def deposit(dE, sigma1, sigma2, a, b, c_v, out):
     return d_lo, d_hi
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def step_deposits(dE1, dE, sig0, sig1, sig2, a, b, c_v, dep1, dep2, dept):
     """Deposits (K) of one TR-BDF2 step: ``dep1`` over the first stage
     (``dE1`` J/kg while sigma goes sig0 -> sig1), ``dept`` over the whole
@@ -245,7 +249,7 @@ def step_deposits(dE1, dE, sig0, sig1, sig2, a, b, c_v, dep1, dep2, dept):
 
 # ----------------------------------------------------------------------
 # implicit stage
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def linear_limit(ch, qc, z, T_a):
     """Temperature (K) at or below which the reaction is negligible in a
     stage of coefficient ``ch`` (s): there ``ch qc k <= EPS_REACT`` (K), with
@@ -260,7 +264,7 @@ def linear_limit(ch, qc, z, T_a):
     return T_a / math.log(x)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def factor_conduction(ch, L, U, cf, im, qf):
     """Factor ``M = I - ch A`` by elimination from the outer face inwards,
     so that a change of the diagonal at the hot centre nodes ``0..ih`` only
@@ -277,7 +281,7 @@ def factor_conduction(ch, L, U, cf, im, qf):
         c_next = cf[i]
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath=FAST)
 def solve_partial(r, x, ch, L, U, cf, im, qf, jac, ih, cfh):
     """Solve ``(I - ch A - ch diag(jac)) x = r``, ``jac = 0`` above node
     ``ih``: the shared factors ``cf, im, qf`` (:func:`factor_conduction`)
@@ -294,7 +298,7 @@ def solve_partial(r, x, ch, L, U, cf, im, qf, jac, ih, cfh):
         x[i] -= cf[i] * x[i - 1]
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath=FAST)
 def _hot_sweep(r, x, ch, L, U, cf, jac, ih, y_next, cfh):
     """Backward elimination of nodes ``ih..0`` (fresh factors into ``cfh``)
     given ``y_{ih+1} = y_next``, then the forward substitution of nodes
@@ -311,7 +315,7 @@ def _hot_sweep(r, x, ch, L, U, cf, jac, ih, y_next, cfh):
         x[i] -= cfh[i] * x[i - 1]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top):
     """Newton residual ``-(T - ch (A T + qc k (1 - rhs_L)/(1 + ch k)) - rhs_T)``
     and reaction Jacobian ``jac`` of rows ``0..top``; returns the highest
@@ -338,7 +342,7 @@ def _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top):
     return ih
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def _hottest(T, T_lin, top):
     """Highest node in ``0..top`` above ``T_lin`` (-1 if none)."""
     i = top
@@ -347,7 +351,7 @@ def _hottest(T, T_lin, top):
     return i
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def _finish(T, lam, rhs_L, ch, z, T_a, T_lin, iters):
     """``lam`` from the converged ``T`` (exact elimination); returns
     ``iters``, or -1 if some ``T <= 0`` (or NaN)."""
@@ -362,7 +366,7 @@ def _finish(T, lam, rhs_L, ch, z, T_a, T_lin, iters):
     return iters
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, wk, maxit, tol):
     """Solve one implicit stage ``X - ch F(X) = rhs`` in place by Newton.
 
@@ -410,51 +414,58 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, w
     solve_partial(res, res, ch, L, U, cf, im, qf, jac, ih, cfh)
     d_max = 0.0
     t_hi = 0.0
-    ih_new = -1
+    fresh = -1            # highest row hot now but left out of the linearization
     for i in range(n):
-        d_max = max(d_max, abs(res[i] - T[i]))
+        d = res[i] - T[i]
+        d_max = max(d_max, abs(d))
         T[i] = res[i]
+        res[i] = d
         t_hi = max(t_hi, abs(T[i]))
-        if T[i] > T_lin:
-            ih_new = i
+        if T[i] > T_lin and (i > ih or jac[i] == 0.0):
+            fresh = i
     big = d_max / (tol * (1.0 + t_hi))
     if not (big <= 1e30):
         return -1
-    if (ih < 0 and ih_new < 0) or big <= 1.0:    # linear: the step was exact
+    if ih < 0 and fresh < 0:                     # linear: the step was exact
+        return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
+    cut = TAIL * tol * (1.0 + t_hi)
+    fresh = _fresh_top(T, rhs_L, jac, ih, fresh, ch, qc, z, T_a, T_lin, cut)
+    top = max(_nonlinear_top(T, res, jac, ih, ch, T_a, cut), fresh)
+    if big <= 1.0 or top < 0:
         return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
     big_prev = big
-    ih_new = max(ih_new, ih)
     full = False
     retried = False
     for it in range(1, maxit):
-        top = n - 1 if full else ih_new
+        if full:
+            top = n - 1
         ih = _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top)
         if full:
             solve_partial(res, res, ch, L, U, cf, im, qf, jac, ih, cfh)
             end = n - 1
         else:
-            # rows above `top` are linear and were satisfied by the last step
+            # rows above `top` are linear, or nearly so, and were satisfied
+            # by the last step
             _hot_sweep(res, res, ch, L, U, cf, jac, top, 0.0, cfh)
-            cut = TAIL * tol * (1.0 + t_hi)
             end = top
             while end < n - 1 and abs(res[end]) > cut:
                 end += 1
                 res[end] = -cf[end] * res[end - 1]
         d_max = 0.0
-        ih_new = -1
+        fresh = -1
         for i in range(end + 1):
             T[i] += res[i]
             d_max = max(d_max, abs(res[i]))
             t_hi = max(t_hi, abs(T[i]))
-            if T[i] > T_lin:
-                ih_new = i
+            if T[i] > T_lin and (i > top or jac[i] == 0.0):
+                fresh = i
         big = d_max / (tol * (1.0 + t_hi))       # correction / tolerance
         if not (big <= 1e30):                      # NaN or divergence
             return -1
-        # converged: linear (the step was exact), or a correction within
-        # tolerance (the residual left is then ~ its square: the stage keeps
-        # c_v T - q lam to round-off)
-        if (ih < 0 and ih_new < 0) or big <= 1.0:
+        cut = TAIL * tol * (1.0 + t_hi)
+        fresh = _fresh_top(T, rhs_L, jac, top, fresh, ch, qc, z, T_a, T_lin, cut)
+        top = max(_nonlinear_top(T, res, jac, min(ih, end), ch, T_a, cut), fresh)
+        if big <= 1.0 or top < 0:
             return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, it + 1)
         full = False
         if not retried and it >= 2 and big >= big_prev:
@@ -466,8 +477,37 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, w
                     T[i] = rhs_T[i] + qc * (1.0 - rhs_L[i])
                     full = True
         big_prev = big
-        ih_new = max(ih_new, ih)
     return -1
+
+
+@njit(cache=True, fastmath=FAST)
+def _fresh_top(T, rhs_L, jac, top, fresh, ch, qc, z, T_a, T_lin, cut):
+    """Highest row in ``0..fresh`` that is above ``T_lin`` but was left out
+    of the last linearization (above row ``top``, or cold there) and whose
+    reaction term, now its whole residual, exceeds ``cut`` (K); -1 if none."""
+    out = -1
+    for i in range(fresh + 1):
+        if T[i] > T_lin and (i > top or jac[i] == 0.0):
+            if ch * qc * z * (1.0 - rhs_L[i]) * math.exp(-T_a / T[i]) > cut:
+                out = i
+    return out
+
+
+@njit(cache=True, fastmath=FAST)
+def _nonlinear_top(T, dx, jac, ih, ch, T_a, cut):
+    """Highest row in ``0..ih`` whose residual after the Newton correction
+    ``dx`` may exceed ``cut`` (K): the step solved the linearized rows
+    exactly, so what is left is the reaction's Taylor remainder,
+    ``~ ch jac (T_a/T^2) dx^2 / 2`` (taken twice, and trusted only while
+    ``T_a |dx| / T^2 <= 0.1``). -1 if none: the stage has converged to
+    within ~cut."""
+    top = -1
+    for i in range(ih + 1):
+        if jac[i] > 0.0:
+            a = T_a * abs(dx[i]) / (T[i] * T[i])
+            if a > 0.1 or ch * jac[i] * a * abs(dx[i]) > cut:
+                top = i
+    return top
 
 
 @njit(cache=True)
@@ -481,7 +521,7 @@ def full_rate(T, lam, srate, L, U, qc, z, T_a, outT, outL):
         outL[i] = w
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def trbdf2_step(T, lam, h, dep1, dep_tot, L, U, qc, z, T_a, T_out, lam_out, wk, maxit, tol):
     """One TR-BDF2 step of one sphere (no error estimate): factors
     ``I - C_STAGE h A`` into ``wk[12:15]``, then :func:`trbdf2_step_f`."""
@@ -490,7 +530,32 @@ def trbdf2_step(T, lam, h, dep1, dep_tot, L, U, qc, z, T_a, T_out, lam_out, wk, 
                          T_out, lam_out, wk, maxit, tol)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
+def _linear_step(T, lam, ch, dep1, dep_tot, L, U, cf, im, qf, T_lin, T_out, lam_out, Ts, Ls, rT, scratch):
+    """TR-BDF2 step of a sphere with no node above ``T_lin``: both stages
+    are linear (conduction and deposit; :func:`linear_limit`), one solve
+    each with the shared factors, ``lam`` unchanged. Returns False (the
+    caller takes the Newton path) if a stage value rises above ``T_lin``."""
+    n = T.shape[0]
+    rT[0] = T[0] + ch * U[0] * (T[1] - T[0]) + dep1[0]
+    for i in range(1, n - 1):
+        rT[i] = T[i] + ch * (L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])) + dep1[i]
+    rT[n - 1] = T[n - 1] + ch * L[n - 1] * (T[n - 2] - T[n - 1]) + dep1[n - 1]
+    solve_partial(rT, Ts, ch, L, U, cf, im, qf, scratch, -1, scratch)
+    if _hottest(Ts, T_lin, n - 1) >= 0 or not (Ts.min() > 0.0):
+        return False
+    for i in range(n):
+        rT[i] = W_STAR * Ts[i] - W_N * T[i] + (dep_tot[i] - W_STAR * dep1[i])
+    solve_partial(rT, T_out, ch, L, U, cf, im, qf, scratch, -1, scratch)
+    if _hottest(T_out, T_lin, n - 1) >= 0 or not (T_out.min() > 0.0):
+        return False
+    for i in range(n):
+        Ls[i] = lam[i]
+        lam_out[i] = lam[i]
+    return True
+
+
+@njit(cache=True, fastmath=FAST)
 def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out, lam_out, wk, maxit, tol):
     """One TR-BDF2 step of one sphere with the factors ``cf, im, qf`` of
     ``I - C_STAGE h A`` (:func:`factor_conduction`; many spheres stepping
@@ -498,8 +563,9 @@ def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out,
 
     ``dep1``: temperature increments (K) deposited over the first stage
     ``[t, t + GAMMA h]``; ``dep_tot``: over the whole step. Stage values are
-    left in ``wk[6]`` (T*) and ``wk[7]`` (lam*). Returns the total Newton
-    iterations, or -1 on failure.
+    left in ``wk[6]`` (T*) and ``wk[7]`` (lam*). A sphere with no node
+    above the reaction's linear limit takes :func:`_linear_step`. Returns
+    the total Newton iterations (2 for a linear step), or -1 on failure.
     """
     n = T.shape[0]
     Ts = wk[6]
@@ -508,6 +574,9 @@ def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out,
     rL = wk[9]
     ch = C_STAGE * h
     T_lin = linear_limit(ch, qc, z, T_a)
+    if _hottest(T, T_lin, n - 1) < 0 and _linear_step(T, lam, ch, dep1, dep_tot, L, U, cf, im, qf, T_lin,
+                                                      T_out, lam_out, Ts, Ls, rT, wk[0]):
+        return 2
     # stage 1: trapezoid (explicit half; the reaction only where it counts)
     rT[0] = T[0] + ch * U[0] * (T[1] - T[0]) + dep1[0]
     for i in range(1, n - 1):
@@ -594,7 +663,7 @@ def _quad_interp(theta, v0, vg, v1):
     return v0 + (e2 - B) * theta + B * theta * theta
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def within_bounds(lo_old, hi_old, T_new, d_lo, d_hi, z):
     """Maximum principle of one step: heating and reaction never cool, so no
     node may fall below the old minimum ``lo_old`` (less the most negative

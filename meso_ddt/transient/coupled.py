@@ -50,7 +50,7 @@ from numba import get_num_threads
 from .._numba import njit, prange
 
 from ..closures import a_B
-from ..sphere import (C_STAGE, GAMMA, N_WORK, _quad_interp, factor_conduction, step_deposits,
+from ..sphere import (C_STAGE, FAST, GAMMA, N_WORK, _quad_interp, factor_conduction, step_deposits,
                       trbdf2_step_f, within_bounds)
 from .relaxation import e_cold_fast
 from .stepper import cell_state, strang_step
@@ -168,7 +168,7 @@ def stage_values(rec_t, rec_E, rec_S, m, prev_dt, prev_dE, prev_dS, dE1, dE, sig
         sig1[i] = S0 + min(max(s1, 0.0), Sf - S0)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def _step_track(T, lam, h, sh, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a,
                 T_cut, maxit, tol, wk, bufs, t0, peak, out):
     """One TR-BDF2 step of one sphere over ``[t0, t0 + h]`` in place (the
@@ -282,68 +282,89 @@ def _step_track(T, lam, h, sh, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im,
     return True
 
 
-@njit(cache=True)
-def _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
-                a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol, diag, fail,
-                wk, bufs, peak, res):
-    """The chunk of cell ``c`` (see :func:`sphere_chunk`); a plain function,
-    so that the parallel region only hands out cells (loops compiled inside
-    a parallel region ran several times slower)."""
+@njit(cache=True, fastmath=FAST)
+def _chunk_bookkeeping(state, e_loc, e_got, e_th, h, dE, sig2, c_v, qc, T0, skip_e, diag, fail,
+                       d_num, active):
+    """Per cell: the energy accounts of the chunk (see :func:`sphere_chunk`),
+    activation of skipped cells, and the list of cells to step
+    (``active[:m]``, returned ``m``). ``d_num`` receives each cell's
+    uniform deposit (J/kg)."""
+    m = 0
+    for c in range(state.shape[0]):
+        fail[c] = 0
+        d_loc = dE[c]
+        # the sphere's energy now, c_v (T_avg - T0) - q lam_avg, from the
+        # averages measured at the end of the last chunk (so that round-off
+        # of the sphere steps cannot accumulate)
+        es = c_v * (diag[c, D_TAVG] - qc * diag[c, D_LAVG] - T0)
+        d_num[c] = e_th[c] - es - d_loc
+        e_loc[c] += d_loc
+        e_got[c] = e_th[c]
+        diag[c, D_ENUM] += d_num[c]
+        diag[c, D_SRATE] = d_loc / h / min(sig2[c], 1.0) if h > 0.0 else 0.0
+        if state[c] == S_SKIP and e_loc[c] > skip_e:
+            state[c] = S_ACTIVE
+        if state[c] == S_ACTIVE:
+            active[m] = c
+            m += 1
+    return m
+
+
+@njit(cache=True, fastmath=FAST)
+def _shift_passive(T, state, dE, d_num, c_v, w_sum, t0, h, diag):
+    """Skipped and ignited (frozen) cells take their whole deposit
+    uniformly; a uniform shift moves the max and the average by the same
+    amount (a skipped sphere is uniform, lam = 0)."""
     N = T.shape[1]
-    fail[c] = 0
-    d_loc = dE[c]
-    # the sphere's energy now (c_v (T_avg - T0) - q lam_avg): measured,
-    # so that round-off of the sphere steps cannot accumulate
-    es = 0.0
-    for i in range(N):
-        es += w[i] * (T[c, i] - qc * lam[c, i])
-    es = c_v * (es - T0)
-    d_num = e_th[c] - es - d_loc
-    e_loc[c] += d_loc
-    e_got[c] = e_th[c]
-    diag[c, D_ENUM] += d_num
-    diag[c, D_SRATE] = d_loc / h / min(sig2[c], 1.0) if h > 0.0 else 0.0
+    for c in range(T.shape[0]):
+        if state[c] == S_ACTIVE:
+            continue
+        sh = (dE[c] + d_num[c]) / c_v
+        Tc = T[c]
+        for i in range(N):
+            Tc[i] += sh
+        if state[c] == S_SKIP:
+            diag[c, D_TMAX] = Tc[0]
+            diag[c, D_TAVG] = Tc[0] * w_sum
+            if Tc[0] > diag[c, D_TPEAK]:
+                diag[c, D_TPEAK] = Tc[0]
+                diag[c, D_TPEAK_TIME] = t0 + h
+        else:
+            diag[c, D_TMAX] += sh
+            diag[c, D_TAVG] += sh * w_sum
+
+
+@njit(cache=True, fastmath=FAST)
+def _active_cell(c, T, lam, state, h, t0, dE1, dE, d_num, sig0, sig1, sig2, a, b, w, w_sum, L, U, cf,
+                 im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, diag, fail, wk, bufs, peak, res):
+    """The sphere step of an active cell ``c`` over the chunk (see
+    :func:`sphere_chunk`)."""
+    N = T.shape[1]
     Tc = T[c]
-    Lc = lam[c]
-    if state[c] == S_SKIP and e_loc[c] > skip_e:
-        state[c] = S_ACTIVE
-    if state[c] == S_ACTIVE:
-        peak[0] = diag[c, D_TPEAK]
-        peak[1] = diag[c, D_TPEAK_TIME]
-        ok = _step_track(Tc, Lc, h, d_num / c_v, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w, L,
-                         U, cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
-        if not ok:
-            fail[c] = 1
-            return
-        diag[c, D_NEWTON] += res[0]
-        diag[c, D_TPEAK] = peak[0]
-        diag[c, D_TPEAK_TIME] = peak[1]
-        if res[2] == 0.0:
-            diag[c, D_TMAX] = res[3]
-            diag[c, D_TAVG] = res[4]
-            diag[c, D_LAVG] = res[5]
-            return
+    d_loc = dE[c]
+    peak[0] = diag[c, D_TPEAK]
+    peak[1] = diag[c, D_TPEAK_TIME]
+    ok = _step_track(Tc, lam[c], h, d_num[c] / c_v, dE1[c], d_loc, sig0[c], sig1[c], sig2[c], a, b, w,
+                     L, U, cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, wk, bufs, t0, peak, res)
+    if not ok:
+        fail[c] = 1
+        return
+    diag[c, D_NEWTON] += res[0]
+    diag[c, D_TPEAK] = peak[0]
+    diag[c, D_TPEAK_TIME] = peak[1]
+    diag[c, D_TMAX] = res[3]
+    diag[c, D_TAVG] = res[4]
+    diag[c, D_LAVG] = res[5]
+    if res[2] != 0.0:
         # ignited inside the step: frozen from there; the rest of the
         # step's dissipation goes in uniformly (energy identity)
         state[c] = S_IGNITED
         diag[c, D_T_IGN] = t0 + res[1] * h
         sh = (d_loc - _quad_interp(res[1], 0.0, dE1[c], d_loc)) / c_v
-    else:
-        sh = (d_loc + d_num) / c_v
-    tm = Tc[0] + sh
-    ta = 0.0
-    la = 0.0
-    for i in range(N):
-        Tc[i] += sh
-        tm = max(tm, Tc[i])
-        ta += w[i] * Tc[i]
-        la += w[i] * Lc[i]
-    if state[c] == S_SKIP and Tc[0] > diag[c, D_TPEAK]:
-        diag[c, D_TPEAK] = Tc[0]
-        diag[c, D_TPEAK_TIME] = t0 + h
-    diag[c, D_TMAX] = tm
-    diag[c, D_TAVG] = ta
-    diag[c, D_LAVG] = la
+        for i in range(N):
+            Tc[i] += sh
+        diag[c, D_TMAX] += sh
+        diag[c, D_TAVG] += sh * w_sum
 
 
 @njit(cache=True, parallel=True)
@@ -356,24 +377,35 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
     bulk thermal energy now. The localized deposit is ``dE``; the rest of
     ``e_th`` minus the sphere's energy is deposited uniformly (the
     numerical dissipation of the hydro step, plus the round-off of the
-    previous sphere step; summed in ``diag[:, D_ENUM]``). ``state``: 0 skipped, 1 active, 2 ignited (frozen).
-    ``diag`` per cell: see ``D_*``. ``fail[c] = 1`` where the step failed.
+    previous sphere step; summed in ``diag[:, D_ENUM]``). ``state``: 0
+    skipped, 1 active, 2 ignited (frozen). ``diag`` per cell: see ``D_*``.
+    ``fail[c] = 1`` where the step failed. The bookkeeping and the uniform
+    shifts are serial (cheap); the active cells' steps run on
+    ``n_threads`` threads.
     """
     n, N = T.shape
     cf = np.empty(N)
     im = np.empty(N)
     qf = np.empty(N)
     factor_conduction(C_STAGE * h, L, U, cf, im, qf)
+    w_sum = 0.0
+    for i in range(N):
+        w_sum += w[i]
+    d_num = np.empty(n)
+    active = np.empty(n, dtype=np.int64)
+    m = _chunk_bookkeeping(state, e_loc, e_got, e_th, h, dE, sig2, c_v, qc, T0, skip_e, diag, fail,
+                           d_num, active)
+    _shift_passive(T, state, dE, d_num, c_v, w_sum, t0, h, diag)
     for th in prange(n_threads):
         wk = np.empty((N_WORK, N))
         bufs = np.empty((5, N))
         peak = np.empty(2)
         res = np.empty(6)
-        for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
-            for c in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-                _chunk_cell(c, T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, sig2,
-                            a, b, w, L, U, cf, im, qf, c_v, qc, z, T_a, T0, skip_e, T_cut, maxit, tol,
-                            diag, fail, wk, bufs, peak, res)
+        for blk in range(th, (m + BLOCK - 1) // BLOCK, n_threads):
+            for j in range(blk * BLOCK, min(m, (blk + 1) * BLOCK)):
+                _active_cell(active[j], T, lam, state, h, t0, dE1, dE, d_num, sig0, sig1, sig2, a, b, w,
+                             w_sum, L, U, cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, diag, fail,
+                             wk, bufs, peak, res)
 
 
 # ----------------------------------------------------------------------
