@@ -287,15 +287,23 @@ def solve_partial(r, x, ch, L, U, cf, im, qf, jac, ih, cfh):
     ``ih``: the shared factors ``cf, im, qf`` (:func:`factor_conduction`)
     serve nodes ``ih+1..N-1`` (one fused multiply-add per node and sweep on
     the dependency chain), fresh ones (``cfh``, scratch) nodes ``0..ih``.
-    ``x`` may alias ``r``."""
+    ``x`` may alias ``r``. Returns (min, max) of ``x``."""
     n = r.shape[0]
     y_next = 0.0
     for i in range(n - 1, ih, -1):
         y_next = r[i] * im[i] + qf[i] * y_next
         x[i] = y_next
     _hot_sweep(r, x, ch, L, U, cf, jac, ih, y_next, cfh)
+    x_lo = x[0]
+    x_hi = x[0]
+    for i in range(1, ih + 1):
+        x_lo = min(x_lo, x[i])
+        x_hi = max(x_hi, x[i])
     for i in range(max(ih + 1, 1), n):
         x[i] -= cf[i] * x[i - 1]
+        x_lo = min(x_lo, x[i])
+        x_hi = max(x_hi, x[i])
+    return x_lo, x_hi
 
 
 @njit(cache=True, fastmath=FAST)
@@ -343,6 +351,16 @@ def _residual(T, rhs_T, rhs_L, ch, L, U, qc, z, T_a, T_lin, jac, res, top):
 
 
 @njit(cache=True, fastmath=FAST)
+def _clip_lam(rhs_T, rhs_L, qc, i):
+    """A stage right-hand side may ask for lam > 1 (the BDF2 extrapolation,
+    or a burning node): take the excess back out of T too, so that
+    c_v T - q lam (the energy) is unchanged and lam <= 1."""
+    if rhs_L[i] > 1.0:
+        rhs_T[i] -= qc * (rhs_L[i] - 1.0)
+        rhs_L[i] = 1.0
+
+
+@njit(cache=True, fastmath=FAST)
 def _hottest(T, T_lin, top):
     """Highest node in ``0..top`` above ``T_lin`` (-1 if none)."""
     i = top
@@ -355,14 +373,17 @@ def _hottest(T, T_lin, top):
 def _finish(T, lam, rhs_L, ch, z, T_a, T_lin, iters):
     """``lam`` from the converged ``T`` (exact elimination); returns
     ``iters``, or -1 if some ``T <= 0`` (or NaN)."""
-    for i in range(T.shape[0]):
-        if not (T[i] > 0.0):
-            return -1
+    n = T.shape[0]
+    ok = True
+    for i in range(n):
+        lam[i] = rhs_L[i]
+        ok = ok and T[i] > 0.0
+    if not ok:
+        return -1
+    for i in range(_hottest(T, T_lin, n - 1) + 1):
         if T[i] > T_lin:
             kk = ch * z * math.exp(-T_a / T[i])
             lam[i] = (rhs_L[i] + kk) / (1.0 + kk)
-        else:
-            lam[i] = rhs_L[i]
     return iters
 
 
@@ -373,7 +394,8 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, w
     On entry ``T`` holds the guess; on exit ``T``, ``lam`` hold the
     solution. ``lam`` is eliminated exactly per cell:
     ``lam = (rhs_L + ch k) / (1 + ch k)``, ``k = z exp(-T_a/T)``, which stays
-    in [0, 1] for ``rhs_L`` in [0, 1]. Nodes at or below ``T_lin``
+    in [0, 1] for ``rhs_L`` in [0, 1] (the caller clips, :func:`_clip_lam`).
+    Nodes at or below ``T_lin``
     (:func:`linear_limit`) are inert, so their rows are linear: the first
     Newton step satisfies them exactly, and a sphere with no hot node is
     done after it. Later steps only have residuals in the hot rows
@@ -391,12 +413,6 @@ def stage_solve(T, lam, rhs_T, rhs_L, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, w
     jac = wk[0]
     cfh = wk[1]
     res = wk[3]
-    for i in range(n):
-        # BDF2 extrapolation can ask for lam > 1: take the excess back out of
-        # T too, so that c_v T - q lam (the energy) is unchanged and lam <= 1
-        if rhs_L[i] > 1.0:
-            rhs_T[i] -= qc * (rhs_L[i] - 1.0)
-            rhs_L[i] = 1.0
     # first Newton step in direct form, (M - ch J) T1 = rhs_T + ch (R - J T)
     # (R, J: reaction term and its derivative, on the hot rows only)
     ih = _hottest(T, T_lin, n - 1)
@@ -541,13 +557,13 @@ def _linear_step(T, lam, ch, dep1, dep_tot, L, U, cf, im, qf, T_lin, T_out, lam_
     for i in range(1, n - 1):
         rT[i] = T[i] + ch * (L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])) + dep1[i]
     rT[n - 1] = T[n - 1] + ch * L[n - 1] * (T[n - 2] - T[n - 1]) + dep1[n - 1]
-    solve_partial(rT, Ts, ch, L, U, cf, im, qf, scratch, -1, scratch)
-    if _hottest(Ts, T_lin, n - 1) >= 0 or not (Ts.min() > 0.0):
+    t_lo, t_hi = solve_partial(rT, Ts, ch, L, U, cf, im, qf, scratch, -1, scratch)
+    if not (t_hi <= T_lin and t_lo > 0.0):
         return False
     for i in range(n):
         rT[i] = W_STAR * Ts[i] - W_N * T[i] + (dep_tot[i] - W_STAR * dep1[i])
-    solve_partial(rT, T_out, ch, L, U, cf, im, qf, scratch, -1, scratch)
-    if _hottest(T_out, T_lin, n - 1) >= 0 or not (T_out.min() > 0.0):
+    t_lo, t_hi = solve_partial(rT, T_out, ch, L, U, cf, im, qf, scratch, -1, scratch)
+    if not (t_hi <= T_lin and t_lo > 0.0):
         return False
     for i in range(n):
         Ls[i] = lam[i]
@@ -590,6 +606,7 @@ def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out,
             w = z * (1.0 - lam[i]) * math.exp(-T_a / T[i])
             rT[i] += ch * qc * w
             rL[i] += ch * w
+            _clip_lam(rT, rL, qc, i)
     it1 = stage_solve(Ts, Ls, rT, rL, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, wk, maxit, tol)
     if it1 < 0:
         return -1
@@ -598,6 +615,7 @@ def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out,
         rT[i] = W_STAR * Ts[i] - W_N * T[i] + (dep_tot[i] - W_STAR * dep1[i])
         rL[i] = W_STAR * Ls[i] - W_N * lam[i]
         T_out[i] = Ts[i] + (Ts[i] - T[i]) * (1.0 - GAMMA) / GAMMA
+        _clip_lam(rT, rL, qc, i)
     it2 = stage_solve(T_out, lam_out, rT, rL, ch, L, U, cf, im, qf, qc, z, T_a, T_lin, wk, maxit, tol)
     if it2 < 0:
         return -1

@@ -12,7 +12,9 @@ hot-spot sphere (runs/hmx_piston_85p6.toml: 20 mm, dx = 10 um, N = 100,
 until the front reaches 15 mm; ignited spheres are frozen and the run goes
 on), compile excluded, and sphere node-updates per second against a plain
 C -O3 Thomas-algorithm loop of the same size (gcc via ctypes, compiled by
-this script; skipped if gcc is missing). Targets: reactive reference run
+this script; skipped if gcc is missing). The kernel rate counts the time
+inside ``sphere_chunk`` (Spheres.kernel_time), on all threads and, run
+again, on one core like the C loop. Targets: reactive reference run
 <= 20 s on 2 cores; kernel >= 50 % of the C loop.
 
 ``--reference``: wall time of the bulk reference run alone
@@ -262,10 +264,19 @@ def coupled(a):
     per_core = rate / nt
     k_core = s["sphere_node_updates"] / b.spheres.kernel_time / nt
     print(f"C -O3 Thomas loop (one core, two stage solves per step): {c / 1e6:.1f} M node-updates/s")
-    print(f"sphere kernel (time inside sphere_chunk, {b.spheres.kernel_time:.2f} s): {k_core / 1e6:.1f} M/s "
-          f"per core = {100 * k_core / c:.0f} % of C (target >= 50 %)")
+    print(f"sphere kernel on {nt} threads (time inside sphere_chunk, {b.spheres.kernel_time:.2f} s): "
+          f"{k_core / 1e6:.1f} M/s per core = {100 * k_core / c:.0f} % of C")
     print(f"all sphere costs (wall - bulk alone): {per_core / 1e6:.1f} M/s per core = {100 * per_core / c:.0f} % of C")
-
+    if nt > 1:
+        # the same run with the kernel on one core, as the C loop
+        numba.set_num_threads(1)
+        _, s1, b1 = simulate(cfg, keep_frames=False)
+        numba.set_num_threads(nt)
+        k1 = s1["sphere_node_updates"] / b1.spheres.kernel_time
+        c1 = c_loop_rate(g.N, 2000, 20, g, ch)
+        print(f"sphere kernel on 1 thread ({b1.spheres.kernel_time:.2f} s): {k1 / 1e6:.1f} M/s = "
+              f"{100 * k1 / c1:.0f} % of the C loop measured next to it ({c1 / 1e6:.1f} M/s; target >= 50 %); "
+              f"{nt}-thread speed-up {b1.spheres.kernel_time / b.spheres.kernel_time:.2f}")
 
 if __name__ == "__main__":
     main()

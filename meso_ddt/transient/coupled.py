@@ -283,14 +283,18 @@ def _step_track(T, lam, h, sh, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im,
 
 
 @njit(cache=True, fastmath=FAST)
-def _chunk_bookkeeping(state, e_loc, e_got, e_th, h, dE, sig2, c_v, qc, T0, skip_e, diag, fail,
-                       d_num, active):
-    """Per cell: the energy accounts of the chunk (see :func:`sphere_chunk`),
-    activation of skipped cells, and the list of cells to step
-    (``active[:m]``, returned ``m``). ``d_num`` receives each cell's
-    uniform deposit (J/kg)."""
+def _bookkeeping(c0, c1, T, state, e_loc, e_got, e_th, h, t0, dE, sig2, c_v, qc, T0, skip_e, w_sum,
+                 diag, fail, d_num, active):
+    """Cells ``c0..c1-1``: the energy accounts of the chunk (see
+    :func:`sphere_chunk`) and activation of skipped cells. Skipped and
+    ignited (frozen) cells take their whole deposit uniformly (a uniform
+    shift moves the max and the average by the same amount; a skipped
+    sphere is uniform, lam = 0); the cells to step are listed in
+    ``active[:m]`` (returned ``m``), their uniform deposit (J/kg) in
+    ``d_num``."""
+    N = T.shape[1]
     m = 0
-    for c in range(state.shape[0]):
+    for c in range(c0, c1):
         fail[c] = 0
         d_loc = dE[c]
         # the sphere's energy now, c_v (T_avg - T0) - q lam_avg, from the
@@ -307,19 +311,8 @@ def _chunk_bookkeeping(state, e_loc, e_got, e_th, h, dE, sig2, c_v, qc, T0, skip
         if state[c] == S_ACTIVE:
             active[m] = c
             m += 1
-    return m
-
-
-@njit(cache=True, fastmath=FAST)
-def _shift_passive(T, state, dE, d_num, c_v, w_sum, t0, h, diag):
-    """Skipped and ignited (frozen) cells take their whole deposit
-    uniformly; a uniform shift moves the max and the average by the same
-    amount (a skipped sphere is uniform, lam = 0)."""
-    N = T.shape[1]
-    for c in range(T.shape[0]):
-        if state[c] == S_ACTIVE:
             continue
-        sh = (dE[c] + d_num[c]) / c_v
+        sh = (d_loc + d_num[c]) / c_v
         Tc = T[c]
         for i in range(N):
             Tc[i] += sh
@@ -332,6 +325,7 @@ def _shift_passive(T, state, dE, d_num, c_v, w_sum, t0, h, diag):
         else:
             diag[c, D_TMAX] += sh
             diag[c, D_TAVG] += sh * w_sum
+    return m
 
 
 @njit(cache=True, fastmath=FAST)
@@ -379,9 +373,8 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
     numerical dissipation of the hydro step, plus the round-off of the
     previous sphere step; summed in ``diag[:, D_ENUM]``). ``state``: 0
     skipped, 1 active, 2 ignited (frozen). ``diag`` per cell: see ``D_*``.
-    ``fail[c] = 1`` where the step failed. The bookkeeping and the uniform
-    shifts are serial (cheap); the active cells' steps run on
-    ``n_threads`` threads.
+    ``fail[c] = 1`` where the step failed. Threads take blocks of
+    ``BLOCK`` cells round-robin.
     """
     n, N = T.shape
     cf = np.empty(N)
@@ -392,17 +385,17 @@ def sphere_chunk(T, lam, state, e_loc, e_got, e_th, h, t0, dE1, dE, sig0, sig1, 
     for i in range(N):
         w_sum += w[i]
     d_num = np.empty(n)
-    active = np.empty(n, dtype=np.int64)
-    m = _chunk_bookkeeping(state, e_loc, e_got, e_th, h, dE, sig2, c_v, qc, T0, skip_e, diag, fail,
-                           d_num, active)
-    _shift_passive(T, state, dE, d_num, c_v, w_sum, t0, h, diag)
     for th in prange(n_threads):
         wk = np.empty((N_WORK, N))
         bufs = np.empty((5, N))
         peak = np.empty(2)
         res = np.empty(6)
-        for blk in range(th, (m + BLOCK - 1) // BLOCK, n_threads):
-            for j in range(blk * BLOCK, min(m, (blk + 1) * BLOCK)):
+        active = np.empty(BLOCK, dtype=np.int64)
+        for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
+            c0 = blk * BLOCK
+            m = _bookkeeping(c0, min(n, c0 + BLOCK), T, state, e_loc, e_got, e_th, h, t0, dE, sig2, c_v,
+                             qc, T0, skip_e, w_sum, diag, fail, d_num, active)
+            for j in range(m):
                 _active_cell(active[j], T, lam, state, h, t0, dE1, dE, d_num, sig0, sig1, sig2, a, b, w,
                              w_sum, L, U, cf, im, qf, c_v, qc, z, T_a, T_cut, maxit, tol, diag, fail,
                              wk, bufs, peak, res)
