@@ -47,8 +47,10 @@ N_WORK = 15
 # reductions) and fused multiply-adds; no finite-math assumptions (the NaN
 # checks stay)
 FAST = {"reassoc", "contract", "nsz", "arcp"}
-# reaction heating (K per stage) below which a node is treated as inert
-EPS_REACT = 1e-12
+# reaction heating (K per stage) below which a node is treated as inert:
+# 30x below the Newton tolerance at 300 K (1e-10 (1 + T)), so that over a
+# run of ~1e4 stages the neglected heating stays below 1e-5 K
+EPS_REACT = 1e-9
 # Newton corrections below TAIL * tolerance are not carried outwards
 TAIL = 1e-3
 
@@ -138,21 +140,28 @@ def reaction_rate(T, lam, z, T_a):
 # ----------------------------------------------------------------------
 # deposition (Eq. 21)
 @njit(cache=True)
-def _overlap_integral(lo, hi, a, b):
-    """Integral over sigma in [lo, hi] of clip(sigma - a, 0, b - a) / sigma."""
+def _overlap_integral(lo, hi, a, b, lg):
+    """Integral over sigma in [lo, hi] of clip(sigma - a, 0, b - a) / sigma;
+    ``lg = log(hi/lo)`` (the logs of the two parts add up to it, which
+    saves one)."""
     acc = 0.0
     # part inside [a, b]: (sigma - a)/sigma
     l1 = max(lo, a)
     h1 = min(hi, b)
+    l_in = 0.0
     if h1 > l1:
-        if a > 0.0:
-            acc += (h1 - l1) - a * math.log1p((h1 - l1) / l1)
-        else:
-            acc += h1 - l1
+        l_in = lg if (l1 == lo and h1 == hi) else math.log1p((h1 - l1) / l1)
+        acc += (h1 - l1) - a * l_in if a > 0.0 else h1 - l1
     # part above b: (b - a)/sigma
     l2 = max(lo, b)
     if hi > l2:
-        acc += (b - a) * math.log1p((hi - l2) / l2)
+        if l2 == lo:
+            l_up = lg
+        elif l1 == lo and h1 == l2:
+            l_up = lg - l_in          # log(hi/b) = log(hi/lo) - log(b/lo)
+        else:
+            l_up = math.log1p((hi - l2) / l2)
+        acc += (b - a) * l_up
     return acc
 
 
@@ -206,7 +215,7 @@ def deposit(dE, sigma1, sigma2, a, b, c_v, out):
         f_in = 1.0 if sigma2 <= 1.0 else (s2 - s1) / (sigma2 - sigma1)
         v_in = math.log1p((s2 - s1) / s1)
         for i in range(k1, k2):
-            out[i] = _overlap_integral(s1, s2, a[i], b[i])
+            out[i] = _overlap_integral(s1, s2, a[i], b[i], v_in)
     # overlap per unit volume: v_in inside, out[i]/(b_i - a_i) where r_c crosses
     tot = v_in * (b[k1 - 1] if k1 > 0 else 0.0)      # sum of (b_i - a_i) telescopes
     for i in range(k1, k2):
@@ -235,16 +244,13 @@ def step_deposits(dE1, dE, sig0, sig1, sig2, a, b, c_v, dep1, dep2, dept):
     """Deposits (K) of one TR-BDF2 step: ``dep1`` over the first stage
     (``dE1`` J/kg while sigma goes sig0 -> sig1), ``dept`` over the whole
     step (``dE``, sig0 -> sig1 -> sig2); ``dep2`` is scratch. Returns
-    (min, max) of ``dept``."""
-    deposit(dE1, sig0, sig1, a, b, c_v, dep1)
-    deposit(dE - dE1, sig1, sig2, a, b, c_v, dep2)
-    d_lo = math.inf
-    d_hi = -math.inf
+    bounds (lower, upper) on ``dept``: the sums of the two deposits' own
+    extremes (the maximum principle check needs no more)."""
+    lo1, hi1 = deposit(dE1, sig0, sig1, a, b, c_v, dep1)
+    lo2, hi2 = deposit(dE - dE1, sig1, sig2, a, b, c_v, dep2)
     for i in range(a.shape[0]):
         dept[i] = dep1[i] + dep2[i]
-        d_lo = min(d_lo, dept[i])
-        d_hi = max(d_hi, dept[i])
-    return d_lo, d_hi
+    return lo1 + lo2, hi1 + hi2
 
 
 # ----------------------------------------------------------------------
@@ -253,7 +259,7 @@ def step_deposits(dE1, dE, sig0, sig1, sig2, a, b, c_v, dep1, dep2, dept):
 def linear_limit(ch, qc, z, T_a):
     """Temperature (K) at or below which the reaction is negligible in a
     stage of coefficient ``ch`` (s): there ``ch qc k <= EPS_REACT`` (K), with
-    ``k = z exp(-T_a/T)``, far below the Newton tolerance (~1e-8 K), so such
+    ``k = z exp(-T_a/T)``, below the Newton tolerance (~3e-8 K at 300 K), so such
     nodes are treated as inert (no ``exp``, no Jacobian term; their
     ``lam_hat`` moves by less than ``EPS_REACT / qc``). ``inf`` when no
     temperature makes the reaction count (``z = 0``, or ``ch qc z`` itself
@@ -682,6 +688,37 @@ def _quad_interp(theta, v0, vg, v1):
 
 
 @njit(cache=True, fastmath=FAST)
+def value_range(x):
+    """(min, max) of ``x`` with four independent accumulators (no
+    dependency chain through the compares); (nan, nan) if any entry is NaN."""
+    n = x.shape[0]
+    a0 = a1 = a2 = a3 = x[0]
+    b0 = b1 = b2 = b3 = x[0]
+    s = 0.0
+    i = 0
+    while i + 4 <= n:
+        v0, v1, v2, v3 = x[i], x[i + 1], x[i + 2], x[i + 3]
+        a0 = min(a0, v0)
+        a1 = min(a1, v1)
+        a2 = min(a2, v2)
+        a3 = min(a3, v3)
+        b0 = max(b0, v0)
+        b1 = max(b1, v1)
+        b2 = max(b2, v2)
+        b3 = max(b3, v3)
+        s += (v0 + v1) + (v2 + v3)
+        i += 4
+    while i < n:
+        a0 = min(a0, x[i])
+        b0 = max(b0, x[i])
+        s += x[i]
+        i += 1
+    if not (s == s):
+        return math.nan, math.nan
+    return min(min(a0, a1), min(a2, a3)), max(max(b0, b1), max(b2, b3))
+
+
+@njit(cache=True, fastmath=FAST)
 def within_bounds(lo_old, hi_old, T_new, d_lo, d_hi, z):
     """Maximum principle of one step: heating and reaction never cool, so no
     node may fall below the old minimum ``lo_old`` (less the most negative
@@ -689,13 +726,9 @@ def within_bounds(lo_old, hi_old, T_new, d_lo, d_hi, z):
     ``hi_old`` plus the largest deposit ``d_hi``. TR-BDF2 can break this
     for stiff modes with h |lambda| > ~2.3 (its stability function turns
     negative there); such a step is redone in sub-steps."""
-    t_lo = T_new[0]
-    t_hi = T_new[0]
-    for i in range(T_new.shape[0]):
-        t_lo = min(t_lo, T_new[i])
-        t_hi = max(t_hi, T_new[i])
+    t_lo, t_hi = value_range(T_new)
     lo = lo_old + min(d_lo, 0.0)     # interpolated sub-step deposits may be < 0
-    if t_lo < lo - 1e-9 * abs(lo):
+    if not (t_lo >= lo - 1e-9 * abs(lo)):     # also refuses NaN
         return False
     if z == 0.0:
         hi = hi_old + max(d_hi, 0.0)

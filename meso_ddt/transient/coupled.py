@@ -51,7 +51,7 @@ from .._numba import njit, prange
 
 from ..closures import a_B
 from ..sphere import (C_STAGE, FAST, GAMMA, N_WORK, _quad_interp, factor_conduction, step_deposits,
-                      trbdf2_step_f, within_bounds)
+                      trbdf2_step_f, value_range, within_bounds)
 from .relaxation import e_cold_fast
 from .stepper import cell_state, strang_step
 
@@ -194,14 +194,11 @@ def _step_track(T, lam, h, sh, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im,
     dept = bufs[2]
     Tn = bufs[3]
     Ln = bufs[4]
-    t_lo = T[0] + sh
-    t_hi = t_lo
     ta = 0.0
     la = 0.0
     for i in range(N):
         T[i] += sh
-        t_lo = min(t_lo, T[i])
-        t_hi = max(t_hi, T[i])
+    t_lo, t_hi = value_range(T)
     pk = peak[0]
     pkt = peak[1]
     total = 0
@@ -255,17 +252,14 @@ def _step_track(T, lam, h, sh, dE1, dE, sig0, sig1, sig2, a, b, w, L, U, cf, im,
                 if p > pk:
                     pk = p
                     pkt = t0 + (th0 + th * (th1 - th0)) * h
-        t_lo = Tn[0]
-        t_hi = Tn[0]
         ta = 0.0
         la = 0.0
         for i in range(N):
             T[i] = Tn[i]
             lam[i] = Ln[i]
-            t_lo = min(t_lo, Tn[i])
-            t_hi = max(t_hi, Tn[i])
             ta += w[i] * Tn[i]
             la += w[i] * Ln[i]
+        t_lo, t_hi = value_range(T)
         th0 = th1
         if z != 0.0 and (t_hi > T_cut or la >= 0.5):
             ignited = True
