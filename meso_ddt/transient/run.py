@@ -276,7 +276,7 @@ def simulate(config, output=None, progress=False, keep_frames=True, drive_table=
                 b.advance(t_stop, CHUNK_STEPS)
             else:
                 sph.advance_chunk(b, t_stop)
-            bad = _health(b, sph)
+            bad = _health(b, sph, full=b.t >= next_frame)
             if bad:
                 raise HealthError(bad)
             x_front = front_position(b.x_f, b.phi, phi_mid)
@@ -391,15 +391,20 @@ def _bad_value(name, a, b, lo=None, hi=None, cells=None):
             f"(allowed: {allowed}): the run stopped; the last good frame is kept")
 
 
-def _health(b, sph):
-    """First problem of the state after a chunk, or None."""
+def _health(b, sph, full=True):
+    """First problem of the state after a chunk, or None. Without ``full``
+    the spheres are checked through their per-cell max and average (a NaN
+    or inf anywhere in a sphere reaches both; the sphere step itself
+    refuses T_hat <= 0), and in full where those are bad."""
     for name, a, lo, hi in (("phi", b.phi, 0.0, 1.0), ("phi_tilde", b.phi_tilde, 0.0, 1.0),
                             ("V", b.V, 0.0, None), ("u", b.u, None, None), ("E", b.E, None, None)):
         msg = _bad_value(name, a, b, lo, hi)
         if msg:
             return msg
     if sph is not None:
-        return _bad_value("T_hat", sph.T, b, lo=0.0)
+        from .coupled import D_TAVG, D_TMAX
+        if full or not np.isfinite(sph.diag[:, D_TAVG]).all() or not np.isfinite(sph.diag[:, D_TMAX]).all():
+            return _bad_value("T_hat", sph.T, b, lo=0.0)
     return None
 
 
