@@ -553,16 +553,25 @@ def trbdf2_step(T, lam, h, dep1, dep_tot, L, U, qc, z, T_a, T_out, lam_out, wk, 
 
 
 @njit(cache=True, fastmath=FAST)
+def _trapezoid_rhs(T, ch, L, U, dep1, rT):
+    """Explicit half of the trapezoidal stage, conduction only:
+    ``rT = T + ch A T + dep1`` (the end nodes apart, so the loop
+    vectorizes)."""
+    n = T.shape[0]
+    rT[0] = T[0] + ch * U[0] * (T[1] - T[0]) + dep1[0]
+    for i in range(1, n - 1):
+        rT[i] = T[i] + ch * (L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])) + dep1[i]
+    rT[n - 1] = T[n - 1] + ch * L[n - 1] * (T[n - 2] - T[n - 1]) + dep1[n - 1]
+
+
+@njit(cache=True, fastmath=FAST)
 def _linear_step(T, lam, ch, dep1, dep_tot, L, U, cf, im, qf, T_lin, T_out, lam_out, Ts, Ls, rT, scratch):
     """TR-BDF2 step of a sphere with no node above ``T_lin``: both stages
     are linear (conduction and deposit; :func:`linear_limit`), one solve
     each with the shared factors, ``lam`` unchanged. Returns False (the
     caller takes the Newton path) if a stage value rises above ``T_lin``."""
     n = T.shape[0]
-    rT[0] = T[0] + ch * U[0] * (T[1] - T[0]) + dep1[0]
-    for i in range(1, n - 1):
-        rT[i] = T[i] + ch * (L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])) + dep1[i]
-    rT[n - 1] = T[n - 1] + ch * L[n - 1] * (T[n - 2] - T[n - 1]) + dep1[n - 1]
+    _trapezoid_rhs(T, ch, L, U, dep1, rT)
     t_lo, t_hi = solve_partial(rT, Ts, ch, L, U, cf, im, qf, scratch, -1, scratch)
     if not (t_hi <= T_lin and t_lo > 0.0):
         return False
@@ -596,18 +605,16 @@ def trbdf2_step_f(T, lam, h, dep1, dep_tot, L, U, cf, im, qf, qc, z, T_a, T_out,
     rL = wk[9]
     ch = C_STAGE * h
     T_lin = linear_limit(ch, qc, z, T_a)
-    if _hottest(T, T_lin, n - 1) < 0 and _linear_step(T, lam, ch, dep1, dep_tot, L, U, cf, im, qf, T_lin,
-                                                      T_out, lam_out, Ts, Ls, rT, wk[0]):
+    ih = _hottest(T, T_lin, n - 1)
+    if ih < 0 and _linear_step(T, lam, ch, dep1, dep_tot, L, U, cf, im, qf, T_lin, T_out, lam_out,
+                               Ts, Ls, rT, wk[0]):
         return 2
     # stage 1: trapezoid (explicit half; the reaction only where it counts)
-    rT[0] = T[0] + ch * U[0] * (T[1] - T[0]) + dep1[0]
-    for i in range(1, n - 1):
-        rT[i] = T[i] + ch * (L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])) + dep1[i]
-    rT[n - 1] = T[n - 1] + ch * L[n - 1] * (T[n - 2] - T[n - 1]) + dep1[n - 1]
+    _trapezoid_rhs(T, ch, L, U, dep1, rT)
     for i in range(n):
         rL[i] = lam[i]
         Ts[i] = T[i] + dep1[i]
-    for i in range(_hottest(T, T_lin, n - 1) + 1):
+    for i in range(ih + 1):
         if T[i] > T_lin:
             w = z * (1.0 - lam[i]) * math.exp(-T_a / T[i])
             rT[i] += ch * qc * w

@@ -53,7 +53,7 @@ from ..closures import a_B
 from ..sphere import (C_STAGE, FAST, GAMMA, N_WORK, _quad_interp, factor_conduction, step_deposits,
                       trbdf2_step_f, value_range, within_bounds)
 from .relaxation import e_cold_fast
-from .stepper import cell_state, strang_step
+from .stepper import cell_state, strang_scratch, strang_step
 
 # sphere states
 S_SKIP, S_ACTIVE, S_IGNITED = 0, 1, 2
@@ -75,13 +75,7 @@ def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
     ``rec_S[j, i]``; row 0 is the start. ``sig`` is advanced by Eq. 12.
     Returns (t, steps taken)."""
     N = V.shape[0]
-    P = np.empty(N)
-    Z = np.empty(N)
-    dP = np.zeros(N)
-    du = np.zeros(N)
-    Pf = np.empty(N + 1)
-    uf = np.empty(N + 1)
-    iters = np.zeros(N, dtype=np.int64)
+    P, Z, dP, du, Pf, uf, iters = strang_scratch(N)
     rs_old = np.empty(N)
     rec_t[0] = t
     for i in range(N):

@@ -67,6 +67,21 @@ def e_cold_fast(rho_s, ep):
     return ep[1] / (n * ep[0]) * ((_pow(eta, n - 1.0) - 1.0) / (n - 1.0) + 1.0 / eta - 1.0)
 
 
+@njit(cache=True, inline="always")
+def _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c):
+    """(G, dG/dphi) of Eq. 2 at fixed V from closure A's ``y`` (and dy/dphi):
+    ``beta = rho K y / (cr0 (1 - y))``; shared by :func:`eval_eq` and the
+    block form."""
+    one_y = 1.0 - y
+    cb = rho / cr0 * K
+    beta = cb * y / one_y
+    dbeta = cb * dy / (one_y * one_y)
+    k = phi * (1.0 - phi) / mu_c
+    G = k * (P_s - beta)
+    dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (-c2 * rho_s / phi - dbeta)
+    return G, dG
+
+
 @njit(cache=True)
 def eval_eq(phi, V, pt_n, cp, ep, mu_c):
     """Fused form of :func:`rate_eq` (same closure A and Murnaghan formulas,
@@ -95,14 +110,7 @@ def eval_eq(phi, V, pt_n, cp, ep, mu_c):
         if y <= 0.0:
             y = 0.0
             dy = 0.0
-    one_y = 1.0 - y
-    cb = rho / cr0 * K
-    beta = cb * y / one_y
-    dbeta = cb * dy / (one_y * one_y)
-    k = phi * (1.0 - phi) / mu_c
-    G = k * (P_s - beta)
-    dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (-c2 * rho_s / phi - dbeta)
-    return G, dG
+    return _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c)
 
 
 @njit(cache=True)
@@ -324,14 +332,7 @@ def _eval_eq_v(phi, V, pt_n, rs0, K0, n, kn, hn, phi0, psi_s, q, kq, hq, K, cr0,
         dyn = 0.0
     y = xq if eq_branch else yn
     dy = (q * xq / x / (1.0 - phi0)) if eq_branch else dyn
-    one_y = 1.0 - y
-    cb = rho / cr0 * K
-    beta = cb * y / one_y
-    dbeta = cb * dy / (one_y * one_y)
-    k = phi * (1.0 - phi) / mu_c
-    G = k * (P_s - beta)
-    dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (-c2 * rho_s / phi - dbeta)
-    return G, dG
+    return _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -84,6 +84,27 @@ def _edge_slope(i, N, P, u, u_pist_n, u_wall, limiter):
     return limited_slope(P[i] - Pm, Pp - P[i], limiter), limited_slope(u[i] - um, up - u[i], limiter)
 
 
+@njit(cache=True, inline="always")
+def _face_flux(j, P, u, Z, dP, du, lam):
+    """(P*, u*) at interior face j from the Hancock-predicted edge states of
+    cells j-1 and j (:func:`~meso_ddt.transient.riemann.acoustic_flux`)."""
+    iL = j - 1
+    PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
+    ubL = u[iL] - 0.5 * lam * dP[iL]
+    PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
+    ubR = u[j] - 0.5 * lam * dP[j]
+    return acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
+                         PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])
+
+
+@njit(cache=True)
+def strang_scratch(N):
+    """Scratch arrays of :func:`strang_step` for N cells:
+    (P, Z, dP, du, Pf, uf, iters)."""
+    return (np.empty(N), np.empty(N), np.zeros(N), np.zeros(N), np.empty(N + 1), np.empty(N + 1),
+            np.zeros(N, dtype=np.int64))
+
+
 @njit(cache=True, error_model="numpy")
 def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
                u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc):
@@ -124,21 +145,9 @@ def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
     # faces: interior from the Hancock-predicted edge states (acoustic_flux;
     # P* and u* in two loops, each vectorizes)
     for j in range(1, N):
-        iL = j - 1
-        PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
-        ubL = u[iL] - 0.5 * lam * dP[iL]
-        PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
-        ubR = u[j] - 0.5 * lam * dP[j]
-        Pf[j] = acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
-                              PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])[0]
+        Pf[j] = _face_flux(j, P, u, Z, dP, du, lam)[0]
     for j in range(1, N):
-        iL = j - 1
-        PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
-        ubL = u[iL] - 0.5 * lam * dP[iL]
-        PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
-        ubR = u[j] - 0.5 * lam * dP[j]
-        uf[j] = acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
-                              PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])[1]
+        uf[j] = _face_flux(j, P, u, Z, dP, du, lam)[1]
     # piston face
     Pb0 = P[0] - 0.5 * lam * Z[0] * Z[0] * du[0]
     ub0 = u[0] - 0.5 * lam * dP[0]
@@ -212,13 +221,7 @@ def advance(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, max_st
     max_steps; dt = cfl dm / max(Z) (CFL on the solid sound speed), cut to
     land on t_stop. Returns (t, steps taken, last dt)."""
     N = V.shape[0]
-    P = np.empty(N)
-    Z = np.empty(N)
-    dP = np.zeros(N)
-    du = np.zeros(N)
-    Pf = np.empty(N + 1)
-    uf = np.empty(N + 1)
-    iters = np.zeros(N, dtype=np.int64)
+    P, Z, dP, du, Pf, uf, iters = strang_scratch(N)
     steps = 0
     dt = 0.0
     while t < t_stop and steps < max_steps:
