@@ -135,7 +135,10 @@ def test_signal_writes_a_final_frame_and_closes(tmp_path, sig):
         t = ds.time.values
         assert t.size >= 5 and np.all(np.diff(t) > 0)
         regular = np.isclose(t / 2.5e-7, np.round(t / 2.5e-7), rtol=0, atol=1e-6)
-        assert not regular[-1] and np.all(regular[:-1])   # the extra final frame
+        assert np.all(regular[:-1])
+        # the final frame is the state where the run stopped: off the frame
+        # grid, unless the interrupted chunk happened to end on a frame time
+        assert t[-1] == ds.attrs["t_end"]
         assert ds.attrs["status"].startswith("interrupted by SIG")
 
 

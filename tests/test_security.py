@@ -1,9 +1,11 @@
 """Sweeps listen where they should: the default cluster on loopback only,
 a tls:// scheduler with certificate files (dask Security)."""
 import datetime
+import os
 import socket
 
 import numpy as np
+import psutil
 import pytest
 
 from meso_ddt.params import ParameterError
@@ -21,28 +23,42 @@ values.gamma = [6, 12]
 """
 
 
-def _non_loopback_ip():
-    try:
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.connect(("192.0.2.1", 9))          # no packet is sent for UDP connect
-        ip = s.getsockname()[0]
-        s.close()
-        return None if ip.startswith("127.") else ip
-    except OSError:
-        return None
+def _listening(pids):
+    """{(pid, ip, port)} of the TCP sockets listening in processes ``pids``,
+    read from the kernel's socket tables (psutil): nothing is sent anywhere."""
+    out = set()
+    for pid in pids:
+        try:
+            conns = psutil.Process(pid).net_connections(kind="inet")
+        except psutil.NoSuchProcess:
+            continue
+        out |= {(pid, c.laddr.ip, c.laddr.port) for c in conns if c.status == psutil.CONN_LISTEN}
+    return out
+
+
+def _cluster_pids(cluster):
+    """This process (it runs the scheduler) and every process the cluster
+    started (nannies, workers)."""
+    me = psutil.Process(os.getpid())
+    return [me.pid] + [c.pid for c in me.children(recursive=True)]
 
 
 def test_default_cluster_listens_on_loopback_only():
-    client, cluster = _connect(None, 1)
+    before = _listening([os.getpid()])
+    client, cluster = _connect(None, 2)
     try:
         addr = client.scheduler.address
         assert addr.startswith("tcp://127.0.0.1:")
         assert all(w.startswith("tcp://127.0.0.1:") for w in client.scheduler_info()["workers"])
         port = int(addr.rsplit(":", 1)[1])
-        ip = _non_loopback_ip()
-        if ip is not None:
-            with pytest.raises(OSError):
-                socket.create_connection((ip, port), timeout=2).close()
+        worker_pids = set(client.run(os.getpid).values())
+        socks = _listening(_cluster_pids(cluster)) - before
+        # the scheduler's port and every worker process hold a listening socket ...
+        assert (os.getpid(), "127.0.0.1", port) in socks
+        assert worker_pids <= {pid for pid, _, _ in socks}
+        # ... and every listening socket of the cluster is bound to loopback
+        # (none to 0.0.0.0, ::, or another address of the machine)
+        assert all(ip == "127.0.0.1" for _, ip, _ in socks), sorted(socks)
         socket.create_connection(("127.0.0.1", port), timeout=2).close()
     finally:
         client.close()
