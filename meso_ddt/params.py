@@ -1,38 +1,28 @@
-"""Model parameters: the paper's Tables 1-2, the localization geometry, the
-bulk closure and the solid equation of state, all in SI units.
+"""Model parameters: the paper's Tables 1-2, the localization geometry,
+the bulk model, and the choice of closure and solid with their own
+parameters, all in SI units.
 
-One frozen dataclass, :class:`Params`, holds everything a solver needs. Field
-names follow the paper's symbols. Every field is range-checked on
-construction; :func:`Params.validate` reports *every* violation at once.
+One frozen object, :class:`Params`, holds everything a solver needs.
+Field names follow the paper's symbols. The closure and the solid are
+plug-ins (:mod:`meso_ddt.plugins`) that declare their own parameters
+(closure A: ``q_beta``, ``psi_star``, ``K_beta``; Murnaghan: ``K0``,
+``n_murnaghan``); they are set and read like the other fields
+(``Params(closure="B", psi_star=0.033)``, ``p.psi_star``). Every value is
+range-checked on construction and every violation reported at once.
 """
 from __future__ import annotations
 
 import dataclasses
-import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 
-SOLIDS = ("incompressible", "murnaghan")
-CLOSURES = ("A",)
+from . import plugins
+from .spec import ParameterError, Spec, field, specs_of, unknown_name
 
-
-class ParameterError(ValueError):
-    """A parameter is outside its allowed range.
-
-    ``errors`` is a list of one-line messages, one per violation, each naming
-    the parameter, the value and the allowed range.
-    """
-
-    def __init__(self, errors):
-        self.errors = list(errors)
-        super().__init__("; ".join(self.errors))
+__all__ = ["Params", "ParameterError", "DEFAULT", "CORE_NAMES", "param_spec", "parameter_names",
+           "check_value", "parse_assignment", "unknown_message"]
 
 
-def _meta(units, long_name, lo=None, hi=None, lo_open=True, hi_open=True, choices=None):
-    return {"units": units, "long_name": long_name, "lo": lo, "hi": hi,
-            "lo_open": lo_open, "hi_open": hi_open, "choices": choices}
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Params:
     """All model parameters (SI units).
 
@@ -42,75 +32,133 @@ class Params:
     grain), ``Pc_over_Y`` (Eq. 10), ``PY_over_Y`` (Eq. 12).
     Bulk: ``phi0`` (initial packing), ``T0``, ``mu_c`` (Eq. 2),
     ``mu_tilde`` (Eq. 3, transient only).
-    Closure A (DESIGN 1.2): ``q_beta``, ``psi_star``, ``K_beta``.
-    Solid EOS (DESIGN 1.3): ``solid`` in {"incompressible", "murnaghan"},
-    ``K0`` (bulk modulus; ``None`` means E/(3(1-2 nu))), ``n_murnaghan``.
+    Plug-ins: ``closure`` (DESIGN 1.2, default ``"A"``) and ``solid``
+    (DESIGN 1.3, default ``"incompressible"``), and the parameters each
+    declares (``plugin_values``; read them as attributes).
     """
 
     # Table 1
-    E: float = field(default=24.0e9, metadata=_meta("Pa", "Young's modulus", 0.0))
-    Y: float = field(default=0.37e9, metadata=_meta("Pa", "yield strength", 0.0))
-    nu: float = field(default=0.2, metadata=_meta("1", "Poisson's ratio", 0.0, 0.5, False))
-    rho_s0: float = field(default=1903.0, metadata=_meta("kg m-3", "solid density", 0.0))
-    c_v: float = field(default=1500.0, metadata=_meta("J kg-1 K-1", "specific heat", 0.0))
-    k: float = field(default=0.502, metadata=_meta("W m-1 K-1", "thermal conductivity", 0.0, lo_open=False))
+    E: float = field(Spec("Pa", "Young's modulus", 0.0, default=24.0e9))
+    Y: float = field(Spec("Pa", "yield strength", 0.0, default=0.37e9))
+    nu: float = field(Spec("1", "Poisson's ratio", 0.0, 0.5, lo_open=False, default=0.2))
+    rho_s0: float = field(Spec("kg m-3", "solid density", 0.0, default=1903.0))
+    c_v: float = field(Spec("J kg-1 K-1", "specific heat", 0.0, default=1500.0))
+    k: float = field(Spec("W m-1 K-1", "thermal conductivity", 0.0, lo_open=False, default=0.502))
     # Table 2
-    z: float = field(default=5.0e19, metadata=_meta("s-1", "Arrhenius prefactor", 0.0, lo_open=False))
-    q: float = field(default=5.95e6, metadata=_meta("J kg-1", "heat of reaction", 0.0, lo_open=False))
-    T_a: float = field(default=2.65e4, metadata=_meta("K", "activation temperature", 0.0))
+    z: float = field(Spec("s-1", "Arrhenius prefactor", 0.0, lo_open=False, default=5.0e19))
+    q: float = field(Spec("J kg-1", "heat of reaction", 0.0, lo_open=False, default=5.95e6))
+    T_a: float = field(Spec("K", "activation temperature", 0.0, default=2.65e4))
     # localization geometry
-    R: float = field(default=25.0e-6, metadata=_meta("m", "grain radius", 0.0, 1e-2))
-    gamma: float = field(default=12.0, metadata=_meta("1", "contact points per grain", 1.0, 16.0, False, False))
-    Pc_over_Y: float = field(default=1.6, metadata=_meta("1", "contact stress at yield over Y", 0.0))
-    PY_over_Y: float = field(default=3.0, metadata=_meta("1", "plastic flow stress over Y", 0.0))
+    R: float = field(Spec("m", "grain radius", 0.0, 1e-2, default=25.0e-6))
+    gamma: float = field(Spec("1", "contact points per grain", 1.0, 16.0, False, False, default=12.0))
+    Pc_over_Y: float = field(Spec("1", "contact stress at yield over Y", 0.0, default=1.6))
+    PY_over_Y: float = field(Spec("1", "plastic flow stress over Y", 0.0, default=3.0))
     # bulk model
-    phi0: float = field(default=0.655, metadata=_meta("1", "initial solid volume fraction", 0.0, 1.0))
-    T0: float = field(default=300.0, metadata=_meta("K", "initial temperature", 0.0))
-    mu_c: float = field(default=100.0, metadata=_meta("kg m-1 s-1", "compaction viscosity", 0.0))
-    mu_tilde: float = field(default=1.0e-9, metadata=_meta("s", "no-load relaxation time", 0.0, lo_open=False))
-    # closure A
-    closure: str = field(default="A", metadata=_meta("", "bulk closure", choices=CLOSURES))
-    q_beta: float = field(default=1.5, metadata=_meta("1", "closure A exponent", 1.0, 10.0, False))
-    psi_star: float = field(default=0.03, metadata=_meta("1", "closure A maximum phi - phi_tilde", 0.0, 1.0))
-    K_beta: float = field(default=1.8350e7, metadata=_meta("Pa", "closure A stiffness", 0.0))
-    # solid EOS
-    solid: str = field(default="incompressible", metadata=_meta("", "solid equation of state", choices=SOLIDS))
-    K0: float | None = field(default=None, metadata=_meta("Pa", "solid bulk modulus", 0.0))
-    n_murnaghan: float = field(default=9.0, metadata=_meta("1", "Murnaghan exponent", 1.0))
+    phi0: float = field(Spec("1", "initial solid volume fraction", 0.0, 1.0, default=0.655))
+    T0: float = field(Spec("K", "initial temperature", 0.0, default=300.0))
+    mu_c: float = field(Spec("kg m-1 s-1", "compaction viscosity", 0.0, default=100.0))
+    mu_tilde: float = field(Spec("s", "no-load relaxation time", 0.0, lo_open=False, default=1.0e-9))
+    # plug-ins
+    closure: str = field(Spec("", "bulk closure (registered plug-in)", kind="str", default="A"))
+    solid: str = field(Spec("", "solid equation of state (registered plug-in)", kind="str",
+                            default="incompressible"))
+    plugin_values: tuple = dataclasses.field(default=(), repr=False)
 
-    def __post_init__(self):
-        if self.K0 is None and _is_number(self.E) and _is_number(self.nu) and self.nu < 0.5:
-            object.__setattr__(self, "K0", self.E / (3.0 * (1.0 - 2.0 * self.nu)))
-        errors = self.validate()
+    def __init__(self, **values):
+        core, extra, errors = {}, {}, []
+        for name, sp in CORE_SPECS.items():
+            core[name] = values.pop(name, sp.default)
+        given_plugin = dict(values.pop("plugin_values", ()))
+        given_plugin.update(values)
+        for name, v in core.items():
+            msg = CORE_SPECS[name].check(name, v)
+            if msg:
+                errors.append(msg)
+        pl = {}
+        for kind in plugins.KINDS:
+            try:
+                pl[kind] = plugins.get(kind, core[kind]) if isinstance(core[kind], str) else None
+            except ParameterError as e:
+                errors.extend(e.errors)
+                pl[kind] = None
+            if pl[kind] is None and not any(m.startswith(f"{kind} = ") for m in errors):
+                errors.append(f"{kind} = {core[kind]!r} is not allowed: must be one of "
+                              f"{', '.join(repr(n) for n in plugins.names(kind))}")
+        own = {}
+        for kind, plugin in pl.items():
+            if plugin is not None:
+                for name in plugin.parameters:
+                    own[name] = plugin
+        for name, v in given_plugin.items():
+            if name not in own:
+                errors.append(unknown_message(name, closure=pl["closure"], solid=pl["solid"]))
+                continue
+            msg = own[name].parameters[name].check(name, v)
+            if msg:
+                errors.append(msg)
+            extra[name] = v
+        for name, v in core.items():
+            object.__setattr__(self, name, CORE_SPECS[name].coerce(v) if not errors else v)
+        resolved = {}
+        if not errors:
+            for plugin in pl.values():
+                vals = plugin.resolve({k: v for k, v in extra.items() if k in plugin.parameters}, core)
+                for k, v in vals.items():
+                    resolved[k] = plugin.parameters[k].coerce(v)
+        object.__setattr__(self, "plugin_values", tuple(sorted(resolved.items())))
+        if not errors:
+            for plugin in pl.values():
+                errors.extend(plugin.check(self))
         if errors:
             raise ParameterError(errors)
 
+    def __getattr__(self, name):
+        # plug-in parameters read as attributes (only reached when the normal
+        # lookup fails; guard the fields themselves for unpickling)
+        if name.startswith("__") or name == "plugin_values":
+            raise AttributeError(name)
+        for k, v in object.__getattribute__(self, "plugin_values"):
+            if k == name:
+                return v
+        raise AttributeError(f"Params has no parameter {name!r}")
+
+    def __reduce__(self):
+        return (_rebuild, (self.as_dict(),))
+
     # ------------------------------------------------------------------
     def validate(self):
-        """Return a list of one-line messages, one per invalid field."""
-        errors = []
-        for f in fields(self):
-            msg = check_value(f.name, getattr(self, f.name))
-            if msg:
-                errors.append(msg)
-        if not errors and self.psi_star >= 1.0 - self.phi0:
-            errors.append(f"psi_star = {self.psi_star!r} is out of range: must be < 1 - phi0 = {1 - self.phi0:g}")
-        if not errors:
-            fp_min = 1.0 - self.psi_star * self.q_beta / (1.0 - self.phi0)
-            if fp_min <= 0.0:
-                errors.append(
-                    f"psi_star = {self.psi_star!r} is out of range: closure A needs "
-                    f"psi_star * q_beta / (1 - phi0) < 1 so that f(phi) increases")
-        return errors
+        """[] (a constructed Params is valid; kept for callers that check)."""
+        return []
 
     def replace(self, **changes) -> "Params":
-        """A copy with some fields changed (validated); unknown names raise."""
-        unknown = [n for n in changes if n not in FIELD_NAMES]
-        if unknown:
-            raise ParameterError([unknown_message(n) for n in unknown])
-        if ("E" in changes or "nu" in changes) and "K0" not in changes:
-            changes["K0"] = None
-        return dataclasses.replace(self, **changes)
+        """A copy with some values changed (validated); unknown names raise.
+        Changing ``closure`` or ``solid`` drops the old plug-in's
+        parameters; values derived by default (Murnaghan ``K0`` from ``E``
+        and ``nu``) follow the values they derive from."""
+        d = {k: getattr(self, k) for k in CORE_NAMES}
+        plug = dict(self.plugin_values)
+        for kind in plugins.KINDS:
+            if kind in changes and changes[kind] != d[kind]:
+                try:
+                    old = plugins.get(kind, d[kind])
+                    plug = {k: v for k, v in plug.items() if k not in old.parameters}
+                except ParameterError:
+                    pass
+        # drop derived defaults so that they are derived again
+        for kind in plugins.KINDS:
+            try:
+                plugin = plugins.get(kind, changes.get(kind, d[kind]))
+            except ParameterError:
+                continue
+            given = {k: v for k, v in plug.items() if k in plugin.parameters}
+            for k, sp in plugin.parameters.items():
+                if sp.default is None and k in given:
+                    fresh = plugin.resolve({x: y for x, y in given.items() if x != k}, d).get(k)
+                    if fresh == given[k]:
+                        plug.pop(k)
+        d.update(plug)
+        d.update(changes)
+        return Params(**d)
 
     # derived quantities ------------------------------------------------
     @property
@@ -124,56 +172,53 @@ class Params:
         return self.k / (self.rho_s0 * self.c_v)
 
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """Every value by name (core fields, then the plug-ins' parameters)."""
+        out = {k: getattr(self, k) for k in CORE_NAMES}
+        out.update(self.plugin_values)
+        return out
 
 
-FIELD_NAMES = tuple(f.name for f in fields(Params))
-FIELD_META = {f.name: f.metadata for f in fields(Params)}
+def _rebuild(d):
+    return Params(**d)
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+CORE_SPECS = specs_of(Params)
+CORE_NAMES = tuple(CORE_SPECS)
+FIELD_NAMES = CORE_NAMES        # (kept name) the core fields
 
 
-def range_text(meta) -> str:
-    """Human text for the allowed range of a field."""
-    if meta["choices"]:
-        return "one of " + ", ".join(repr(c) for c in meta["choices"])
-    lo, hi = meta["lo"], meta["hi"]
-    if lo is not None and hi is not None:
-        return (("(" if meta["lo_open"] else "[") + f"{lo:g}, {hi:g}" + (")" if meta["hi_open"] else "]"))
-    if lo is not None:
-        return ("> " if meta["lo_open"] else ">= ") + f"{lo:g}"
-    if hi is not None:
-        return ("< " if meta["hi_open"] else "<= ") + f"{hi:g}"
-    return "a finite number"
+def parameter_names(closure=None, solid=None) -> tuple:
+    """Names a Params accepts: the core fields and the parameters of the
+    given plug-ins (all registered ones when not given)."""
+    names = list(CORE_NAMES)
+    for kind, which in (("closure", closure), ("solid", solid)):
+        for plugin in ([which] if which is not None else [plugins.get(kind, n) for n in plugins.names(kind)]):
+            names += [n for n in plugin.parameters if n not in names]
+    return tuple(names)
 
 
-def check_value(name: str, value) -> str | None:
-    """One-line message if ``value`` is not allowed for field ``name``, else None."""
-    meta = FIELD_META[name]
-    units = f" {meta['units']}" if meta["units"] not in ("", "1") else ""
-    if meta["choices"]:
-        if value not in meta["choices"]:
-            return f"{name} = {value!r} is not allowed: must be {range_text(meta)}"
-        return None
-    if name == "K0" and value is None:
-        return None
-    if not _is_number(value):
-        return f"{name} = {value!r} is not a finite number: must be {range_text(meta)}{units}"
-    lo, hi = meta["lo"], meta["hi"]
-    bad = (lo is not None and (value < lo or (meta["lo_open"] and value == lo))) or \
-          (hi is not None and (value > hi or (meta["hi_open"] and value == hi)))
-    if bad:
-        return f"{name} = {value!r} is out of range: must be {range_text(meta)}{units}"
+def param_spec(name: str) -> Spec | None:
+    """The Spec of a core field or of a registered plug-in's parameter."""
+    if name in CORE_SPECS:
+        return CORE_SPECS[name]
+    for kind in plugins.KINDS:
+        for n in plugins.names(kind):
+            sp = plugins.get(kind, n).parameters.get(name)
+            if sp is not None:
+                return sp
     return None
 
 
-def unknown_message(name: str) -> str:
-    import difflib
-    close = difflib.get_close_matches(name, FIELD_NAMES, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return f"unknown parameter {name!r}{hint}: allowed names are {', '.join(FIELD_NAMES)}"
+def check_value(name: str, value) -> str | None:
+    """One-line message if ``value`` is not allowed for parameter ``name``."""
+    sp = param_spec(name)
+    if sp is None:
+        return unknown_message(name)
+    return sp.check(name, value)
+
+
+def unknown_message(name: str, closure=None, solid=None) -> str:
+    return unknown_name(name, parameter_names(closure, solid))
 
 
 def parse_assignment(text: str) -> tuple[str, object]:
@@ -181,14 +226,15 @@ def parse_assignment(text: str) -> tuple[str, object]:
     if "=" not in text:
         raise ParameterError([f"--set {text!r} is not of the form name=value"])
     name, raw = (s.strip() for s in text.split("=", 1))
-    if name not in FIELD_NAMES:
+    sp = param_spec(name)
+    if sp is None:
         raise ParameterError([unknown_message(name)])
-    if FIELD_META[name]["choices"]:
+    if sp.kind in ("choice", "str"):
         return name, raw
     try:
         return name, float(raw)
     except ValueError:
-        raise ParameterError([f"{name} = {raw!r} is not a number: must be {range_text(FIELD_META[name])}"]) from None
+        raise ParameterError([f"{name} = {raw!r} is not a number: must be {sp.range_text()}"]) from None
 
 
 DEFAULT = Params()

@@ -81,7 +81,7 @@ import numpy as np
 import xarray as xr
 
 from .output import VAR_ATTRS, check_writable, global_attrs, nc_attr
-from .params import DEFAULT, FIELD_META, FIELD_NAMES, ParameterError, check_value, unknown_message
+from .params import DEFAULT, ParameterError, check_value, param_spec, unknown_message
 
 KIND = "sweep"
 FLOAT_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_solves", "D", "phi_f", "P_s_f",
@@ -214,7 +214,7 @@ def _check_params_table(where: str, table, errors: list) -> dict:
         return {}
     out = {}
     for k, v in table.items():
-        if k not in FIELD_NAMES:
+        if param_spec(k) is None:
             errors.append(f"{where}: {unknown_message(k)}")
             continue
         if isinstance(v, int) and not isinstance(v, bool):
@@ -299,10 +299,10 @@ def parse_config(doc: dict, path: str = "") -> SweepConfig:
             continue
         axes = {}
         for pname, spec in values.items():
-            if pname not in FIELD_NAMES:
+            if param_spec(pname) is None:
                 errors.append(f"{where}: {unknown_message(pname)}")
                 continue
-            if FIELD_META[pname]["choices"]:
+            if param_spec(pname).kind != "float":
                 errors.append(f"{where}: parameter {pname!r} is not numeric and cannot be swept")
                 continue
             if pname in own:
@@ -414,9 +414,8 @@ def empty_dataset(spec: SweepSpec, solver: dict) -> xr.Dataset:
     dims = tuple(spec.axes)
     coords = {}
     for name, vals in spec.axes.items():
-        meta = FIELD_META[name]
-        coords[name] = (name, np.asarray(vals, float),
-                        {"units": meta["units"] or "1", "long_name": meta["long_name"]})
+        sp = param_spec(name)
+        coords[name] = (name, np.asarray(vals, float), {"units": sp.units or "1", "long_name": sp.long_name})
     data = {}
     for v in FLOAT_VARS:
         units, ln = RESULT_ATTRS[v]
@@ -765,7 +764,8 @@ def summary_table(tree_or_path) -> str:
 
 
 def _fmt_param(name, v):
-    if FIELD_META.get(name, {}).get("units") == "m":
+    sp = param_spec(name)
+    if sp is not None and sp.units == "m":
         return f"{v * 1e6:g}um"
     return f"{v:g}"
 

@@ -31,7 +31,7 @@ def test_sphere_energy_equals_bulk_thermal_energy(k, skip, inert):
     worst = 0.0
     while b.t < 4e-6:
         s.advance_chunk(b, 4e-6)
-        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.cp, b.ep, e_th)
+        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.model.m, e_th)
         worst = max(worst, np.max(np.abs(s.sphere_energy() - e_th)))
     assert worst <= 1e-6, worst
     assert np.max(e_th) > 1000.0                    # the wave has heated the bed

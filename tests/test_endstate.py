@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from meso_ddt.closures import ClosureA
-from meso_ddt.eos import Murnaghan
+from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.steady import end_state
 
@@ -22,9 +21,9 @@ def test_jump_conditions_exact(solid, u_p):
     # momentum: P = phi P_s = rho0 D u_p
     assert es.phi_f * es.P_s_f == pytest.approx(rho0 * es.D * u_p, rel=1e-10)
     # compaction equilibrium: P_s = beta_eq(phi_f, rho_s)
-    assert es.P_s_f == pytest.approx(ClosureA(p).beta_eq(es.phi_f, es.rho_s_f), rel=1e-10)
+    assert es.P_s_f == pytest.approx(Model(p).beta_eq(es.phi_f, es.rho_s_f), rel=1e-10)
     if solid == "murnaghan":
-        assert es.P_s_f == pytest.approx(float(Murnaghan(p).P_s(es.rho_s_f)), rel=1e-10)
+        assert es.P_s_f == pytest.approx(float(Model(p).P_s(es.rho_s_f)), rel=1e-10)
     else:
         assert es.rho_s_f == p.rho_s0
 

@@ -11,7 +11,8 @@ def test_defaults_are_the_papers_tables():
     p = Params()
     assert (p.E, p.Y, p.nu, p.rho_s0, p.c_v, p.k) == (24e9, 0.37e9, 0.2, 1903.0, 1500.0, 0.502)
     assert (p.z, p.q, p.T_a) == (5e19, 5.95e6, 2.65e4)
-    assert math.isclose(p.K0, 24e9 / (3 * (1 - 0.4)), rel_tol=1e-15)
+    assert (p.closure, p.solid, p.psi_star, p.q_beta, p.K_beta) == ("A", "incompressible", 0.03, 1.5, 1.835e7)
+    assert math.isclose(Params(solid="murnaghan").K0, 24e9 / (3 * (1 - 0.4)), rel_tol=1e-15)
 
 
 def test_derived_geometry_matches_paper_section_4_1():
@@ -49,7 +50,13 @@ def test_wrong_types_and_choices():
 def test_replace_rejects_unknown_names_with_a_hint():
     with pytest.raises(ParameterError, match="did you mean 'gamma'"):
         Params().replace(gama=3.0)
-    assert Params().replace(E=12e9).K0 == pytest.approx(12e9 / 1.8)
+    m = Params(solid="murnaghan")
+    assert m.replace(E=12e9).K0 == pytest.approx(12e9 / 1.8)          # derived default follows E
+    assert m.replace(K0=1e10).replace(E=12e9).K0 == 1e10               # a given value stays
+    with pytest.raises(ParameterError, match="unknown parameter 'K0'"):
+        Params(K0=1e10)                                                # not a parameter of 'incompressible'
+    b = Params().replace(closure="B")
+    assert b.psi_star == 0.032995 and not hasattr(b, "q_beta")         # the new closure's defaults
 
 
 def test_parse_assignment():

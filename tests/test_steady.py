@@ -47,12 +47,12 @@ def test_deposited_energy_equals_bulk_dissipation(inert):
 
 def test_total_dissipation_equals_energy_jump():
     """Incompressible: e_s jump = P_s jump work minus recoverable B (Eqs. 4-6)."""
-    from meso_ddt.closures import ClosureA
+    from meso_ddt.model import Model
     p = Params()
     ds = solve(85.6, p, inert=True, record=True)
     a = ds.attrs
     # Rankine-Hugoniot energy: e_f - e_0 = u_p^2 / 2 (piston into a bed at rest, P0 = 0)
-    e_f = float(ds.e_diss[-1]) + ClosureA(p).B(a["phi_f"], float(ds.phi_tilde[-1]))
+    e_f = float(ds.e_diss[-1]) + Model(p).B(a["phi_f"], float(ds.phi_tilde[-1]))
     assert e_f == pytest.approx(0.5 * 85.6 ** 2, rel=2e-6)
 
 

@@ -4,16 +4,15 @@ the source-step kernel against the closure and EOS functions."""
 import numpy as np
 import pytest
 
-from meso_ddt.closures import ClosureA, a_B, a_beta, a_f
-from meso_ddt.eos import eos_params, murn_e_cold, murn_P_s
+from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.config import config_from_dict
-from meso_ddt.transient.relaxation import GAMMA, eval_eq, rate_eq, relax_cell
+from meso_ddt.transient.relaxation import eval_eq, relax_cell
 from meso_ddt.transient.run import initial_bulk
 
 P = Params(solid="murnaghan")
-CP = ClosureA(P).cp
-EP = eos_params(P)
+MODEL = Model(P)
+M = MODEL.m
 
 
 def _bulk(drive, order=2, equilibrium=True, length=2e-3, dx=10e-6):
@@ -40,7 +39,7 @@ def test_conservation_with_piston(drive, order, equilibrium):
     assert abs(b.momentum() - (I_p - I_w)) <= 1e-12 * I_p
     assert abs(b.energy() - W_p) <= 1e-12 * W_p
     # thermal energy = Eq. 5 dissipation + numerical dissipation, cell by cell
-    e_th = b.E - 0.5 * b.u ** 2 - b.e_cold() - ClosureA(P).B(b.phi, b.phi_tilde)
+    e_th = b.E - 0.5 * b.u ** 2 - b.e_cold() - MODEL.B(b.phi, b.phi_tilde)
     assert np.max(np.abs(e_th - b.e_diss - b.e_num)) <= 1e-9 * np.max(b.e_diss)
     # the Eq. 5 terms are both >= 0 in every cell
     assert np.all(b.e_diss >= -1e-9)
@@ -61,26 +60,25 @@ def test_numerical_dissipation_small_in_second_order():
     assert res[1] > 10 * res[2]
 
 
-def test_fused_kernel_matches_closure_and_eos():
-    """The fused source-step evaluation equals the closure A / Murnaghan
-    functions, and its derivative matches a finite difference."""
+def test_source_rate_is_eq2_and_its_derivative():
+    """The source step's rate at fixed V is Eq. 2 with phi_tilde =
+    max(phi_tilde_n, f(phi)) (Eq. 3's equilibrium limit), from the closure
+    and solid as the orchestration code sees them, and its derivative
+    matches a finite difference."""
     rng = np.random.default_rng(1)
     for _ in range(200):
         phi = rng.uniform(0.66, 0.95)
         V = 1.0 / (phi * P.rho_s0 * rng.uniform(0.995, 1.01))
-        ptn = float(a_f(phi, CP)) - rng.choice([0.0, 1e-3, -1e-3])
-        G, dG = eval_eq(phi, V, ptn, CP, EP, P.mu_c)
-        G2, dG2 = rate_eq(phi, V, ptn, CP, EP, P.mu_c)
+        ptn = float(MODEL.f(phi)) - rng.choice([0.0, 1e-3, -1e-3])
+        G, dG = eval_eq(phi, V, ptn, M, P.mu_c)
         rho_s = 1 / (phi * V)
-        pt = max(ptn, float(a_f(phi, CP)))
-        G3 = phi * (1 - phi) / P.mu_c * (murn_P_s(rho_s, EP) - a_beta(phi, pt, rho_s, CP))
-        assert np.isclose(G, G2, rtol=1e-9, atol=1e-6 * abs(dG))
+        pt = max(ptn, float(MODEL.f(phi)))
+        G3 = phi * (1 - phi) / P.mu_c * (MODEL.P_s(rho_s) - MODEL.beta(phi, pt, rho_s))
         assert np.isclose(G, G3, rtol=1e-8, atol=1e-6 * abs(dG))
-        assert np.isclose(dG, dG2, rtol=1e-8)
-        if abs(ptn - float(a_f(phi, CP))) < 1e-6:
+        if abs(ptn - float(MODEL.f(phi))) < 1e-6:
             continue          # phi_tilde = f(phi): the Eq. 3 switch, a kink in G
         h = 1e-7
-        fd = (eval_eq(phi + h, V, ptn, CP, EP, P.mu_c)[0] - eval_eq(phi - h, V, ptn, CP, EP, P.mu_c)[0]) / (2 * h)
+        fd = (eval_eq(phi + h, V, ptn, M, P.mu_c)[0] - eval_eq(phi - h, V, ptn, M, P.mu_c)[0]) / (2 * h)
         assert np.isclose(dG, fd, rtol=1e-4)
 
 
@@ -90,9 +88,9 @@ def test_source_step_energy_and_order(equilibrium):
     equal to the quadrature of Eq. 5 along a fine path; SDIRK2 is second
     order; a cell at rest is left unchanged."""
     phi, V = 0.75, 1.0 / (0.75 * P.rho_s0 * 1.004)
-    pt = float(a_f(phi, CP))
+    pt = float(MODEL.f(phi))
     # cell at rest (bracket inclusive): nothing happens, no iterations
-    r = relax_cell(1 / (P.phi0 * P.rho_s0), P.phi0, P.phi0, 1e-9, CP, EP, P.mu_c, P.mu_tilde, equilibrium)
+    r = relax_cell(1 / (P.phi0 * P.rho_s0), P.phi0, P.phi0, 1e-9, M, P.mu_c, P.mu_tilde, equilibrium)
     assert r[0] == P.phi0 and r[1] == P.phi0 and r[2] == 0.0 and r[3] == 0 and r[4]
     T = 2e-8
     mu_t = 1e-9
@@ -101,7 +99,7 @@ def test_source_step_energy_and_order(equilibrium):
         p, q, d = phi, pt, 0.0
         its = 0
         for _ in range(n):
-            p, q, dd, it, ok = relax_cell(V, p, q, T / n, CP, EP, P.mu_c, mu_t, equilibrium)
+            p, q, dd, it, ok = relax_cell(V, p, q, T / n, M, P.mu_c, mu_t, equilibrium)
             assert ok
             its = max(its, it)
             d += dd
@@ -112,19 +110,19 @@ def test_source_step_energy_and_order(equilibrium):
     assert np.log2(err[1] / err[2]) >= 1.8
     assert max(r[3] for r in res) <= 6      # <= 3 Newton iterations per stage
     p1, q1, d1, _ = res[-1]
-    e0 = murn_e_cold(1 / (phi * V), EP) + a_B(phi, pt, CP)
-    e1 = murn_e_cold(1 / (p1 * V), EP) + a_B(p1, q1, CP)
+    e0 = MODEL.e_cold(1 / (phi * V)) + MODEL.B(phi, pt)
+    e1 = MODEL.e_cold(1 / (p1 * V)) + MODEL.B(p1, q1)
     assert np.isclose(d1, e0 - e1, rtol=1e-10)
     # quadrature of Eq. 5 along a fine path of the same step
     n = 2000
     p, q = phi, pt
     quad = 0.0
     for _ in range(n):
-        p2, q2, _, _, _ = relax_cell(V, p, q, T / n, CP, EP, P.mu_c, mu_t, equilibrium)
+        p2, q2, _, _, _ = relax_cell(V, p, q, T / n, M, P.mu_c, mu_t, equilibrium)
         pm, qm = 0.5 * (p + p2), 0.5 * (q + q2)
         rs = 1 / (pm * V)
-        Ps = murn_P_s(rs, EP)
-        beta = a_beta(pm, qm, rs, CP)
+        Ps = MODEL.P_s(rs)
+        beta = MODEL.beta(pm, qm, rs)
         quad += ((Ps - beta) * (p2 - p) + beta * (q2 - q)) * V
         p, q = p2, q2
     assert np.isclose(quad, d1, rtol=1e-4)

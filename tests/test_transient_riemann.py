@@ -3,16 +3,14 @@ exact Murnaghan solution, and the measured order on a smooth problem."""
 import numpy as np
 import pytest
 
-from meso_ddt.closures import ClosureA
-from meso_ddt.eos import eos_params
+from exact_riemann import ExactRiemann
+from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.muscl import LIMITERS
-from meso_ddt.transient.riemann import ExactRiemann
 from meso_ddt.transient.stepper import Bulk
 
 P = Params(solid="murnaghan")
-EP = eos_params(P)
-CP = ClosureA(P).cp
+MODEL = Model(P)
 RS0 = P.rho_s0
 L = 1e-3   # m, initial length of the domain
 
@@ -40,7 +38,7 @@ def riemann_run(left, right, n, order, t_frac=0.5):
     rho = rs * phi
     x_f = np.concatenate([[0.0], np.cumsum(dm / rho)])
     E = 0.5 * u ** 2 + np.array([_e_cold(r) for r in rs])
-    b = Bulk(1.0 / rho, u, E, phi, phi, x_f, dm, CP, EP, P.mu_c, P.mu_tilde, cfl=0.8, order=order,
+    b = Bulk(1.0 / rho, u, E, phi, phi, x_f, dm, MODEL, P.mu_c, P.mu_tilde, cfl=0.8, order=order,
              limiter=LIMITERS["vanleer"], compaction=False, drive=0, u_p=left[1], u_wall=right[1])
     Zmax = max(left[0] * left[2] * _c(left[0]), right[0] * right[2] * _c(right[0]))
     t = t_frac * 0.5 * L * left[0] * left[2] / (1.3 * Zmax)
@@ -61,7 +59,7 @@ def _e_cold(rs):
 
 def l1_errors(left, right, n, order):
     b, m, t = riemann_run(left, right, n, order)
-    ex = ExactRiemann(left, right, EP)
+    ex = ExactRiemann(left, right, RS0, P.K0, P.n_murnaghan)
     rs_e, u_e, phi_e = ex.sample(m / t)
     assert np.array_equal(b.phi, phi_e)     # contact stays put in the mass coordinate
     du = max(abs(left[1] - ex.u_star), abs(right[1] - ex.u_star), 1.0)
@@ -85,7 +83,7 @@ def test_exact_solver_satisfies_jump_conditions():
     """The exact solution itself: across each shock mass and momentum jumps
     hold; pressure and velocity are continuous at the contact."""
     left, right = CASES["two-shocks"]
-    ex = ExactRiemann(left, right, EP)
+    ex = ExactRiemann(left, right, RS0, P.K0, P.n_murnaghan)
     for side, s in ((left, -1), (right, 1)):
         rs, u, phi = side
         PK = phi * ex.P_s(rs)
@@ -121,11 +119,11 @@ def smooth_run(n, order=2, limiter="vanleer", compaction=True, t_end=2.0e-7):
     s = np.cos(np.pi * m / (n * dm))
     phi = 0.80 + 0.01 * s
     rs = RS0 * (1.0 + 1.5e-3 * np.cos(2 * np.pi * m / (n * dm)))
-    pt = ClosureA(P).f(phi)
+    pt = MODEL.f(phi)
     rho = rs * phi
     x_f = np.concatenate([[0.0], np.cumsum(dm / rho)])
-    E = np.array([_e_cold(r) for r in rs]) + ClosureA(P).B(phi, pt)
-    b = Bulk(1.0 / rho, np.zeros(n), E, phi, pt, x_f, dm, CP, EP, P.mu_c, P.mu_tilde, cfl=0.8,
+    E = np.array([_e_cold(r) for r in rs]) + MODEL.B(phi, pt)
+    b = Bulk(1.0 / rho, np.zeros(n), E, phi, pt, x_f, dm, MODEL, P.mu_c, P.mu_tilde, cfl=0.8,
              order=order, limiter=LIMITERS[limiter], compaction=compaction, equilibrium=True,
              drive=0, u_p=0.0, u_wall=0.0)
     b.advance(t_end)

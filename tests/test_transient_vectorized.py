@@ -8,18 +8,18 @@ import numpy as np
 import pytest
 
 from meso_ddt._numba import njit
-from meso_ddt.closures import ClosureA
-from meso_ddt.eos import eos_params
+from meso_ddt.material import e_cold, rho_s_of, solid_state_of
+from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.boundaries import piston_face, piston_velocity, wall_face
 from meso_ddt.transient.muscl import limited_slope
-from meso_ddt.transient.relaxation import BLOCK, _pow, e_cold_fast, relax_all, relax_cell
+from meso_ddt.transient.relaxation import BLOCK, relax_all, relax_cell
 from meso_ddt.transient.riemann import acoustic_flux
 from meso_ddt.transient.stepper import cell_state, hydro_step
 
 P = Params(solid="murnaghan")
-CP = ClosureA(P).cp
-EP = eos_params(P)
+MODEL = Model(P)
+M = MODEL.m
 
 
 def _states(n, seed=1):
@@ -29,8 +29,7 @@ def _states(n, seed=1):
     more Newton iterations and skipped cells in the same blocks."""
     rng = np.random.default_rng(seed)
     phi = rng.uniform(P.phi0, 0.97, n)
-    x = (phi - P.phi0) / (1.0 - P.phi0)
-    f = phi - CP[1] * x ** CP[2]
+    f = MODEL.f(phi)
     # on the manifold, below it (equilibrium branch) and above it (psi below
     # its equilibrium value, down to psi = 0 and slightly below)
     pt = np.where(rng.random(n) < 0.3, f, f + rng.uniform(-0.5, 1.05, n) * (phi - f))
@@ -43,10 +42,10 @@ def _states(n, seed=1):
     return V, phi, pt
 
 
-def _per_cell(V, phi, pt, h, cp, ep, mu_t, equilibrium):
+def _per_cell(V, phi, pt, h, m, mu_t, equilibrium):
     out = [np.empty_like(phi), np.empty_like(phi), np.empty_like(phi), np.empty(phi.size, np.int64)]
     for i in range(phi.size):
-        p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, cp, ep, P.mu_c, mu_t, equilibrium)
+        p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, m, P.mu_c, mu_t, equilibrium)
         out[0][i], out[1][i], out[2][i], out[3][i] = p2, q2, d, it if ok else -1
     return out
 
@@ -59,12 +58,12 @@ def test_relax_all_is_relax_cell(n, h, equilibrium):
     iterations); the totals follow. Large h makes Newton iterate and damp
     (the cells relax_all hands to relax_cell)."""
     V, phi, pt = _states(n)
-    ref = _per_cell(V, phi, pt, h, CP, EP, P.mu_tilde, equilibrium)
+    ref = _per_cell(V, phi, pt, h, M, P.mu_tilde, equilibrium)
     d0 = np.linspace(0.0, 1.0, n)
     diss = d0.copy()
     iters = np.zeros(n, np.int64)
     p, q = phi.copy(), pt.copy()
-    it_max, it_sum, fails = relax_all(V, p, q, h, CP, EP, P.mu_c, P.mu_tilde, equilibrium, diss, iters)
+    it_max, it_sum, fails = relax_all(V, p, q, h, M, P.mu_c, P.mu_tilde, equilibrium, diss, iters)
     assert np.array_equal(p, ref[0], equal_nan=True)
     assert np.array_equal(q, ref[1], equal_nan=True)
     assert np.array_equal(diss, d0 + ref[2], equal_nan=True)
@@ -80,17 +79,14 @@ def test_relax_all_is_relax_cell(n, h, equilibrium):
 
 
 def test_relax_all_generic_exponents():
-    """Exponents outside _pow's fast paths (n = 8.3, q = 1.7) take the
-    cell-by-cell path: still relax_cell's result."""
-    ep = EP.copy()
-    ep[2] = 8.3
-    cp = CP.copy()
-    cp[2] = 1.7
+    """Exponents outside the unrolled powers (n = 8.3, q = 1.7): still
+    relax_cell's result in every cell."""
+    m = Model(P.replace(n_murnaghan=8.3, q_beta=1.7)).m
     V, phi, pt = _states(300, seed=3)
-    ref = _per_cell(V, phi, pt, 1e-9, cp, ep, P.mu_tilde, True)
+    ref = _per_cell(V, phi, pt, 1e-9, m, P.mu_tilde, True)
     diss = np.zeros(300)
     iters = np.zeros(300, np.int64)
-    relax_all(V, phi, pt, 1e-9, cp, ep, P.mu_c, P.mu_tilde, True, diss, iters)
+    relax_all(V, phi, pt, 1e-9, m, P.mu_c, P.mu_tilde, True, diss, iters)
     for a, b in zip((phi, pt, diss), ref):
         assert np.array_equal(a, b, equal_nan=True)
 
@@ -98,14 +94,12 @@ def test_relax_all_generic_exponents():
 # ----------------------------------------------------------------------
 # the cell-by-cell hydro step as it was before the loops were vectorized
 @njit
-def _cell_state_ref(V, phi, ep, P, Z):
-    rs0, K0, n = ep[0], ep[1], ep[2]
+def _cell_state_ref(V, phi, m, P, Z):
     zmax = 0.0
     for i in range(V.shape[0]):
-        eta = 1.0 / (phi[i] * V[i] * rs0)
-        en1 = _pow(eta, n - 1.0)
-        P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
-        Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
+        P_s, c2 = solid_state_of(m, rho_s_of(phi[i], V[i]))
+        P[i] = phi[i] * P_s
+        Z[i] = math.sqrt(c2) / V[i]
         if Z[i] > zmax:
             zmax = Z[i]
     return zmax
@@ -113,9 +107,9 @@ def _cell_state_ref(V, phi, ep, P, Z):
 
 @njit
 def _hydro_ref(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-               u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc):
+               u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc):
     N = V.shape[0]
-    _cell_state_ref(V, phi, ep, P, Z)
+    _cell_state_ref(V, phi, m, P, Z)
     u_pist_n = piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab)
     u_pist_h = piston_velocity(t + 0.5 * dt, drive, u_p, t_ramp, t_tab, u_tab)
     lam = dt / dm
@@ -153,12 +147,12 @@ def _hydro_ref(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
     uf[N] = u_wall
     Pf[N] = wall_face(u_wall, PbN + 0.5 * dP[k], ubN + 0.5 * du[k], Z[k])
     for i in range(N):
-        ec_old = e_cold_fast(1.0 / (phi[i] * V[i]), ep)
+        ec_old = e_cold(m, rho_s_of(phi[i], V[i]))
         eth_old = E[i] - 0.5 * u[i] * u[i] - ec_old
         V[i] += lam * (uf[i + 1] - uf[i])
         u[i] -= lam * (Pf[i + 1] - Pf[i])
         E[i] -= lam * (Pf[i + 1] * uf[i + 1] - Pf[i] * uf[i])
-        ec_new = e_cold_fast(1.0 / (phi[i] * V[i]), ep)
+        ec_new = e_cold(m, rho_s_of(phi[i], V[i]))
         e_num[i] += (E[i] - 0.5 * u[i] * u[i] - ec_new) - eth_old
     for j in range(N + 1):
         xf[j] += dt * uf[j]
@@ -176,8 +170,7 @@ def test_hydro_step_is_cell_by_cell(N, order, limiter, n_exp):
     on a rough state (all limiter branches), every limiter and order, the
     Murnaghan exponent on and off the fast path."""
     rng = np.random.default_rng(N + 10 * limiter)
-    ep = EP.copy()
-    ep[2] = n_exp
+    m = Model(P.replace(n_murnaghan=n_exp)).m
     phi = rng.uniform(P.phi0, 0.95, N)
     V = 1.0 / (phi * P.rho_s0 * rng.uniform(1.0, 1.03, N))
     u = rng.uniform(0.0, 90.0, N)
@@ -185,7 +178,7 @@ def test_hydro_step_is_cell_by_cell(N, order, limiter, n_exp):
     xf = np.concatenate([[0.0], np.cumsum(V * 1e-2)])
     dt, dm = 2e-9, 1e-2
     args = dict(t=3e-6, dt=dt, dm=dm, order=order, limiter=limiter, drive=1, u_p=85.6, t_ramp=2e-5,
-                t_tab=np.zeros(2), u_tab=np.zeros(2), u_wall=0.0, ep=ep)
+                t_tab=np.zeros(2), u_tab=np.zeros(2), u_wall=0.0)
     res = []
     for f in (hydro_step, _hydro_ref):
         st = [a.copy() for a in (V, u, E, phi, xf)]
@@ -193,10 +186,10 @@ def test_hydro_step_is_cell_by_cell(N, order, limiter, n_exp):
         e_num = np.full(N, 0.25)
         acc = np.zeros(7)
         f(st[0], st[1], st[2], st[3], st[4], args["t"], dt, dm, order, limiter, 1, 85.6, 2e-5,
-          args["t_tab"], args["u_tab"], 0.0, ep, *sc, e_num, acc)
+          args["t_tab"], args["u_tab"], 0.0, m, *sc, e_num, acc)
         res.append(st + [sc[4], sc[5], e_num, acc])
     for a, b in zip(*res):
         assert np.array_equal(a, b)
     Pa, Za, Pb, Zb = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
-    assert cell_state(V, phi, ep, Pa, Za) == _cell_state_ref(V, phi, ep, Pb, Zb)
+    assert cell_state(V, phi, m, Pa, Za) == _cell_state_ref(V, phi, m, Pb, Zb)
     assert np.array_equal(Pa, Pb) and np.array_equal(Za, Zb)

@@ -19,8 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..closures import make_closure
-from ..eos import make_eos
+from ..model import model_for
 from ..params import Params, ParameterError
 
 
@@ -54,11 +53,11 @@ def check_speed(u_p) -> float:
 def end_state(u_p: float, params: Params) -> EndState:
     """Wave speed and compacted state for piston speed ``u_p`` (m/s)."""
     u_p = check_speed(u_p)
-    cl = make_closure(params)
+    cl = eos = model_for(params)
     phi0, rs0 = params.phi0, params.rho_s0
     rho0 = rs0 * phi0
     hi = 1.0 - (1.0 - phi0) * 1e-12   # beta_eq -> inf as phi -> 1
-    if params.solid == "incompressible":
+    if not cl.compressible:
         def g(phi):
             return cl.beta_eq(phi, rs0) * (phi - phi0) - rs0 * phi0 * u_p ** 2
         phi_f = brentq(g, phi0, hi, xtol=1e-15, rtol=1e-15, maxiter=500)
@@ -66,10 +65,8 @@ def end_state(u_p: float, params: Params) -> EndState:
         rho_s = rs0
         P_s = rs0 * phi0 * u_p ** 2 / (phi_f - phi0)
     else:
-        eos = make_eos(params)
-
         def rho_s_eq(phi):
-            # P_s(rho_s) = beta_eq(phi, rho_s): beta_eq is linear in rho_s
+            # P_s(rho_s) = beta_eq(phi, rho_s): beta_eq = rho_s phi B' is linear in rho_s
             b1 = cl.beta_eq(phi, rs0) / rs0
             top = rs0 * 1.5
             while eos.P_s(top) - b1 * top <= 0.0:

@@ -16,8 +16,7 @@ import scipy.sparse as sps
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ..closures import make_closure
-from ..eos import make_eos
+from ..model import model_for
 from . import path
 from .solver import STATUS_MESSAGES, SteadySolverError, build_dataset, setup
 
@@ -29,9 +28,8 @@ class _Bulk:
         self.p = prob.params
         self.D = prob.es.D
         self.rho0 = prob.params.rho_s0 * prob.params.phi0
-        self.cl = make_closure(prob.params)
-        self.eos = make_eos(prob.params)
-        self.murn = prob.params.solid == "murnaghan"
+        self.cl = self.eos = model_for(prob.params)
+        self.murn = self.eos.compressible
 
     def rho_s(self, phi):
         if not self.murn:

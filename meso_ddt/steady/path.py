@@ -22,8 +22,7 @@ import math
 import numpy as np
 from .._numba import njit
 
-from ..closures import a_beta_eq, a_fprime
-from ..eos import murn_P_s, murn_dP_drho
+from ..material import beta_eq, compressible, fprime, solid_state_of
 from ..sphere import (GAMMA, N_WORK, error_norm, point_weights, step_deposits,
                       trbdf2_step)
 
@@ -38,19 +37,21 @@ ST_NO_FRONT = -3    # the particle never reached the mid-level of phi
 # bulk-state layout
 Y_PHI, Y_E, Y_SIG, Y_XI = range(4)
 # bulk constants vector layout
-BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_MURN, BC_SIG0, BC_PHI_F = range(7)
+BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_RHO_S0, BC_SIG0, BC_PHI_F, BC_PHI0 = range(8)
 
 
 @njit(cache=True)
-def rayleigh_rho_s(phi, D, rho0, murn, ep, guess):
-    """Solid density on the Rayleigh line ``phi P_s = rho0 D^2 (1 - rho0/(rho_s phi))``."""
-    if murn == 0.0:
-        return ep[0]
+def rayleigh_rho_s(m, phi, D, rho0, rho_s0, guess):
+    """Solid density on the Rayleigh line ``phi P_s = rho0 D^2 (1 - rho0/(rho_s phi))``
+    (``rho_s0`` for an incompressible solid)."""
+    if not compressible(m):
+        return rho_s0
     r = guess
     m2 = rho0 * D * D
     for _ in range(50):
-        F = phi * murn_P_s(r, ep) - m2 * (1.0 - rho0 / (r * phi))
-        dF = phi * murn_dP_drho(r, ep) - m2 * rho0 / (r * r * phi)
+        P_s, c2 = solid_state_of(m, r)
+        F = phi * P_s - m2 * (1.0 - rho0 / (r * phi))
+        dF = phi * c2 - m2 * rho0 / (r * r * phi)
         dr = F / dF
         r -= dr
         if abs(dr) <= 1e-15 * r:
@@ -59,7 +60,7 @@ def rayleigh_rho_s(phi, D, rho0, murn, ep, guess):
 
 
 @njit(cache=True)
-def bulk_rates(y, bc, cp, ep, rho_s_guess, out):
+def bulk_rates(y, bc, m, rho_s_guess, out):
     """Right-hand side of the particle-path bulk ODE; returns rho_s.
 
     ``out`` = (dphi/dt, dE/dt, dsigma/dt, dxi/dt). Also returns through the
@@ -68,11 +69,11 @@ def bulk_rates(y, bc, cp, ep, rho_s_guess, out):
     phi = y[Y_PHI]
     D = bc[BC_D]
     rho0 = bc[BC_RHO0]
-    rho_s = rayleigh_rho_s(phi, D, rho0, bc[BC_MURN], ep, rho_s_guess)
+    rho_s = rayleigh_rho_s(m, phi, D, rho0, bc[BC_RHO_S0], rho_s_guess)
     P_s = rho0 * D * D * (1.0 - rho0 / (rho_s * phi)) / phi
-    beta = a_beta_eq(phi, rho_s, cp)
+    beta = beta_eq(m, phi, rho_s)
     dphi = phi * (1.0 - phi) / bc[BC_MU_C] * (P_s - beta)
-    dE = ((P_s - beta) + beta * a_fprime(phi, cp)) / (rho_s * phi) * dphi
+    dE = ((P_s - beta) + beta * fprime(m, phi)) / (rho_s * phi) * dphi
     out[0] = dphi
     out[1] = dE
     out[2] = rho_s / bc[BC_P_Y] * dE
@@ -81,19 +82,19 @@ def bulk_rates(y, bc, cp, ep, rho_s_guess, out):
 
 
 @njit(cache=True)
-def _jac_phi(y, f0, bc, cp, ep, rho_s, yy, k):
+def _jac_phi(y, f0, bc, m, rho_s, yy, k):
     """|d(dphi/dt)/dphi| (1/s) by a forward difference from ``f0 = dphi/dt``
     at ``y``; ``yy``, ``k`` are scratch of length 4."""
-    eps = 1e-7 * max(y[Y_PHI] - cp[0], 1e-6)
+    eps = 1e-7 * max(y[Y_PHI] - bc[BC_PHI0], 1e-6)
     for i in range(4):
         yy[i] = y[i]
     yy[Y_PHI] = y[Y_PHI] + eps
-    bulk_rates(yy, bc, cp, ep, rho_s, k)
+    bulk_rates(yy, bc, m, rho_s, k)
     return abs(k[0] - f0) / eps
 
 
 @njit(cache=True)
-def bulk_advance(y, rho_s, dt, bc, cp, ep, jh):
+def bulk_advance(y, rho_s, dt, bc, m, jh):
     """Advance the bulk state ``y`` in place over ``dt`` (s) by RK4 sub-steps
     with ``|J| h <= jh``. Returns (rho_s at the end, peak centre-deposit rate
     dE/dt/sigma seen at the sub-step ends, phi there)."""
@@ -116,8 +117,8 @@ def bulk_advance(y, rho_s, dt, bc, cp, ep, jh):
         if n_sub > 100000:      # the bulk ODE has become unresolvable: fail the step
             y[:] = math.nan
             break
-        rho_s = bulk_rates(y, bc, cp, ep, rho_s, k1)[0]
-        J = _jac_phi(y, k1[0], bc, cp, ep, rho_s, yt, k2)
+        rho_s = bulk_rates(y, bc, m, rho_s, k1)[0]
+        J = _jac_phi(y, k1[0], bc, m, rho_s, yt, k2)
         h = dt - done
         if J * h > jh:
             h = jh / J
@@ -125,13 +126,13 @@ def bulk_advance(y, rho_s, dt, bc, cp, ep, jh):
                 h = dt - done
         for i in range(4):
             yt[i] = y[i] + 0.5 * h * k1[i]
-        bulk_rates(yt, bc, cp, ep, rho_s, k2)
+        bulk_rates(yt, bc, m, rho_s, k2)
         for i in range(4):
             yt[i] = y[i] + 0.5 * h * k2[i]
-        bulk_rates(yt, bc, cp, ep, rho_s, k3)
+        bulk_rates(yt, bc, m, rho_s, k3)
         for i in range(4):
             yt[i] = y[i] + h * k3[i]
-        bulk_rates(yt, bc, cp, ep, rho_s, k4)
+        bulk_rates(yt, bc, m, rho_s, k4)
         for i in range(4):
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         done += h
@@ -190,14 +191,13 @@ def _grow(arr, n):
 
 
 @njit(cache=True)
-def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
+def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, m, rho_s0,
           phi_start, phi_mid, t_obs, T_cut, rtol, atol, h0, h_min, h_max,
           max_steps, record, newton_tol, jh):
     """Follow one particle through the steady wave, bulk + sphere.
 
     Arrays: ``a, b, L, U, w`` from :func:`meso_ddt.sphere.make_grid`; ``bc``
-    bulk constants (D, rho_0, mu_c, P_Y, murnaghan flag, sigma_0, phi_f), ``cp`` closure
-    parameters, ``ep`` EOS parameters. ``z = 0`` gives the inert sphere.
+    bulk constants (``BC_*``), ``m`` the model (:mod:`meso_ddt.material`). ``z = 0`` gives the inert sphere.
     Runs until ``t_front + t_obs`` (``t_front``: phi passes ``phi_mid``),
     ignition (volume-averaged lam >= 0.5, or T_hat > T_cut), or failure.
 
@@ -251,7 +251,7 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
     status = ST_DONE
     t_limit = 1.0
     # rates at the start
-    rho_s = bulk_rates(y, bc, cp, ep, rho_s, kb)[0]
+    rho_s = bulk_rates(y, bc, m, rho_s, kb)[0]
     dEdt0 = kb[1]
     first = True
     while True:
@@ -286,10 +286,10 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
         # bulk over the step
         for i in range(4):
             yg[i] = y[i]
-        rho_g, sp1, ph1 = bulk_advance(yg, rho_s, GAMMA * h, bc, cp, ep, jh)
+        rho_g, sp1, ph1 = bulk_advance(yg, rho_s, GAMMA * h, bc, m, jh)
         for i in range(4):
             y1[i] = yg[i]
-        rho_1, sp2, ph2 = bulk_advance(y1, rho_g, (1.0 - GAMMA) * h, bc, cp, ep, jh)
+        rho_1, sp2, ph2 = bulk_advance(y1, rho_g, (1.0 - GAMMA) * h, bc, m, jh)
         dE1 = yg[Y_E] - y[Y_E]
         dEt = y1[Y_E] - y[Y_E]
         step_deposits(dE1, dEt, y[Y_SIG], yg[Y_SIG], y1[Y_SIG], a, b, c_v, dep1, dep2, dept)
@@ -303,9 +303,9 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, cp, ep, rho_s0,
             continue
         n_newt += it
         # point deposition rates for the error estimate
-        bulk_rates(yg, bc, cp, ep, rho_g, kb)
+        bulk_rates(yg, bc, m, rho_g, kb)
         dEdt_g = kb[1]
-        bulk_rates(y1, bc, cp, ep, rho_1, kb)
+        bulk_rates(y1, bc, m, rho_1, kb)
         dEdt_1 = kb[1]
         point_weights(y[Y_SIG], a, b, sr0)
         point_weights(yg[Y_SIG], a, b, srg)

@@ -11,8 +11,7 @@ import numpy as np
 import xarray as xr
 
 from .. import localization as loc
-from ..closures import make_closure
-from ..eos import eos_params
+from ..model import Model, model_for
 from ..output import global_attrs, var_attrs
 from ..params import DEFAULT, Params, ParameterError
 from ..sphere import make_grid
@@ -91,8 +90,7 @@ class PathProblem:
     es: EndState
     grid: object
     bc: np.ndarray
-    cp: np.ndarray
-    ep: np.ndarray
+    model: Model
     phi_start: float
     phi_mid: float
 
@@ -102,20 +100,20 @@ def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProble
     if errs:
         raise ParameterError(errs)
     es = end_state(u_p, params)
-    if params.solid == "murnaghan":
-        c_s0 = math.sqrt(params.K0 / params.rho_s0)
+    model = model_for(params)
+    if model.compressible:
+        c_s0 = float(model.c_s(params.rho_s0))
         if es.D >= 0.95 * c_s0:
             raise ParameterError([
                 f"u_p = {u_p!r} m/s gives D = {es.D:.1f} m/s: the steady compaction wave "
-                f"needs D < 0.95 c_s0 = {0.95 * c_s0:.1f} m/s (murnaghan solid)"])
+                f"needs D < 0.95 c_s0 = {0.95 * c_s0:.1f} m/s ({params.solid} solid)"])
     r_o = loc.r_o(params)
     grid = make_grid(N, r_o, params.alpha)
     sig0 = (loc.r_c0(params) / r_o) ** 3
-    bc = np.array([es.D, params.rho_s0 * params.phi0, params.mu_c, params.P_Y,
-                   1.0 if params.solid == "murnaghan" else 0.0, sig0, es.phi_f])
-    cp = make_closure(params).cp
-    return PathProblem(params, es, grid, bc, cp, eos_params(params),
-                       params.phi0 * (1.0 + start_offset), 0.5 * (params.phi0 + es.phi_f))
+    bc = np.array([es.D, params.rho_s0 * params.phi0, params.mu_c, params.P_Y, params.rho_s0, sig0,
+                   es.phi_f, params.phi0])
+    return PathProblem(params, es, grid, bc, model, params.phi0 * (1.0 + start_offset),
+                       0.5 * (params.phi0 + es.phi_f))
 
 
 def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
@@ -123,7 +121,7 @@ def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
     p, g = prob.params, prob.grid
     z = 0.0 if inert else p.z
     return path.march(g.a, g.b, g.L, g.U, g.w, p.c_v, p.q / p.c_v, z, p.T_a, p.T0,
-                      prob.bc, prob.cp, prob.ep, p.rho_s0, prob.phi_start, prob.phi_mid,
+                      prob.bc, prob.model.m, p.rho_s0, prob.phi_start, prob.phi_mid,
                       o.t_obs, o.T_cut, o.rtol, o.atol, o.h0, o.h_min, o.h_max,
                       o.max_steps, record, o.newton_tol, o.jh)
 
@@ -179,7 +177,7 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
     """Assemble the steady Dataset from the kernel's records (columns of
     :func:`meso_ddt.steady.path.march`)."""
     p, es, g = prob.params, prob.es, prob.grid
-    cl = make_closure(p)
+    cl = prob.model
     t, xi, phi, E, sig, rho_s, P_s, dEdt = (rb[:, j] for j in range(8))
     r_o = g.r_o
     r_c = r_o * np.cbrt(np.minimum(sig, 1.0))
@@ -211,3 +209,9 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
     attrs.update({k: v for k, v in info.items()})
     ds.attrs = attrs
     return ds
+
+
+def warm(params: Params) -> None:
+    """Compile (or load) the steady kernels for the closure and solid of
+    ``params``: one short inert path."""
+    solve(85.6, params, inert=True, N=4, record=False, t_obs=1e-6)

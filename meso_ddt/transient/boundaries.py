@@ -16,8 +16,6 @@ Right: a wall moving at ``u_w`` (a rigid tube end is ``u_w = 0``);
 """
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 from .._numba import njit
 
@@ -85,16 +83,14 @@ def wall_face(u_wall, P_L, u_L, Z_L):
 # ----------------------------------------------------------------------
 def steady_history(u_p, params, n_max=20000):
     """Particle-velocity history (t, u) of the steady wave for the drive
-    ``steady-history``: from :func:`meso_ddt.steady.solve` (inert, same
-    Params), or, if that is not available, from :func:`steady_profile`.
-    ``t`` starts at 0 (s), ``u`` in m/s (lab frame), ending at ``u_p``."""
-    ds = _project_steady(u_p, params)
-    if ds is not None:
-        t = np.asarray(ds["t"].values, dtype=float)
-        u = np.asarray(ds["u"].values, dtype=float)
-    else:
-        prof = steady_profile(u_p, params)
-        t, u = prof["t"], prof["u"]
+    ``steady-history``, from :func:`meso_ddt.steady.solve` (inert, same
+    Params, densely recorded: steps <= 10 ns, the bulk followed 60 us past
+    the front, a small inert sphere). ``t`` starts at 0 (s), ``u`` in m/s
+    (lab frame), ending at ``u_p``."""
+    from ..steady import solve
+    ds = solve(u_p, params=params, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
+    t = np.asarray(ds["t"].values, dtype=float)
+    u = np.asarray(ds["u"].values, dtype=float)
     t = t - t[0]
     keep = np.concatenate([[True], np.diff(t) > 0.0])
     t, u = t[keep], u[keep]
@@ -102,75 +98,3 @@ def steady_history(u_p, params, n_max=20000):
         idx = np.unique(np.linspace(0, t.size - 1, n_max).round().astype(int))
         t, u = t[idx], u[idx]
     return np.ascontiguousarray(t), np.ascontiguousarray(u)
-
-
-def _project_steady(u_p, params):
-    """The project's steady solver, densely recorded (steps <= 10 ns, the
-    bulk followed 60 us past the front, a small inert sphere)."""
-    try:
-        from ..steady import solve
-    except ImportError:
-        return None
-    from ..params import ParameterError
-    try:
-        return solve(u_p, params=params, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
-    except (TypeError, ParameterError):   # an older solve() without these options
-        return solve(u_p, params=params, inert=True)
-
-
-def steady_profile(u_p, params, n_out=4001):
-    """Fallback steady bulk wave (Murnaghan, equilibrium phi_tilde) along a
-    particle path (DESIGN 2): ``dphi/dt = phi(1-phi)/mu_c (P_s - beta_eq)``
-    with ``P_s`` on the Rayleigh line, from ``phi0 (1 + 1.1e-4)``. Returns a
-    dict of arrays ``t`` (s), ``xi`` (m), ``phi``, ``u`` (m/s), ``P_s`` (Pa),
-    ``rho_s`` (kg/m3), ``e_diss`` (J/kg) and the end state ``D``."""
-    from scipy.integrate import solve_ivp
-    from scipy.optimize import brentq
-
-    from ..closures import make_closure
-    from ..eos import make_eos
-    from ..steady.endstate import end_state
-
-    warnings.warn("meso_ddt.steady.solve not available: using the transient "
-                  "package's own steady bulk integration", RuntimeWarning, stacklevel=3)
-    es = end_state(u_p, params)
-    D = es.D
-    cl, eos = make_closure(params), make_eos(params)
-    phi0, rs0 = params.phi0, params.rho_s0
-    rho0 = rs0 * phi0
-
-    def rho_s_of(phi):
-        # phi P_s(rho_s) = rho0 D^2 (1 - rho0/(rho_s phi)) on the Rayleigh line,
-        # the compressed (weak) root above rho_s0 (1 + tiny)
-        def g(r):
-            return phi * float(eos.P_s(r)) - rho0 * D * D * (1.0 - rho0 / (r * phi))
-        return brentq(g, rs0, rs0 * 1.2, xtol=1e-13, rtol=1e-15)
-
-    def rhs(t, y):
-        phi = y[0]
-        r = rho_s_of(phi)
-        P_s = float(eos.P_s(r))
-        b = float(cl.beta_eq(phi, r))
-        dphi = phi * (1.0 - phi) / params.mu_c * (P_s - b)
-        rho = r * phi
-        v = -rho0 * D / rho
-        # Eq. 5 with phi_tilde = f(phi)
-        de = ((P_s - b) * dphi + b * float(cl.fprime(phi)) * dphi) / rho
-        return [dphi, v, de]
-
-    phi_start = phi0 * (1.0 + 1.1e-4)
-
-    def done(t, y):
-        return y[0] - (phi_start + (es.phi_f - phi_start) * (1.0 - 1e-10))
-    done.terminal = True
-    sol = solve_ivp(rhs, (0.0, 1e-2), [phi_start, 0.0, 0.0], method="LSODA", rtol=1e-12,
-                    atol=[1e-14, 1e-14, 1e-10], events=done, dense_output=True)
-    t_end = sol.t[-1]
-    t = np.linspace(0.0, t_end, n_out)
-    y = sol.sol(t)
-    phi = y[0]
-    rs = np.array([rho_s_of(p) for p in phi])
-    rho = rs * phi
-    u = D * (1.0 - rho0 / rho)
-    return {"t": t, "xi": y[1], "phi": phi, "u": u, "P_s": np.asarray(eos.P_s(rs)),
-            "rho_s": rs, "e_diss": y[2], "D": D}

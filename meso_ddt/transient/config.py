@@ -42,7 +42,8 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 
-from ..params import FIELD_NAMES, ParameterError, Params, check_value, unknown_message
+from .. import plugins
+from ..params import ParameterError, Params, check_value, param_spec, unknown_message
 
 # name: (default, kind, lo, hi, lo_open, hi_open, choices, units)
 #   kind: "float", "int", "bool", "choice"; default REQUIRED means required
@@ -223,24 +224,23 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
     praw = data.get("params", {}) if isinstance(data.get("params", {}), dict) else {}
     pvals = {"solid": "murnaghan"}
     for k, v in praw.items():
-        if k not in FIELD_NAMES:
+        if param_spec(k) is None:
             errors.append("[params] " + unknown_message(k))
             continue
         msg = check_value(k, v)
         if msg:
             errors.append("params." + msg)
         pvals[k] = v
-    if pvals.get("solid") != "murnaghan":
-        errors.append(f"params.solid = {pvals.get('solid')!r} is not allowed: the transient solver "
-                      f"needs 'murnaghan'")
+    solid = pvals.get("solid")
+    if isinstance(solid, str) and solid in plugins.names("solid") and not plugins.get("solid", solid).compressible:
+        errors.append(f"params.solid = {solid!r} is not allowed: the transient solver needs a "
+                      f"compressible solid (one with a sound speed), e.g. 'murnaghan'")
     params = None
     if not errors:
         try:
             params = Params(**pvals)
         except ParameterError as e:
             errors.extend("params." + m for m in e.errors)
-        except TypeError as e:
-            errors.append(f"params: {e}")
     # cross checks
     g = resolved["grid"]
     ok = lambda sec, key: _check(sec, key, resolved[sec][key], SCHEMA[sec][key]) is None \

@@ -49,10 +49,9 @@ from numba import get_num_threads
 
 from .._numba import njit, prange
 
-from ..closures import a_B
+from ..material import B, e_cold, rho_s_of
 from ..sphere import (C_STAGE, FAST, GAMMA, N_WORK, _quad_interp, factor_conduction, step_deposits,
                       trbdf2_step_f, value_range, within_bounds)
-from .relaxation import e_cold_fast
 from .stepper import cell_state, strang_scratch, strang_step
 
 # sphere states
@@ -67,7 +66,7 @@ BLOCK = 8          # cells per thread work unit
 @njit(cache=True)
 def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
                 dm, cfl, order, limiter, drive, u_p, t_ramp, t_tab, u_tab, u_wall,
-                cp, ep, mu_c, mu_t, equilibrium, compaction, P_Y, rec_t, rec_E, rec_S, sig):
+                m, mu_c, mu_t, equilibrium, compaction, P_Y, rec_t, rec_E, rec_S, sig):
     """Up to ``k`` Strang steps S(dt/2) H(dt) S(dt/2) (as
     :func:`~meso_ddt.transient.stepper.advance`) from ``t``, stopping at
     ``t_stop``. Records after step ``j`` (1-based) the time ``rec_t[j]``, the
@@ -83,7 +82,7 @@ def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
         rec_S[0, i] = sig[i]
     steps = 0
     while t < t_stop and steps < k:
-        zmax = cell_state(V, phi, ep, P, Z)
+        zmax = cell_state(V, phi, m, P, Z)
         dt = cfl * dm / zmax
         last = False
         if t + dt >= t_stop:
@@ -92,7 +91,7 @@ def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
         for i in range(N):
             rs_old[i] = 1.0 / (phi[i] * V[i])
         strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
-                    u_p, t_ramp, t_tab, u_tab, u_wall, cp, ep, mu_c, mu_t, equilibrium, compaction,
+                    u_p, t_ramp, t_tab, u_tab, u_wall, m, mu_c, mu_t, equilibrium, compaction,
                     P, Z, dP, du, Pf, uf, iters)
         t = t_stop if last else t + dt
         steps += 1
@@ -108,10 +107,10 @@ def hydro_chunk(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, k,
 
 
 @njit(cache=True)
-def thermal_energy(V, u, E, phi, pt, cp, ep, out):
+def thermal_energy(V, u, E, phi, pt, m, out):
     """Bulk thermal energy e_th = E - u^2/2 - e_cold - B (J/kg) per cell."""
     for i in range(V.shape[0]):
-        out[i] = E[i] - 0.5 * u[i] * u[i] - e_cold_fast(1.0 / (phi[i] * V[i]), ep) - a_B(phi[i], pt[i], cp)
+        out[i] = E[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], V[i])) - B(m, phi[i], pt[i])
 
 
 @njit(cache=True)
@@ -439,7 +438,7 @@ class Spheres:
         t0 = b.t
         t, m = hydro_chunk(b.V, b.u, b.E, b.phi, b.phi_tilde, b.x_f, b.e_diss, b.e_num, b.de_step, b.acc,
                            b.t, float(t_stop), self.k, b.dm, b.cfl, b.order, b.limiter, b.drive, b.u_p,
-                           b.t_ramp, b.t_tab, b.u_tab, b.u_wall, b.cp, b.ep, b.mu_c, b.mu_tilde,
+                           b.t_ramp, b.t_tab, b.u_tab, b.u_wall, b.model.m, b.mu_c, b.mu_tilde,
                            b.equilibrium, b.compaction, self.P_Y, self.rec_t, self.rec_E, self.rec_S,
                            self.sig)
         b.t = t
@@ -452,7 +451,7 @@ class Spheres:
         self.prev_dt = self.rec_t[m] - self.rec_t[m - 1]
         self.prev_dE[:] = self.rec_E[m] - self.rec_E[m - 1]
         self.prev_dS[:] = self.rec_S[m] - self.rec_S[m - 1]
-        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.cp, b.ep, self.e_th)
+        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.model.m, self.e_th)
         g = self.grid
         h = t - t0
         self.node_updates += int(np.count_nonzero(self.state == S_ACTIVE)) * self.N

@@ -2,8 +2,9 @@
 ``V`` (m3/kg) and internal energy ``e`` (DESIGN 3).
 
 * Eq. 2: ``dphi/dt = phi (1 - phi)/mu_c (P_s - beta)`` with
-  ``rho_s = 1/(phi V)``, ``P_s = P_s(rho_s)`` (Murnaghan), ``beta`` of
-  closure A.
+  ``rho_s = 1/(phi V)``, ``P_s = P_s(rho_s)`` of the solid and ``beta`` of
+  the closure (:mod:`meso_ddt.material`; the model ``m`` is the kernels'
+  (closure, solid) tuple).
 * Eq. 3: ``dphi_tilde/dt = max(f(phi) - phi_tilde, 0)/mu_tilde``, or, in
   the equilibrium limit, ``phi_tilde = max(phi_tilde, f(phi))``.
 
@@ -18,9 +19,8 @@ Energy: at fixed ``V`` and ``e`` the thermal energy gains exactly
 dissipation ``[(P_s - beta) dphi + beta dphi_tilde]/rho`` integrated along
 the step; it is returned in J/kg.
 
-Closure A is assumed to have ``beta`` proportional to ``rho_s`` (so that
-``beta = rho K y/(1-y)/rho_s0`` at fixed ``V``), which gives the partial
-derivatives used by Newton.
+Every closure has ``beta = rho_s phi B'(phi - phi_tilde) = rho B'`` (Eq. 6),
+so at fixed ``V`` the Newton derivatives come from ``B''``.
 
 :func:`relax_all` (all cells) does the equilibrium case array-at-a-time:
 passes over blocks of cells that LLVM vectorizes, threads over blocks, and
@@ -36,9 +36,7 @@ import math
 import numpy as np
 
 from .._numba import njit, prange
-
-from ..closures import CP_PSI_STAR, a_B, a_beta, a_beta_eq, a_dbeta_dphi, a_f, a_fprime
-from ..eos import murn_dP_drho, murn_e_cold, murn_P_s
+from ..material import B, e_cold, f, fprime, psi_max, rho_s_of, solid_state_of, stress_fixed_V, stress_partials_V
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 TOL = 1e-8        # Newton accepts x + dx once |dx| <= TOL: quadratic convergence
@@ -47,35 +45,17 @@ SKIP = 1e-15      # a cell whose change h G is within a few ulps of phi is left 
 MAX_IT = 50
 
 
-@njit(cache=True)
-def _pow(x, a):
-    """x**a with fast paths for integer and half-integer a (Murnaghan n = 9,
-    closure A q = 1.5)."""
-    ia = int(a)
-    if a == ia:
-        return x ** ia
-    if a - ia == 0.5:
-        return x ** ia * math.sqrt(x)
-    return x ** a
-
-
-@njit(cache=True)
-def e_cold_fast(rho_s, ep):
-    """Same as :func:`meso_ddt.eos.murn_e_cold` (J/kg), with :func:`_pow`."""
-    n = ep[2]
-    eta = rho_s / ep[0]
-    return ep[1] / (n * ep[0]) * ((_pow(eta, n - 1.0) - 1.0) / (n - 1.0) + 1.0 / eta - 1.0)
-
-
-@njit(cache=True, inline="always")
-def _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c):
-    """(G, dG/dphi) of Eq. 2 at fixed V from closure A's ``y`` (and dy/dphi):
-    ``beta = rho K y / (cr0 (1 - y))``; shared by :func:`eval_eq` and the
-    block form."""
-    one_y = 1.0 - y
-    cb = rho / cr0 * K
-    beta = cb * y / one_y
-    dbeta = cb * dy / (one_y * one_y)
+@njit(cache=True, error_model="numpy", inline="always")
+def eval_eq(phi, V, pt_n, m, mu_c):
+    """Eq. 2 rate at fixed V with phi_tilde = max(pt_n, f(phi)) and its
+    phi-derivative: (G (1/s), dG/dphi (1/s)), ``G = phi (1 - phi)/mu_c
+    (P_s - beta)`` (:func:`meso_ddt.material.stress_fixed_V`). One
+    definition for the cell-by-cell and the block passes (inlined by Numba,
+    so that the passes' cell loops hold no call and LLVM vectorizes them)."""
+    rho = 1.0 / V
+    rho_s = rho_s_of(phi, V)
+    P_s, c2 = solid_state_of(m, rho_s)
+    beta, dbeta = stress_fixed_V(m, phi, pt_n, rho)
     k = phi * (1.0 - phi) / mu_c
     G = k * (P_s - beta)
     dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (-c2 * rho_s / phi - dbeta)
@@ -83,50 +63,19 @@ def _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c):
 
 
 @njit(cache=True)
-def eval_eq(phi, V, pt_n, cp, ep, mu_c):
-    """Fused form of :func:`rate_eq` (same closure A and Murnaghan formulas,
-    two powers per call): (G, dG/dphi) at fixed V."""
-    rs0, K0, n = ep[0], ep[1], ep[2]
-    phi0, psi_s, q, K, cr0 = cp[0], cp[1], cp[2], cp[3], cp[4]
-    rho = 1.0 / V
-    rho_s = rho / phi
-    eta = rho_s / rs0
-    en1 = _pow(eta, n - 1.0)
-    P_s = K0 / n * (en1 * eta - 1.0)
-    c2 = K0 / rs0 * en1
-    x = max(phi - phi0, 0.0) / (1.0 - phi0)
-    y = 0.0
-    dy = 0.0
-    eq_branch = False
-    if x > 0.0:
-        xq = _pow(x, q)
-        if phi - psi_s * xq > pt_n:
-            eq_branch = True
-            y = xq
-            dy = q * xq / x / (1.0 - phi0)
-    if not eq_branch:
-        y = (phi - pt_n) / psi_s
-        dy = 1.0 / psi_s
-        if y <= 0.0:
-            y = 0.0
-            dy = 0.0
-    return _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c)
-
-
-@njit(cache=True)
-def _newton_eq(a, g, x, V, pt_n, cp, ep, mu_c):
+def _newton_eq(a, g, x, V, pt_n, m, mu_c):
     """Solve x - a - g G(x) = 0 from the guess x; returns (x, dG at the last
     iterate, iterations, ok)."""
     dG = 0.0
     for it in range(MAX_IT):
-        G, dG = eval_eq(x, V, pt_n, cp, ep, mu_c)
+        G, dG = eval_eq(x, V, pt_n, m, mu_c)
         R = x - a - g * G
         if R == 0.0:
             return x, dG, it + 1, True
         dx = -R / (1.0 - g * dG)
         xn = x + dx
         for _ in range(60):
-            if xn > 0.0 and xn < 1.0:   # valid in equilibrium mode (y < 1 follows)
+            if xn > 0.0 and xn < 1.0:   # valid in equilibrium mode (psi < psi_max follows)
                 break
             dx *= 0.5
             xn = x + dx
@@ -137,47 +86,27 @@ def _newton_eq(a, g, x, V, pt_n, cp, ep, mu_c):
 
 
 @njit(cache=True)
-def rate_eq(phi, V, pt_n, cp, ep, mu_c):
-    """Eq. 2 rate with phi_tilde = max(pt_n, f(phi)) and its phi-derivative
-    at fixed V: (G (1/s), dG/dphi (1/s))."""
-    rho_s = 1.0 / (phi * V)
-    P_s = murn_P_s(rho_s, ep)
-    f = a_f(phi, cp)
-    if f > pt_n:
-        beta = a_beta_eq(phi, rho_s, cp)
-        dbeta = (a_dbeta_dphi(phi, f, rho_s, cp) - beta / phi) * (1.0 - a_fprime(phi, cp))
-    else:
-        beta = a_beta(phi, pt_n, rho_s, cp)
-        dbeta = a_dbeta_dphi(phi, pt_n, rho_s, cp) - beta / phi
-    dP = -murn_dP_drho(rho_s, ep) * rho_s / phi
-    k = phi * (1.0 - phi) / mu_c
-    G = k * (P_s - beta)
-    dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (dP - dbeta)
-    return G, dG
+def _valid(phi, pt, m):
+    return phi > 0.0 and phi < 1.0 and (phi - pt) < psi_max(m)
 
 
-@njit(cache=True)
-def _valid(phi, pt, cp):
-    return phi > 0.0 and phi < 1.0 and (phi - pt) < cp[CP_PSI_STAR]
-
-
-@njit(cache=True)
-def rates_finite(phi, pt, V, cp, ep, mu_c, mu_t):
+@njit(cache=True, error_model="numpy")
+def rates_finite(phi, pt, V, m, mu_c, mu_t):
     """Eq. 2 and Eq. 3 rates (finite mu_tilde) and their Jacobian at fixed V:
-    (G, H, G_phi, G_pt, H_phi, H_pt)."""
-    rho_s = 1.0 / (phi * V)
-    P_s = murn_P_s(rho_s, ep)
-    beta = a_beta(phi, pt, rho_s, cp)
-    db = a_dbeta_dphi(phi, pt, rho_s, cp) - beta / phi   # d beta/dphi at fixed V, = -d beta/d pt
-    dP = -murn_dP_drho(rho_s, ep) * rho_s / phi
+    (G, H, G_phi, G_pt, H_phi, H_pt) (1/s)."""
+    rho = 1.0 / V
+    rho_s = rho_s_of(phi, V)
+    P_s, c2 = solid_state_of(m, rho_s)
+    beta, b_phi, b_pt = stress_partials_V(m, phi, pt, rho)
+    dP = -c2 * rho_s / phi
     k = phi * (1.0 - phi) / mu_c
     G = k * (P_s - beta)
-    G_phi = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (dP - db)
-    G_pt = k * db
-    f = a_f(phi, cp)
-    if f > pt:
-        H = (f - pt) / mu_t
-        H_phi = a_fprime(phi, cp) / mu_t
+    G_phi = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (dP - b_phi)
+    G_pt = -k * b_pt
+    fv = f(m, phi)
+    if fv > pt:
+        H = (fv - pt) / mu_t
+        H_phi = fprime(m, phi) / mu_t
         H_pt = -1.0 / mu_t
     else:
         H = 0.0
@@ -187,13 +116,13 @@ def rates_finite(phi, pt, V, cp, ep, mu_c, mu_t):
 
 
 @njit(cache=True)
-def _stage_finite(a1, a2, g, x0, y0, V, cp, ep, mu_c, mu_t):
+def _stage_finite(a1, a2, g, x0, y0, V, m, mu_c, mu_t):
     """Solve (x, y) = (a1, a2) + g (G, H)(x, y); returns (x, y, iterations, ok)."""
     x, y = x0, y0
-    if not _valid(x, y, cp):
+    if not _valid(x, y, m):
         x, y = a1, a2
     for it in range(MAX_IT):
-        G, H, Gx, Gy, Hx, Hy = rates_finite(x, y, V, cp, ep, mu_c, mu_t)
+        G, H, Gx, Gy, Hx, Hy = rates_finite(x, y, V, m, mu_c, mu_t)
         R1 = x - a1 - g * G
         R2 = y - a2 - g * H
         if R1 == 0.0 and R2 == 0.0:
@@ -207,7 +136,7 @@ def _stage_finite(a1, a2, g, x0, y0, V, cp, ep, mu_c, mu_t):
         dy = -(j11 * R2 - j21 * R1) / det
         xn, yn = x + dx, y + dy
         for _ in range(60):
-            if _valid(xn, yn, cp):
+            if _valid(xn, yn, m):
                 break
             dx *= 0.5
             dy *= 0.5
@@ -219,45 +148,50 @@ def _stage_finite(a1, a2, g, x0, y0, V, cp, ep, mu_c, mu_t):
 
 
 @njit(cache=True)
-def relax_cell(V, phi, pt, h, cp, ep, mu_c, mu_t, equilibrium):
+def stored_energy(m, V, phi, pt):
+    """e_cold + B (J/kg): the energy a source step at fixed V and e trades
+    against the thermal energy (Eq. 5 dissipation = its decrease)."""
+    return e_cold(m, rho_s_of(phi, V)) + B(m, phi, pt)
+
+
+@njit(cache=True)
+def relax_cell(V, phi, pt, h, m, mu_c, mu_t, equilibrium):
     """One SDIRK2 step of length h (s) for one cell at fixed V.
 
     Returns (phi_new, phi_tilde_new, dissipation J/kg, Newton iterations, ok)."""
     g = GAMMA * h
     if equilibrium:
-        G0, dG0 = eval_eq(phi, V, pt, cp, ep, mu_c)
+        G0, dG0 = eval_eq(phi, V, pt, m, mu_c)
         if abs(h * G0) <= SKIP * phi:
             return phi, pt, 0.0, 0, True
         # stage 1 from the linearly implicit Euler guess
         xg = phi + g * G0 / (1.0 - g * dG0)
         if not (xg > 0.0 and xg < 1.0):
             xg = phi
-        x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, pt, cp, ep, mu_c)
+        x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, pt, m, mu_c)
         G1 = (x1 - phi) / g          # G(x1) from the stage equation
         a = phi + (1.0 - GAMMA) * h * G1
         # stage 2 from the guess linearized about x1
         xg = (a + g * (G1 - dG1 * x1)) / (1.0 - g * dG1)
         if not (xg > 0.0 and xg < 1.0):
             xg = x1
-        x2, _, i2, ok2 = _newton_eq(a, g, xg, V, pt, cp, ep, mu_c)
-        pt2 = max(pt, a_f(x2, cp))
+        x2, _, i2, ok2 = _newton_eq(a, g, xg, V, pt, m, mu_c)
+        pt2 = max(pt, f(m, x2))
         it = i1 + i2
         ok = ok1 and ok2
     else:
-        G0, H0, _, _, _, _ = rates_finite(phi, pt, V, cp, ep, mu_c, mu_t)
+        G0, H0, _, _, _, _ = rates_finite(phi, pt, V, m, mu_c, mu_t)
         if abs(h * G0) <= SKIP * phi and abs(h * H0) <= SKIP * phi:
             return phi, pt, 0.0, 0, True
-        x1, y1, i1, ok1 = _stage_finite(phi, pt, g, phi + g * G0, pt + g * H0, V, cp, ep, mu_c, mu_t)
-        G1, H1, _, _, _, _ = rates_finite(x1, y1, V, cp, ep, mu_c, mu_t)
+        x1, y1, i1, ok1 = _stage_finite(phi, pt, g, phi + g * G0, pt + g * H0, V, m, mu_c, mu_t)
+        G1, H1, _, _, _, _ = rates_finite(x1, y1, V, m, mu_c, mu_t)
         a1 = phi + (1.0 - GAMMA) * h * G1
         a2 = pt + (1.0 - GAMMA) * h * H1
-        x2, pt2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, cp, ep, mu_c, mu_t)
+        x2, pt2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, m, mu_c, mu_t)
         it = i1 + i2
         ok = ok1 and ok2
     # Eq. 5 dissipation = -(Delta e_cold + Delta B) at fixed V and e
-    e_old = e_cold_fast(1.0 / (phi * V), ep) + a_B(phi, pt, cp)
-    e_new = e_cold_fast(1.0 / (x2 * V), ep) + a_B(x2, pt2, cp)
-    return x2, pt2, e_old - e_new, it, ok
+    return x2, pt2, stored_energy(m, V, phi, pt) - stored_energy(m, V, x2, pt2), it, ok
 
 
 # ----------------------------------------------------------------------
@@ -269,73 +203,15 @@ def relax_cell(V, phi, pt, h, cp, ep, mu_c, mu_t, equilibrium):
 # over a block of cells has independent cells in every pass: the passes
 # below are branch-free (selects) and compile to SIMD loops, and cells whose
 # Newton solve is not the plain one-iteration case are redone by relax_cell.
-# Every formula below is eval_eq / relax_cell's, operation for operation, so
-# the result of a cell is bit for bit the same as relax_cell's.
+# Every pass calls relax_cell's own functions (eval_eq, stored_energy) in the
+# same order, so the result of a cell is bit for bit relax_cell's.
 
 BLOCK = 64        # cells per block: a block's scratch stays in L1, and the
                   # blocks are spread over the threads (relax_all) because the
                   # active cells lie in one part of the bed (behind the wave)
-IPOW_MAX = 15     # integer parts of the exponents handled by _ipow (4 bits)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _ipow(x, k):
-    """x**k for 0 <= k <= IPOW_MAX by the same square-and-multiply sequence
-    as Numba's float**int (so bit for bit equal to ``x ** k``), unrolled so
-    that a loop over cells with the same k vectorizes."""
-    r = 1.0
-    a = x
-    if k & 1:
-        r *= a
-    a *= a
-    if k & 2:
-        r *= a
-    a *= a
-    if k & 4:
-        r *= a
-    a *= a
-    if k & 8:
-        r *= a
-    return r
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _upow(x, k, half):
-    """:func:`_pow` for an exponent k + half/2 (k <= IPOW_MAX), bit for bit."""
-    r = _ipow(x, k)
-    if half:
-        r = r * math.sqrt(x)
-    return r
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _eval_eq_v(phi, V, pt_n, rs0, K0, n, kn, hn, phi0, psi_s, q, kq, hq, K, cr0, mu_c):
-    """:func:`eval_eq` with the exponents n - 1 = kn + hn/2 and q = kq + hq/2
-    resolved outside the cell loop and both closure branches computed and
-    selected (no data-dependent branch, so the cell loop vectorizes); the
-    same operations in the same order, so (G, dG/dphi) are bit for bit
-    eval_eq's. Units as eval_eq (1/s)."""
-    rho = 1.0 / V
-    rho_s = rho / phi
-    eta = rho_s / rs0
-    en1 = _upow(eta, kn, hn)
-    P_s = K0 / n * (en1 * eta - 1.0)
-    c2 = K0 / rs0 * en1
-    x = max(phi - phi0, 0.0) / (1.0 - phi0)
-    xq = _upow(x, kq, hq)
-    eq_branch = x > 0.0 and phi - psi_s * xq > pt_n
-    # non-equilibrium branch: y = (phi - pt_n)/psi_s clipped at 0
-    yn = (phi - pt_n) / psi_s
-    dyn = 1.0 / psi_s
-    if yn <= 0.0:
-        yn = 0.0
-        dyn = 0.0
-    y = xq if eq_branch else yn
-    dy = (q * xq / x / (1.0 - phi0)) if eq_branch else dyn
-    return _eq_rate(phi, rho, rho_s, P_s, c2, y, dy, cr0, K, mu_c)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _newton1(x, a, g, G, dG):
     """First Newton iterate of x - a - g G(x) = 0 from x, as _newton_eq
     would return it after one iteration without damping (R == 0, or
@@ -354,16 +230,14 @@ def _newton1(x, a, g, G, dG):
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_start(lo, hi, V, phi, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_xg, s_st):
+def _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st):
     """Pass 1: rate G0 at the old state, skip test (``s_st`` 0 at rest, else
     1) and the stage-1 guess phi + g G0/(1 - g dG0) (linearly implicit Euler)
     to ``s_xg``."""
-    rs0, K0, n = ep[0], ep[1], ep[2]
-    phi0, psi_s, q, K, cr0 = cp[0], cp[1], cp[2], cp[3], cp[4]
     g = GAMMA * h
     for i in range(lo, hi):
         p = phi[i]
-        G0, dG0 = _eval_eq_v(p, V[i], pt[i], rs0, K0, n, kn, hn, phi0, psi_s, q, kq, hq, K, cr0, mu_c)
+        G0, dG0 = eval_eq(p, V[i], pt[i], m, mu_c)
         xg = p + g * G0 / (1.0 - g * dG0)
         if not (xg > 0.0 and xg < 1.0):
             xg = p
@@ -372,20 +246,18 @@ def _pass_start(lo, hi, V, phi, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_xg, s_st)
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_stage1(lo, hi, V, phi, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_xg, s_a, s_g2):
+def _pass_stage1(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2):
     """Pass 2: stage-1 Newton iteration from the guess ``s_xg``; stage-2
     start ``a = phi + (1 - gamma) h G1`` to ``s_a`` and the stage-2 guess
     linearized about x1 to ``s_g2`` (NaN where stage 1 needs relax_cell).
     (Every pass writes arrays it does not read: LLVM does not vectorize a
     loop that reads and writes one array through Numba's index.)"""
-    rs0, K0, n = ep[0], ep[1], ep[2]
-    phi0, psi_s, q, K, cr0 = cp[0], cp[1], cp[2], cp[3], cp[4]
     g = GAMMA * h
     c1 = (1.0 - GAMMA) * h
     for i in range(lo, hi):
         p = phi[i]
         xg = s_xg[i]
-        G, dG = _eval_eq_v(xg, V[i], pt[i], rs0, K0, n, kn, hn, phi0, psi_s, q, kq, hq, K, cr0, mu_c)
+        G, dG = eval_eq(xg, V[i], pt[i], m, mu_c)
         x1 = _newton1(xg, p, g, G, dG)
         G1 = (x1 - p) / g             # G(x1) from the stage equation
         a = p + c1 * G1
@@ -397,44 +269,33 @@ def _pass_stage1(lo, hi, V, phi, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_xg, s_a,
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_stage2(lo, hi, V, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_g2, s_a, s_x):
+def _pass_stage2(lo, hi, V, pt, h, m, mu_c, s_g2, s_a, s_x):
     """Pass 3: stage-2 Newton iteration from ``s_g2``; the new phi to ``s_x``
     (NaN where either stage needs relax_cell)."""
-    rs0, K0, n = ep[0], ep[1], ep[2]
-    phi0, psi_s, q, K, cr0 = cp[0], cp[1], cp[2], cp[3], cp[4]
     g = GAMMA * h
     for i in range(lo, hi):
         xg = s_g2[i]
-        G, dG = _eval_eq_v(xg, V[i], pt[i], rs0, K0, n, kn, hn, phi0, psi_s, q, kq, hq, K, cr0, mu_c)
+        G, dG = eval_eq(xg, V[i], pt[i], m, mu_c)
         s_x[i] = _newton1(xg, s_a[i], g, G, dG)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def e_cold_k(rho_s, rs0, K0, n, kn, hn):
-    """:func:`e_cold_fast` (J/kg) with n - 1 = kn + hn/2 resolved outside the
-    cell loop (vectorizable), bit for bit the same."""
-    eta = rho_s / rs0
-    return K0 / (n * rs0) * ((_upow(eta, kn, hn) - 1.0) / (n - 1.0) + 1.0 / eta - 1.0)
-
-
 @njit(cache=True, error_model="numpy")
-def _pass_cold(lo, hi, V, phi, ep, kn, hn, s_x, s_eo, s_ec):
-    """Pass 4: e_cold (J/kg, as :func:`e_cold_fast`) at the old phi to
-    ``s_eo`` and at the new phi ``s_x`` to ``s_ec``."""
-    rs0, K0, n = ep[0], ep[1], ep[2]
+def _pass_cold(lo, hi, V, phi, m, s_x, s_eo, s_ec):
+    """Pass 4: e_cold (J/kg) at the old phi to ``s_eo`` and at the new phi
+    ``s_x`` to ``s_ec``."""
     for i in range(lo, hi):
         Vi = V[i]
-        s_eo[i] = e_cold_k(1.0 / (phi[i] * Vi), rs0, K0, n, kn, hn)
-        s_ec[i] = e_cold_k(1.0 / (s_x[i] * Vi), rs0, K0, n, kn, hn)
+        s_eo[i] = e_cold(m, rho_s_of(phi[i], Vi))
+        s_ec[i] = e_cold(m, rho_s_of(s_x[i], Vi))
 
 
 @njit(cache=True)
-def _pass_finish(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters, s_x, s_eo, s_ec, s_st):
-    """Pass 5: phi_tilde = max(phi_tilde, f(phi)), B (:func:`a_f`,
-    :func:`a_B`: libm pow and log1p, not vectorized) and the Eq. 5
-    dissipation e_old - e_new (J/kg) of the cells done in passes 1-4; cells
-    at rest are left as they are, and the others (``s_x`` NaN) are redone
-    from the old state by relax_cell."""
+def _pass_finish(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_x, s_eo, s_ec, s_st):
+    """Pass 5: phi_tilde = max(phi_tilde, f(phi)), B (log1p, not vectorized)
+    and the Eq. 5 dissipation e_old - e_new (J/kg) of the cells done in
+    passes 1-4 (:func:`stored_energy` split in its two terms); cells at rest
+    are left as they are, and the others (``s_x`` NaN) are redone from the
+    old state by relax_cell."""
     for i in range(lo, hi):
         x2 = s_x[i]
         if s_st[i] == 0:
@@ -443,15 +304,15 @@ def _pass_finish(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters, s_x, s_
         elif x2 == x2:
             p = phi[i]
             q0 = pt[i]
-            pt2 = max(q0, a_f(x2, cp))
-            e_old = s_eo[i] + a_B(p, q0, cp)
-            e_new = s_ec[i] + a_B(x2, pt2, cp)
+            pt2 = max(q0, f(m, x2))
+            e_old = s_eo[i] + B(m, p, q0)
+            e_new = s_ec[i] + B(m, x2, pt2)
             phi[i] = x2
             pt[i] = pt2
             diss[i] += e_old - e_new
             iters[i] = 2
         else:
-            p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, cp, ep, mu_c, mu_t, True)
+            p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, m, mu_c, mu_t, True)
             phi[i] = p2
             pt[i] = q2
             diss[i] += d
@@ -459,15 +320,15 @@ def _pass_finish(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters, s_x, s_
 
 
 @njit(cache=True)
-def _relax_block_eq(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters,
-                    kn, hn, kq, hq, s_xg, s_a, s_g2, s_x, s_eo, s_ec, s_st):
+def _relax_block_eq(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_xg, s_a, s_g2, s_x, s_eo, s_ec,
+                    s_st):
     """SDIRK2 source step (equilibrium phi_tilde) of cells lo..hi-1 in five
     passes, bit for bit :func:`relax_cell` per cell. ``s_*`` is scratch
     (length >= hi); ``s_st`` 0 for a cell at rest (skipped), 1 otherwise.
     A cell whose stages are not both done in one undamped Newton iteration
     (``s_x`` NaN) is redone by relax_cell. Passes 2-4 run only over the
     block's active range (the bed ahead of the wave is at rest)."""
-    _pass_start(lo, hi, V, phi, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_xg, s_st)
+    _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st)
     a0 = lo
     while a0 < hi and s_st[a0] == 0:
         a0 += 1
@@ -475,22 +336,10 @@ def _relax_block_eq(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters,
     while a1 > a0 and s_st[a1 - 1] == 0:
         a1 -= 1
     if a1 > a0:
-        _pass_stage1(a0, a1, V, phi, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_xg, s_a, s_g2)
-        _pass_stage2(a0, a1, V, pt, h, cp, ep, mu_c, kn, hn, kq, hq, s_g2, s_a, s_x)
-        _pass_cold(a0, a1, V, phi, ep, kn, hn, s_x, s_eo, s_ec)
-    _pass_finish(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters, s_x, s_eo, s_ec, s_st)
-
-
-@njit(cache=True)
-def _split_exponent(a):
-    """(k, half, ok): a = k + half/2 with 0 <= k <= IPOW_MAX, as _pow's fast paths."""
-    ia = int(a)
-    if a >= 0.0 and ia <= IPOW_MAX:
-        if a == ia:
-            return ia, False, True
-        if a - ia == 0.5:
-            return ia, True, True
-    return 0, False, False
+        _pass_stage1(a0, a1, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2)
+        _pass_stage2(a0, a1, V, pt, h, m, mu_c, s_g2, s_a, s_x)
+        _pass_cold(a0, a1, V, phi, m, s_x, s_eo, s_ec)
+    _pass_finish(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_x, s_eo, s_ec, s_st)
 
 
 @njit(cache=True)
@@ -517,20 +366,20 @@ def _spread_step(m):
 # the cached callers (stepper.strang_step, advance, coupled.hydro_chunk), and
 # only a direct call (tests, benchmarks) compiles it afresh.
 @njit(parallel=True)
-def relax_all(V, phi, pt, h, cp, ep, mu_c, mu_t, equilibrium, diss, iters):
+def relax_all(V, phi, pt, h, m, mu_c, mu_t, equilibrium, diss, iters):
     """Source step of length h (s) in every cell; adds the Eq. 5 dissipation
     (J/kg) to ``diss``. ``iters`` (int64 scratch, one per cell) gets the
     Newton iterations, negative where Newton failed. Returns (max iterations
     in a cell, total iterations, failures).
 
     Each cell gets exactly :func:`relax_cell`'s result. With equilibrium
-    phi_tilde and the exponents n - 1 and q integer or half-integer (<= 15)
-    the cells go in blocks of BLOCK through :func:`_relax_block_eq`, the
-    blocks dealt to the threads in turn; otherwise relax_cell per cell."""
+    phi_tilde the cells go in blocks of BLOCK through :func:`_relax_block_eq`,
+    the blocks dealt to the threads in turn; otherwise relax_cell per cell."""
     N = V.shape[0]
-    kn, hn, okn = _split_exponent(ep[2] - 1.0)
-    kq, hq, okq = _split_exponent(cp[2])
-    if equilibrium and okn and okq:
+    # a parallel region takes flat tuples only (numba issue 9098): the
+    # model goes in as its parts and is put together again inside
+    cl, cp, so, ep = m
+    if equilibrium:
         s_xg = np.empty(N)
         s_a = np.empty(N)
         s_g2 = np.empty(N)
@@ -547,11 +396,12 @@ def relax_all(V, phi, pt, h, cp, ep, mu_c, mu_t, equilibrium, diss, iters):
             b = (j * P) % nblk
             lo = b * BLOCK
             hi = min(lo + BLOCK, N)
-            _relax_block_eq(lo, hi, V, phi, pt, h, cp, ep, mu_c, mu_t, diss, iters,
-                            kn, hn, kq, hq, s_xg, s_a, s_g2, s_x, s_eo, s_ec, s_st)
+            _relax_block_eq(lo, hi, V, phi, pt, h, (cl, cp, so, ep), mu_c, mu_t, diss, iters, s_xg, s_a,
+                            s_g2, s_x, s_eo, s_ec, s_st)
     else:
         for i in prange(N):
-            p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, cp, ep, mu_c, mu_t, equilibrium)
+            p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, (cl, cp, so, ep), mu_c, mu_t,
+                                           equilibrium)
             phi[i] = p2
             pt[i] = q2
             diss[i] += d

@@ -15,8 +15,8 @@ import time as _time
 import numpy as np
 import xarray as xr
 
-from ..closures import ClosureA, a_beta
-from ..eos import eos_params
+from ..material import EV_B, EV_BETA, EV_E_COLD, EV_P_S
+from ..model import model_for
 from ..output import check_writable, global_attrs
 from ..params import ParameterError
 from ..steady.endstate import end_state
@@ -42,7 +42,7 @@ def initial_bulk(cfg: RunConfig, drive_table=None) -> Bulk:
         t_tab, u_tab = drive_table if drive_table is not None else steady_history(cfg.u_p, p)
     return Bulk(V=np.full(N, 1.0 / rho0), u=np.zeros(N), E=np.zeros(N), phi=np.full(N, p.phi0),
                 phi_tilde=np.full(N, p.phi0), x_faces=np.linspace(0.0, cfg.length, N + 1),
-                dm=rho0 * dx, cp=ClosureA(p).cp, ep=eos_params(p), mu_c=p.mu_c, mu_tilde=p.mu_tilde,
+                dm=rho0 * dx, model=model_for(p), mu_c=p.mu_c, mu_tilde=p.mu_tilde,
                 cfl=cfg.cfl, order=cfg.order, limiter=LIMITERS[cfg.limiter],
                 equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction,
                 drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp, t_tab=t_tab, u_tab=u_tab,
@@ -52,11 +52,11 @@ def initial_bulk(cfg: RunConfig, drive_table=None) -> Bulk:
 def cell_fields(b: Bulk, params) -> dict:
     """Output fields per cell (SI): x, phi, phi_tilde, rho, u, P, P_s, beta,
     T = T0 + (e - e_cold - B)/c_v, e_diss, e_num."""
-    cl = ClosureA(params)
     rho_s = b.rho_s
-    P_s = b.P_s()
-    beta = np.array([a_beta(f, ft, r, cl.cp) for f, ft, r in zip(b.phi, b.phi_tilde, rho_s)])
-    e_th = b.E - 0.5 * b.u ** 2 - b.e_cold() - cl.B(b.phi, b.phi_tilde)
+    ev = b.model.evaluate(b.phi, b.phi_tilde, rho_s)
+    P_s = ev[EV_P_S]
+    beta = ev[EV_BETA]
+    e_th = b.E - 0.5 * b.u ** 2 - ev[EV_E_COLD] - ev[EV_B]
     return {"x": b.x, "phi": b.phi.copy(), "phi_tilde": b.phi_tilde.copy(), "rho": b.rho,
             "u": b.u.copy(), "P": b.phi * P_s, "P_s": P_s, "beta": beta,
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}

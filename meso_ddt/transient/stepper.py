@@ -34,7 +34,8 @@ from .._numba import njit
 
 from .boundaries import piston_face, piston_velocity, wall_face
 from .muscl import limited_slope
-from .relaxation import _pow, _split_exponent, _upow, e_cold_fast, e_cold_k, relax_all
+from ..material import e_cold, rho_s_of, solid_state_of
+from .relaxation import relax_all
 from .riemann import acoustic_flux
 
 ACC_PISTON_IMPULSE, ACC_PISTON_WORK, ACC_WALL_IMPULSE, ACC_WALL_WORK, ACC_NEWTON_MAX, ACC_NEWTON_FAIL, ACC_NEWTON_SUM = range(7)
@@ -42,26 +43,14 @@ N_ACC = 7
 
 
 @njit(cache=True, error_model="numpy")
-def cell_state(V, phi, ep, P, Z):
+def cell_state(V, phi, m, P, Z):
     """Pressure P = phi P_s (Pa) and impedance Z = rho c_s (kg m-2 s-1) per cell;
     returns max Z."""
-    rs0, K0, n = ep[0], ep[1], ep[2]
     N = V.shape[0]
-    kn, hn, okn = _split_exponent(n - 1.0)
-    if okn:
-        # Murnaghan P_s and c_s^2 (meso_ddt.eos) with the power resolved
-        # outside the loop (vectorizes; bit for bit _pow)
-        for i in range(N):
-            eta = 1.0 / (phi[i] * V[i] * rs0)
-            en1 = _upow(eta, kn, hn)
-            P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
-            Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
-    else:
-        for i in range(N):
-            eta = 1.0 / (phi[i] * V[i] * rs0)
-            en1 = _pow(eta, n - 1.0)
-            P[i] = phi[i] * K0 / n * (en1 * eta - 1.0)
-            Z[i] = math.sqrt(K0 / rs0 * en1) / V[i]
+    for i in range(N):
+        P_s, c2 = solid_state_of(m, rho_s_of(phi[i], V[i]))
+        P[i] = phi[i] * P_s
+        Z[i] = math.sqrt(c2) / V[i]
     zmax = 0.0
     for i in range(N):
         if Z[i] > zmax:
@@ -107,7 +96,7 @@ def strang_scratch(N):
 
 @njit(cache=True, error_model="numpy")
 def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-               u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc):
+               u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc):
     """One hydro step of length dt (s) from time t (s), phi frozen (Eq. 1).
 
     The loops are written so that LLVM vectorizes them (end cells apart,
@@ -115,9 +104,7 @@ def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
     computed by the same operations as a cell-by-cell loop would. ``dP``
     holds the old thermal energy in the update."""
     N = V.shape[0]
-    rs0, K0, n = ep[0], ep[1], ep[2]
-    kn, hn, okn = _split_exponent(n - 1.0)
-    cell_state(V, phi, ep, P, Z)
+    cell_state(V, phi, m, P, Z)
     u_pist_n = piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab)
     u_pist_h = piston_velocity(t + 0.5 * dt, drive, u_p, t_ramp, t_tab, u_tab)
     lam = dt / dm
@@ -161,24 +148,16 @@ def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
     Pf[N] = wall_face(u_wall, PbN + 0.5 * dP[k], ubN + 0.5 * du[k], Z[k])
     # conservative update; e_num gains what the update adds to e_th = E - u^2/2 - e_cold
     eth_old = dP                            # slopes no longer needed
-    if okn:
-        for i in range(N):
-            eth_old[i] = E[i] - 0.5 * u[i] * u[i] - e_cold_k(1.0 / (phi[i] * V[i]), rs0, K0, n, kn, hn)
-    else:
-        for i in range(N):
-            eth_old[i] = E[i] - 0.5 * u[i] * u[i] - e_cold_fast(1.0 / (phi[i] * V[i]), ep)
+    for i in range(N):
+        eth_old[i] = E[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], V[i]))
     for i in range(N):
         V[i] += lam * (uf[i + 1] - uf[i])
     for i in range(N):
         u[i] -= lam * (Pf[i + 1] - Pf[i])
     for i in range(N):
         E[i] -= lam * (Pf[i + 1] * uf[i + 1] - Pf[i] * uf[i])
-    if okn:
-        for i in range(N):
-            e_num[i] += (E[i] - 0.5 * u[i] * u[i] - e_cold_k(1.0 / (phi[i] * V[i]), rs0, K0, n, kn, hn)) - eth_old[i]
-    else:
-        for i in range(N):
-            e_num[i] += (E[i] - 0.5 * u[i] * u[i] - e_cold_fast(1.0 / (phi[i] * V[i]), ep)) - eth_old[i]
+    for i in range(N):
+        e_num[i] += (E[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], V[i]))) - eth_old[i]
     for j in range(N + 1):
         xf[j] += dt * uf[j]
     acc[ACC_PISTON_IMPULSE] += dt * Pf[0]
@@ -188,9 +167,9 @@ def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, 
 
 
 @njit(cache=True)
-def _source_half(V, phi, pt, dt_half, cp, ep, mu_c, mu_t, equilibrium, de_step, iters, acc):
+def _source_half(V, phi, pt, dt_half, m, mu_c, mu_t, equilibrium, de_step, iters, acc):
     """One compaction source half step (Eqs. 2-3, 5) with its Newton statistics."""
-    it, its, nf = relax_all(V, phi, pt, dt_half, cp, ep, mu_c, mu_t, equilibrium, de_step, iters)
+    it, its, nf = relax_all(V, phi, pt, dt_half, m, mu_c, mu_t, equilibrium, de_step, iters)
     acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
     acc[ACC_NEWTON_SUM] += its
     acc[ACC_NEWTON_FAIL] += nf
@@ -198,7 +177,7 @@ def _source_half(V, phi, pt, dt_half, cp, ep, mu_c, mu_t, equilibrium, de_step, 
 
 @njit(cache=True)
 def strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
-                u_p, t_ramp, t_tab, u_tab, u_wall, cp, ep, mu_c, mu_t, equilibrium, compaction,
+                u_p, t_ramp, t_tab, u_tab, u_wall, m, mu_c, mu_t, equilibrium, compaction,
                 P, Z, dP, du, Pf, uf, iters):
     """One Strang step S(dt/2) H(dt) S(dt/2); ``de_step`` receives the Eq. 5
     dissipation of both source halves (J/kg). ``P, Z, dP, du, Pf, uf, iters``
@@ -206,17 +185,17 @@ def strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, lim
     for i in range(V.shape[0]):
         de_step[i] = 0.0
     if compaction:
-        _source_half(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters, acc)
+        _source_half(V, phi, pt, 0.5 * dt, m, mu_c, mu_t, equilibrium, de_step, iters, acc)
     hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-               u_wall, ep, P, Z, dP, du, Pf, uf, e_num, acc)
+               u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc)
     if compaction:
-        _source_half(V, phi, pt, 0.5 * dt, cp, ep, mu_c, mu_t, equilibrium, de_step, iters, acc)
+        _source_half(V, phi, pt, 0.5 * dt, m, mu_c, mu_t, equilibrium, de_step, iters, acc)
 
 
 @njit(cache=True)
 def advance(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, max_steps,
             dm, cfl, order, limiter, drive, u_p, t_ramp, t_tab, u_tab, u_wall,
-            cp, ep, mu_c, mu_t, equilibrium, compaction):
+            m, mu_c, mu_t, equilibrium, compaction):
     """Strang-split steps S(dt/2) H(dt) S(dt/2) from t until t_stop (s) or
     max_steps; dt = cfl dm / max(Z) (CFL on the solid sound speed), cut to
     land on t_stop. Returns (t, steps taken, last dt)."""
@@ -225,14 +204,14 @@ def advance(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, max_st
     steps = 0
     dt = 0.0
     while t < t_stop and steps < max_steps:
-        zmax = cell_state(V, phi, ep, P, Z)
+        zmax = cell_state(V, phi, m, P, Z)
         dt = cfl * dm / zmax
         last = False
         if t + dt >= t_stop:
             dt = t_stop - t
             last = True
         strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
-                    u_p, t_ramp, t_tab, u_tab, u_wall, cp, ep, mu_c, mu_t, equilibrium, compaction,
+                    u_p, t_ramp, t_tab, u_tab, u_wall, m, mu_c, mu_t, equilibrium, compaction,
                     P, Z, dP, du, Pf, uf, iters)
         for i in range(N):
             e_diss[i] += de_step[i]
@@ -263,11 +242,12 @@ def front_position(xf, phi, level):
 class Bulk:
     """Bulk state and settings of a tube run; :meth:`advance` calls the kernel.
 
-    Parameters are plain arrays and floats: ``cp`` (closure vector), ``ep``
-    (EOS vector), ``mu_c`` (kg m-1 s-1), ``mu_tilde`` (s), ``dm`` (kg m-2).
+    Parameters are plain arrays and floats, and ``model`` (the
+    :class:`meso_ddt.model.Model` of the run: ``model.m`` goes to the
+    kernels): ``mu_c`` (kg m-1 s-1), ``mu_tilde`` (s), ``dm`` (kg m-2).
     """
 
-    def __init__(self, V, u, E, phi, phi_tilde, x_faces, dm, cp, ep, mu_c, mu_tilde,
+    def __init__(self, V, u, E, phi, phi_tilde, x_faces, dm, model, mu_c, mu_tilde,
                  cfl=0.8, order=2, limiter=1, equilibrium=True, compaction=True,
                  drive=0, u_p=0.0, t_ramp=2e-6, t_tab=None, u_tab=None, u_wall=0.0):
         f = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.float64).copy())
@@ -279,7 +259,7 @@ class Bulk:
         self.de_step = np.zeros(n)
         self.acc = np.zeros(N_ACC)
         self.dm = float(dm)
-        self.cp, self.ep = f(cp), f(ep)
+        self.model = model
         self.mu_c, self.mu_tilde = float(mu_c), float(mu_tilde)
         self.cfl, self.order, self.limiter = float(cfl), int(order), int(limiter)
         self.equilibrium, self.compaction = bool(equilibrium), bool(compaction)
@@ -295,7 +275,7 @@ class Bulk:
         t, n, _ = advance(self.V, self.u, self.E, self.phi, self.phi_tilde, self.x_f, self.e_diss,
                           self.e_num, self.de_step, self.acc, self.t, float(t_stop), int(max_steps),
                           self.dm, self.cfl, self.order, self.limiter, self.drive, self.u_p,
-                          self.t_ramp, self.t_tab, self.u_tab, self.u_wall, self.cp, self.ep,
+                          self.t_ramp, self.t_tab, self.u_tab, self.u_wall, self.model.m,
                           self.mu_c, self.mu_tilde, self.equilibrium, self.compaction)
         self.t = t
         self.steps += n
@@ -319,16 +299,12 @@ class Bulk:
         return 1.0 / (self.phi * self.V)
 
     def P_s(self):
-        from ..eos import EP_K0, EP_N, EP_RHO_S0
-        ep = self.ep
-        return ep[EP_K0] / ep[EP_N] * ((self.rho_s / ep[EP_RHO_S0]) ** ep[EP_N] - 1.0)
+        """Solid pressure per cell (Pa)."""
+        return self.model.P_s(self.rho_s)
 
     def e_cold(self):
-        from ..eos import EP_K0, EP_N, EP_RHO_S0
-        ep = self.ep
-        n = ep[EP_N]
-        eta = self.rho_s / ep[EP_RHO_S0]
-        return ep[EP_K0] / (n * ep[EP_RHO_S0]) * ((eta ** (n - 1.0) - 1.0) / (n - 1.0) + 1.0 / eta - 1.0)
+        """Cold energy per cell (J/kg)."""
+        return self.model.e_cold(self.rho_s)
 
     def momentum(self):
         """Total momentum per unit area (kg m-1 s-1... i.e. Pa s)."""

@@ -1,0 +1,153 @@
+"""Field specifications and the one range checker of the package.
+
+Every user-settable value (a ``Params`` field, a plug-in parameter, a key
+of a run or sweep configuration, a solver option) is described by a
+:class:`Spec`: units (CF/UDUNITS text), long name, kind, allowed range or
+choices, default. :meth:`Spec.check` turns a value into ``None`` or one
+line naming the parameter, the value and the allowed range; every
+validator of the package calls it, so messages read the same everywhere.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass
+
+REQUIRED = object()       # default of a value that must be given
+
+
+class ParameterError(ValueError):
+    """A parameter is outside its allowed range.
+
+    ``errors`` is a list of one-line messages, one per violation, each naming
+    the parameter, the value and the allowed range.
+    """
+
+    def __init__(self, errors):
+        self.errors = list(errors)
+        super().__init__("; ".join(self.errors))
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What a value may be.
+
+    ``kind``: ``"float"``, ``"int"``, ``"bool"``, ``"choice"`` (one of
+    ``choices``) or ``"str"``. Numbers must be finite and lie in the range
+    given by ``lo``/``hi`` (open ends unless ``lo_open``/``hi_open`` is
+    False). ``optional`` allows ``None`` (meaning "not set").
+    """
+
+    units: str = "1"
+    long_name: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = True
+    hi_open: bool = True
+    kind: str = "float"
+    choices: tuple | None = None
+    default: object = None
+    optional: bool = False
+
+    def range_text(self) -> str:
+        """Human text of the allowed values, with units."""
+        u = f" {self.units}" if self.units not in ("", "1") else ""
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "str":
+            return "a string"
+        lo, hi = self.lo, self.hi
+        if lo is not None and hi is not None:
+            return ("(" if self.lo_open else "[") + f"{lo:g}, {hi:g}" + (")" if self.hi_open else "]") + u
+        if lo is not None:
+            return (">" if self.lo_open else ">=") + f" {lo:g}{u}"
+        if hi is not None:
+            return ("<" if self.hi_open else "<=") + f" {hi:g}{u}"
+        return "a finite number" + (f" ({self.units})" if u else "")
+
+    def check(self, name: str, value) -> str | None:
+        """One-line message if ``value`` is not allowed for ``name``, else None."""
+        if value is None and self.optional:
+            return None
+        rng = self.range_text()
+        if self.kind == "choice":
+            return None if value in self.choices else f"{name} = {value!r} is not allowed: must be {rng}"
+        if self.kind == "bool":
+            return None if isinstance(value, bool) else f"{name} = {value!r} is not allowed: must be {rng}"
+        if self.kind == "str":
+            return None if isinstance(value, str) else f"{name} = {value!r} is not allowed: must be {rng}"
+        if not is_number(value):
+            return f"{name} = {value!r} is not a finite number: must be {rng}"
+        if self.kind == "int" and int(value) != value:
+            return f"{name} = {value!r} is not an integer: must be an integer in {rng}"
+        lo, hi = self.lo, self.hi
+        bad = (lo is not None and (value < lo or (self.lo_open and value == lo))) or \
+              (hi is not None and (value > hi or (self.hi_open and value == hi)))
+        return f"{name} = {value!r} is out of range: must be {rng}" if bad else None
+
+    def coerce(self, value):
+        """A checked value in its kind's Python type (ints stay ints)."""
+        if value is None:
+            return None
+        if self.kind == "float":
+            return float(value)
+        if self.kind == "int":
+            return int(value)
+        return value
+
+
+def is_number(v) -> bool:
+    """True for a finite int or float that is not a bool."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def unknown_name(name: str, allowed, what: str = "parameter") -> str:
+    """Message for a name that is not one of ``allowed``, with a hint."""
+    allowed = list(allowed)
+    close = difflib.get_close_matches(name, allowed, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown {what} {name!r}{hint}: allowed names are {', '.join(allowed)}"
+
+
+def field(spec: Spec, default=dataclasses.MISSING):
+    """A dataclass field whose metadata is ``spec`` (and whose default is
+    ``spec.default`` unless given)."""
+    d = spec.default if default is dataclasses.MISSING else default
+    if d is REQUIRED:
+        return dataclasses.field(metadata={"spec": spec})
+    return dataclasses.field(default=d, metadata={"spec": spec})
+
+
+def specs_of(cls) -> dict:
+    """{name: Spec} of the fields of a dataclass built with :func:`field`."""
+    return {f.name: f.metadata["spec"] for f in dataclasses.fields(cls) if "spec" in f.metadata}
+
+
+def check_table(prefix: str, specs: dict, given: dict, errors: list, allow_unknown=False) -> dict:
+    """Check a table of values against ``specs``: every violation goes to
+    ``errors`` (prefixed ``prefix.name``); returns the given values coerced,
+    with the defaults of the rest (``REQUIRED`` ones missing are errors)."""
+    out = {}
+    where = f"{prefix}." if prefix else ""
+    if not allow_unknown:
+        for k in given:
+            if k not in specs:
+                errors.append(f"unknown key {where}{k}: allowed keys are {', '.join(specs)}")
+    for name, sp in specs.items():
+        if name in given:
+            v = given[name]
+            msg = sp.check(f"{where}{name}", v)
+            if msg:
+                errors.append(msg)
+                out[name] = v
+            else:
+                out[name] = sp.coerce(v)
+        elif sp.default is REQUIRED:
+            errors.append(f"{where}{name} is missing: must be {sp.range_text()}")
+            out[name] = None
+        else:
+            out[name] = sp.default
+    return out
