@@ -12,6 +12,8 @@ import os
 import sys
 import time
 
+import numpy as np
+
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
 
 EXIT_USAGE = 2
@@ -136,13 +138,12 @@ def cmd_run(a):
     from .transient import run_from_toml
     if a.output:
         _check_output(a.output)
-    from .transient import format_summary
     try:
         summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet,
                                 restart=a.restart)
     except ParameterError as e:
         raise _config_errors(a.config, e) from None
-    print(format_summary(summary))
+    print(transient_summary(summary))
     return 0
 
 
@@ -165,6 +166,53 @@ def cmd_plot(a):
     out = plot_file(a.file, a.output)
     print(f"written {out}")
     return 0
+
+
+def transient_summary(s: dict) -> str:
+    """The summary of a tube run (``meso-ddt run``), SI values shown in us and mm."""
+    lines = []
+    if "ignited" in s and "sphere_N" in s:
+        lines += _ignition_lines(s)
+    return "\n".join(lines + [
+        f"wave speed D = {s['D_measured']:.4f} m/s (steady {s['D_steady']:.4f}, rel. diff {s['D_rel_error']:+.2e})",
+        f"end state phi_f = {s['phi_f']:.6f} (steady {s['phi_f_steady']:.6f}), "
+        f"P_s = {s['P_s_f'] / 1e6:.4f} MPa (steady {s['P_s_f_steady'] / 1e6:.4f})",
+        f"front at {s['x_front'] * 1e3:.3f} mm, t = {s['t_end'] * 1e6:.3f} us; {s['cells']} cells, "
+        f"{s['steps']} steps, wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
+        f"output: {s['output']}" + (f" (restart file {s['restart_file']})" if s.get("restart_file") else ""),
+    ])
+
+
+def _ignition_lines(s: dict) -> list:
+    us, mm = 1e6, 1e3
+    kind = "inert" if s.get("inert") else "reactive"
+    out = [f"hot-spot spheres: N = {s['sphere_N']}, {kind}, {s['sphere_steps']} sphere steps "
+           f"({s['sphere_substeps']} hydro steps each), "
+           f"{s['sphere_node_updates_per_s'] / 1e6:.1f} M node-updates/s"]
+    if s.get("first_ignition_zone", "none") == "none":
+        out.append("no ignition")
+    else:
+        out.append(f"first ignition: cell {s['first_ignition_cell']} at t = {s['first_ignition_time'] * us:.3f} us, "
+                   f"{s['first_ignition_distance'] * mm:.3f} mm from the piston "
+                   f"(initially {s['first_ignition_x0'] * mm:.3f} mm): {s['first_ignition_zone']} ignition")
+        if s["ignition_zone"] == "none":
+            out.append(f"face ignition only (within x_face = {s['x_face'] * mm:.3f} mm of the piston): "
+                       f"ignited = 0")
+        elif s["ignition_cell"] != s["first_ignition_cell"]:
+            out.append(f"ignition beyond the face: cell {s['ignition_cell']} at t = {s['ignition_time'] * us:.3f} us, "
+                       f"{s['ignition_distance'] * mm:.3f} mm from the piston: {s['ignition_zone']} ignition")
+    out.append(f"peak centre T_hat: {s['T_hat_peak_face']:.1f} K at the face, {s['T_hat_peak_startup']:.1f} K "
+               f"in the start-up zone, {s['T_hat_peak_steady']:.1f} K in the steady wave")
+    tol = s["steady_tol"]
+    if "x_startup" in s:
+        out.append(f"zones by distance: start-up to x_startup = {s['x_startup'] * mm:.3f} mm")
+    elif np.isfinite(s["t_steady"]):
+        out.append(f"wave steady (|D/D_steady - 1| <= {tol:g}) from t = {s['t_steady'] * us:.3f} us, "
+                   f"front at {s['x_front_steady'] * mm:.3f} mm")
+    else:
+        out.append(f"wave not yet steady (|D/D_steady - 1| > {tol:g} at the end): all ignition beyond "
+                   f"the face is start-up ignition")
+    return out
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -48,11 +48,10 @@ class Model:
         phi = np.asarray(phi, dtype=float)
         pt = phi if phi_tilde is None else np.asarray(phi_tilde, dtype=float)
         rs = self.params.rho_s0 if rho_s is None else rho_s
-        a, b, c = np.broadcast_arrays(phi, pt, np.asarray(rs, dtype=float))
-        shape = a.shape
+        a, b, c = (np.array(x, dtype=float).ravel() for x in np.broadcast_arrays(phi, pt, np.asarray(rs, dtype=float)))
+        shape = np.broadcast_shapes(np.shape(phi), np.shape(pt), np.shape(rs))
         out = np.empty((mat.N_EV, a.size))
-        mat.evaluate(self.m, np.ascontiguousarray(a.ravel()), np.ascontiguousarray(b.ravel()),
-                     np.ascontiguousarray(c.ravel()), out)
+        mat.evaluate(self.m, a, b, c, out)
         return out.reshape((mat.N_EV,) + shape)
 
     def _row(self, row, *args):

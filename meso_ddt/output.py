@@ -20,13 +20,16 @@ CONVENTIONS = "CF-1.11"
 REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for "
               "granular energetic solids; meso_ddt DESIGN.md")
 
+# the one output schema table: name -> (units, long name), for every file kind
 VAR_ATTRS = {
+    # coordinates
     "xi": ("m", "position in the wave frame (only differences are physical)"),
     "t": ("s", "particle time since the start of the path"),
     "time": ("s", "time since piston impact"),
     "x": ("m", "position of the cell centre"),
     "r": ("m", "radial position in the localization sphere"),
     "cell": ("1", "Lagrangian cell index from the piston"),
+    # bulk fields
     "phi": ("1", "solid volume fraction"),
     "phi_tilde": ("1", "no-load solid volume fraction"),
     "rho": ("kg m-3", "granular density"),
@@ -35,28 +38,43 @@ VAR_ATTRS = {
     "P": ("Pa", "granular pressure phi P_s"),
     "P_s": ("Pa", "solid pressure"),
     "beta": ("Pa", "intragranular stress"),
-    "T": ("K", "bulk temperature (sphere volume average, Eq. 17)"),
+    "T": ("K", "bulk temperature (the sphere volume average, Eq. 17; T0 + (e - e_cold - B)/c_v)"),
     "lam": ("1", "bulk reaction progress (sphere volume average, Eq. 18)"),
     "e_diss": ("J kg-1", "cumulative Eq. 5 dissipation per unit mass"),
+    "e_num": ("J kg-1", "cumulative numerical dissipation of the hydro step (thermal energy it adds)"),
+    "n": ("m-3", "grain number density"),
+    "n_c": ("m-3", "localization site density"),
+    # hot-spot sphere
     "r_c": ("m", "localization centre radius"),
     "S_hat": ("W m-3", "heating rate in the localization centre (Eq. 21)"),
     "T_hat": ("K", "hot-spot sphere temperature"),
     "lam_hat": ("1", "hot-spot sphere reaction progress"),
     "T_hat_max": ("K", "maximum sphere temperature"),
     "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
-    "n": ("m-3", "grain number density"),
-    "n_c": ("m-3", "localization site density"),
+    "T_hat_peak": ("K", "peak centre hot-spot temperature so far"),
+    "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
+                            "dissipation of the hydro step)"),
+    "sphere_state": ("1", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
+    # per-frame scalars of a tube run
+    "x_front": ("m", "compaction front position (phi at the mid-level between phi0 and phi_f)"),
+    "x_piston": ("m", "piston face position"),
+    "u_piston": ("m s-1", "piston speed"),
+    "P_piston": ("Pa", "granular pressure on the piston face"),
+    # results
     "u_p_threshold": ("m s-1", "ignition threshold piston speed"),
     "D": ("m s-1", "compaction wave speed"),
     "phi_f": ("1", "compacted solid volume fraction"),
     "P_s_f": ("Pa", "compacted solid pressure"),
-    "T_hat_peak": ("K", "peak centre hot-spot temperature (inert)"),
 }
 
 
 def var_attrs(name: str) -> dict:
+    """CF ``units`` and ``long_name`` of an output variable."""
     units, long_name = VAR_ATTRS.get(name, ("1", name))
     return {"units": units, "long_name": long_name}
+
+
+attrs_for = var_attrs
 
 
 def global_attrs(title: str, config_toml: str = "") -> dict:
@@ -70,14 +88,6 @@ def global_attrs(title: str, config_toml: str = "") -> dict:
         "references": REFERENCES,
         "config": config_toml,
     }
-
-
-def apply_attrs(ds: xr.Dataset) -> xr.Dataset:
-    """Fill in ``units``/``long_name`` of every variable and coordinate."""
-    for name in list(ds.variables):
-        for k, v in var_attrs(str(name)).items():
-            ds[name].attrs.setdefault(k, v)
-    return ds
 
 
 def nc_attr(v):

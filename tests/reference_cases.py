@@ -96,9 +96,9 @@ def sweep_case(tmp):
 
 
 def transient_case(name, tmp):
-    from meso_ddt.transient.run import simulate
+    from meso_ddt.transient import TubeRun
     out = os.path.join(tmp, f"{name}.nc")
-    simulate(TRANSIENT[name], output=out, keep_frames=False)
+    TubeRun(TRANSIENT[name], output=out, keep_frames=False).run()
     return out
 
 
@@ -106,12 +106,12 @@ def restart_case(tmp):
     """The reactive coupled case run to 0.5 us with checkpoints, then
     restarted to its end."""
     import copy
-    from meso_ddt.transient.run import simulate
+    from meso_ddt.transient import TubeRun
     out = os.path.join(tmp, "restart.nc")
     first = copy.deepcopy(RESTART)
     first["run"]["t_end"] = 0.5e-6
-    simulate(first, output=out, keep_frames=False)
-    simulate(RESTART, output=out, keep_frames=False, restart=out + ".restart.nc")
+    TubeRun(first, output=out, keep_frames=False).run()
+    TubeRun(RESTART, output=out, keep_frames=False, restart=out + ".restart.nc").run()
     return out
 
 

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from meso_ddt.transient.config import config_from_dict
-from meso_ddt.transient.coupled import S_IGNITED, thermal_energy
-from meso_ddt.transient.run import initial_bulk, make_spheres, simulate
+from helpers import simulate
+from meso_ddt.transient.spheres import D_ENUM, S_IGNITED, thermal_energy
+from meso_ddt.transient.tuberun import initial_bulk, make_spheres
 
 
 def _cfg(drive="impulsive", N=24, k=5, skip=True, inert=False, length=2e-3, dx=20e-6, t_end=None,
@@ -31,15 +32,14 @@ def test_sphere_energy_equals_bulk_thermal_energy(k, skip, inert):
     worst = 0.0
     while b.t < 4e-6:
         s.advance_chunk(b, 4e-6)
-        thermal_energy(b.V, b.u, b.E, b.phi, b.phi_tilde, b.model.m, e_th)
+        thermal_energy(b.q, b.model.m, e_th)
         worst = max(worst, np.max(np.abs(s.sphere_energy() - e_th)))
     assert worst <= 1e-6, worst
     assert np.max(e_th) > 1000.0                    # the wave has heated the bed
     if not inert:
         assert np.any(s.state == S_IGNITED)          # the impulsive face ignites
     # the uniform deposit is the hydro step's numerical dissipation
-    from meso_ddt.transient.coupled import D_ENUM
-    assert np.max(np.abs(s.diag[:, D_ENUM] - b.e_num)) <= 1e-6
+    assert np.max(np.abs(s.cells[:, D_ENUM] - b.e_num)) <= 1e-6
     # e_th = Eq. 5 dissipation + numerical dissipation
     assert np.max(np.abs(e_th - b.e_diss - b.e_num)) <= 1e-6
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from meso_ddt.params import Params
-from meso_ddt.transient import simulate
-from meso_ddt.transient.boundaries import steady_history
-from meso_ddt.transient.coupled import D_TPEAK
+from helpers import simulate
+from meso_ddt.transient.drives import steady_history
+from meso_ddt.transient.spheres import D_TPEAK
 
 P = Params(solid="murnaghan")
 U_P = 85.6
@@ -48,12 +48,12 @@ def test_steady_history_peak_T_hat_and_r_c(inert_runs, steady_inert):
         # passed (1 mm behind the front)
         peaked = (x0 > 1e-3) & (b.x < s["x_front"] - 1e-3)
         assert peaked.sum() * dx > 4e-3
-        pk = b.spheres.diag[peaked, D_TPEAK]
+        pk = b.spheres.cells[peaked, D_TPEAK]
         err[dx] = np.max(np.abs(pk / T_ref - 1))
         # final r_c of the cells past the wave's tail (1-3 mm)
         done = (x0 > 1e-3) & (x0 < 3e-3)
         assert np.all(b.x[done] < s["x_front"] - 4e-3)
-        rc = b.spheres.r_c[done]
+        rc = b.spheres.r_c(b)[done]
         assert np.max(np.abs(rc / rc_ref - 1)) <= 2e-4, (dx, rc.min(), rc.max())
     assert err[20e-6] <= 1e-3, err
     assert err[10e-6] <= 3e-4, err

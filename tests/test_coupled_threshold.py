@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from meso_ddt.params import Params
-from meso_ddt.transient import simulate
-from meso_ddt.transient.boundaries import steady_history
-from meso_ddt.transient.coupled import D_TMAX, D_TPEAK
-from meso_ddt.transient.ignition import ignites, threshold
+from helpers import simulate
+from meso_ddt.transient.drives import steady_history
+from meso_ddt.transient.spheres import D_TMAX, D_TPEAK
+from meso_ddt.transient.threshold import ignites, threshold
 
 P = Params(solid="murnaghan")
 STEADY_THRESHOLD = 85.79          # steady solver, Murnaghan, N = 100 (85.792)
@@ -77,7 +77,7 @@ def test_substeps_and_skipping_keep_the_peak():
         _, s, b = simulate(cfg, keep_frames=False, drive_table=tab)
         # cells whose peak the wave has passed (1 mm behind the front)
         done = b.x < s["x_front"] - 1e-3
-        peaks[(k, skip)] = (b.spheres.diag[:, D_TPEAK].copy(), done)
+        peaks[(k, skip)] = (b.spheres.cells[:, D_TPEAK].copy(), done)
     ref, done = peaks[(1, False)]
     assert ref[done].min() > 700.0 and done.sum() > 50
     for key, (pk, _) in peaks.items():
@@ -98,7 +98,7 @@ def test_impulsive_start_overheats_near_piston(steady_threshold):
     _, s, b = simulate(cfg, keep_frames=False)
     x0 = (np.arange(b.V.size) + 0.5) * 20e-6
     near = x0 < 0.5e-3
-    d = b.spheres.diag
+    d = b.spheres.cells
     hottest = np.maximum(d[:, D_TPEAK], d[:, D_TMAX])      # an ignited sphere is frozen at > T_cut
     assert np.all(hottest[near] > T_steady + 100.0)
     assert s["first_ignition_zone"] == "face"

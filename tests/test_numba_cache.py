@@ -4,8 +4,8 @@ import subprocess
 import sys
 
 CODE = """
-import meso_ddt.sphere as sp
-print(sp.thomas._cache.__class__.__name__, sp.advance_spheres._cache.__class__.__name__)
+import meso_ddt.sphere.linalg as la, meso_ddt.sphere as sp
+print(la.thomas._cache.__class__.__name__, sp.advance_spheres._cache.__class__.__name__)
 """
 
 

@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from meso_ddt import plotting as P
-from meso_ddt.output import apply_attrs, global_attrs, write_netcdf
+from meso_ddt.output import global_attrs, var_attrs, write_netcdf
 from meso_ddt.params import ParameterError
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -56,7 +56,9 @@ def synthetic_transient(path, n_t=12, n_cell=40, n_r=8, with_hot=True):
     ds = xr.Dataset(data, coords=coords)
     ds.attrs = global_attrs("synthetic transient run")
     ds.attrs.update(u_p=u_p, ignited=0)
-    write_netcdf(apply_attrs(ds), str(path))
+    for name in ds.variables:
+        ds[name].attrs.update(var_attrs(str(name)))
+    write_netcdf(ds, str(path))
     return str(path)
 
 

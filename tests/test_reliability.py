@@ -69,11 +69,9 @@ def test_restart_of_another_config_is_refused(tmp_path, capsys):
 
 
 def test_nan_stops_the_run_and_keeps_the_last_good_frame(tmp_path, monkeypatch):
-    import importlib
-    from meso_ddt.transient import coupled
-    run_mod = importlib.import_module("meso_ddt.transient.run")
+    from meso_ddt.transient import spheres, tuberun
 
-    orig = coupled.Spheres.advance_chunk
+    orig = spheres.Spheres.advance_chunk
 
     def poisoned(self, b, t_stop):
         out = orig(self, b, t_stop)
@@ -81,10 +79,10 @@ def test_nan_stops_the_run_and_keeps_the_last_good_frame(tmp_path, monkeypatch):
             b.phi[7] = np.nan
         return out
 
-    monkeypatch.setattr(coupled.Spheres, "advance_chunk", poisoned)
+    monkeypatch.setattr(spheres.Spheres, "advance_chunk", poisoned)
     out = str(tmp_path / "nan.nc")
-    with pytest.raises(run_mod.HealthError) as e:
-        run_mod.simulate(_cfg(tmp_path, "n.toml", 2e-6), output=out, keep_frames=False)
+    with pytest.raises(tuberun.HealthError) as e:
+        tuberun.TubeRun(_cfg(tmp_path, "n.toml", 2e-6), output=out, keep_frames=False).run()
     msg = str(e.value)
     assert msg.startswith("phi = nan in cell 7 at t = ") and ", step " in msg
     with xr.open_dataset(out) as ds:

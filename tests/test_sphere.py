@@ -6,9 +6,18 @@ import pytest
 from scipy.optimize import brentq
 
 from meso_ddt import sphere as sp
+from meso_ddt.sphere.deposit import deposit, point_weights
 from meso_ddt.params import Params
 
 P = Params()
+
+
+def advance(T, lam, h, dE1, dE, s0, s1, s2, g, z, maxit, tol, active, status):
+    """One step of many spheres through the batched kernel (the package's
+    one sub-stepping driver); no early stop at ignition (T_cut = inf)."""
+    stage = np.ascontiguousarray(np.vstack([dE1, dE, s0, s1, s2]), dtype=float)
+    sv = sp.settings(P, inert=(z == 0.0), T_cut=np.inf, maxit=maxit, tol=tol)
+    sp.advance_spheres(T, lam, stage, h, g.g, sv, active, status)
 R_O = 13.76e-6
 
 
@@ -41,8 +50,7 @@ def _conduct(N, t_end, n_steps, a):
     one = np.ones(1, dtype=np.int64)
     st = np.zeros(1, dtype=np.int64)
     for _ in range(n_steps):
-        sp.advance_spheres(T, lam, h, z0, z0, z0 + 0.5, z0 + 0.5, z0 + 0.5, g.a, g.b, g.L, g.U,
-                           P.c_v, P.q / P.c_v, 0.0, P.T_a, one, 20, 1e-12, st)
+        advance(T, lam, h, z0, z0, z0 + 0.5, z0 + 0.5, z0 + 0.5, g, 0.0, 20, 1e-12, one, st)
         assert st[0] >= 0
     return g, T[0]
 
@@ -69,8 +77,7 @@ def test_conduction_conserves_energy_to_roundoff():
     z0 = np.zeros(1)
     st = np.zeros(1, dtype=np.int64)
     for h in (1e-9, 1e-7, 1e-5, 1e-3):
-        sp.advance_spheres(T, lam, h, z0, z0, z0 + 0.1, z0 + 0.1, z0 + 0.1, g.a, g.b, g.L, g.U,
-                           P.c_v, P.q / P.c_v, 0.0, P.T_a, np.ones(1, dtype=np.int64), 20, 1e-12, st)
+        advance(T, lam, h, z0, z0, z0 + 0.1, z0 + 0.1, z0 + 0.1, g, 0.0, 20, 1e-12, np.ones(1, dtype=np.int64), st)
     assert abs(float(T[0] @ g.w) - e0) < 1e-12 * e0
     assert T.min() >= 300.0 - 1e-9 and T.max() <= 800.0   # maximum principle
 
@@ -80,7 +87,7 @@ def test_deposit_total_equals_dissipation(s1, s2):
     g = sp.make_grid(100, R_O, P.alpha)
     out = np.empty(100)
     dE = 123.456
-    sp.deposit(dE, s1, s2, g.a, g.b, P.c_v, out)
+    deposit(dE, s1, s2, g.a, g.b, P.c_v, out)
     assert float(out @ g.w) * P.c_v == pytest.approx(dE, rel=1e-13)
     assert out.min() >= 0.0
     # nothing lands outside the final r_c (Eq. 21)
@@ -92,13 +99,13 @@ def test_deposit_over_growth_is_the_integral_of_point_weights():
     g = sp.make_grid(60, R_O, P.alpha)
     s1, s2, dE = 0.01, 0.02, 10.0
     out = np.empty(60)
-    sp.deposit(dE, s1, s2, g.a, g.b, P.c_v, out)
+    deposit(dE, s1, s2, g.a, g.b, P.c_v, out)
     # midpoint rule over many sub-intervals of the linear growth sigma(E)
     ref = np.zeros(60)
     w = np.empty(60)
     M = 20000
     for s in s1 + (np.arange(M) + 0.5) * (s2 - s1) / M:
-        sp.point_weights(s, g.a, g.b, w)
+        point_weights(s, g.a, g.b, w)
         ref += w * dE / M / P.c_v
     np.testing.assert_allclose(out, ref, rtol=1e-6, atol=1e-9)
 
@@ -112,8 +119,8 @@ def test_reactive_step_conserves_total_energy_and_bounds_lam():
     st = np.zeros(3, dtype=np.int64)
     z3 = np.zeros(3)
     for k in range(200):
-        sp.advance_spheres(T, lam, 2e-9, z3, z3, z3 + 0.01, z3 + 0.01, z3 + 0.01, g.a, g.b, g.L, g.U,
-                           P.c_v, P.q / P.c_v, P.z, P.T_a, np.ones(3, dtype=np.int64), 30, 1e-13, st)
+        advance(T, lam, 2e-9, z3, z3, z3 + 0.01, z3 + 0.01, z3 + 0.01, g, P.z, 30, 1e-13,
+                np.ones(3, dtype=np.int64), st)
         assert np.all(st >= 0)
         if k == 0:
             first = lam.max(axis=1)
@@ -133,12 +140,10 @@ def test_batched_cells_equal_single_sphere_runs():
     s0 = 0.001 + 0.01 * rng.random(8)
     Tb, Lb = T.copy(), lam.copy()
     st = np.zeros(8, dtype=np.int64)
-    sp.advance_spheres(Tb, Lb, 1e-8, 0.6 * dE, dE, s0, s0 * 1.2, s0 * 1.3, g.a, g.b, g.L, g.U,
-                       P.c_v, P.q / P.c_v, P.z, P.T_a, np.ones(8, dtype=np.int64), 30, 1e-12, st)
+    advance(Tb, Lb, 1e-8, 0.6 * dE, dE, s0, s0 * 1.2, s0 * 1.3, g, P.z, 30, 1e-12, np.ones(8, dtype=np.int64), st)
     for c in range(8):
         t1, l1 = T[c:c + 1].copy(), lam[c:c + 1].copy()
-        sp.advance_spheres(t1, l1, 1e-8, 0.6 * dE[c:c + 1], dE[c:c + 1], s0[c:c + 1], s0[c:c + 1] * 1.2,
-                           s0[c:c + 1] * 1.3, g.a, g.b, g.L, g.U, P.c_v, P.q / P.c_v, P.z, P.T_a,
-                           np.ones(1, dtype=np.int64), 30, 1e-12, st[:1])
+        advance(t1, l1, 1e-8, 0.6 * dE[c:c + 1], dE[c:c + 1], s0[c:c + 1], s0[c:c + 1] * 1.2,
+                s0[c:c + 1] * 1.3, g, P.z, 30, 1e-12, np.ones(1, dtype=np.int64), st[:1])
         np.testing.assert_array_equal(t1[0], Tb[c])
         np.testing.assert_array_equal(l1[0], Lb[c])

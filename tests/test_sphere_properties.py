@@ -4,9 +4,18 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from meso_ddt import sphere as sp
+from meso_ddt.sphere.deposit import deposit, point_weights
 from meso_ddt.params import Params
 
 P = Params()
+
+
+def advance(T, lam, h, dE1, dE, s0, s1, s2, g, z, maxit, tol, active, status):
+    """One step of many spheres through the batched kernel (the package's
+    one sub-stepping driver); no early stop at ignition (T_cut = inf)."""
+    stage = np.ascontiguousarray(np.vstack([dE1, dE, s0, s1, s2]), dtype=float)
+    sv = sp.settings(P, inert=(z == 0.0), T_cut=np.inf, maxit=maxit, tol=tol)
+    sp.advance_spheres(T, lam, stage, h, g.g, sv, active, status)
 QC = P.q / P.c_v
 
 temps = st.lists(st.floats(250.0, 1400.0), min_size=3, max_size=3)
@@ -19,9 +28,8 @@ def _grid(N):
 def _step(g, T, lam, h, dE1, dE, s0, s1, s2, z):
     st_ = np.zeros(T.shape[0], dtype=np.int64)
     n = T.shape[0]
-    sp.advance_spheres(T, lam, h, np.full(n, dE1), np.full(n, dE), np.full(n, s0), np.full(n, s1),
-                       np.full(n, s2), g.a, g.b, g.L, g.U, P.c_v, QC, z, P.T_a,
-                       np.ones(n, dtype=np.int64), 30, 1e-12, st_)
+    advance(T, lam, h, np.full(n, dE1), np.full(n, dE), np.full(n, s0), np.full(n, s1), np.full(n, s2), g, z,
+            30, 1e-12, np.ones(n, dtype=np.int64), st_)
     return st_
 
 

@@ -66,17 +66,14 @@ def test_cli_refuses_bad_config_exit_2(tmp_path):
     p = tmp_path / "bad.toml"
     p.write_text(BAD)
     out = tmp_path / "out.nc"
-    for cmd in ([sys.executable, "-m", "meso_ddt.transient", "run", str(p), "-o", str(out)],
-                [sys.executable, "-m", "meso_ddt.cli", "run", str(p), "-o", str(out)]):
+    for cmd in ([sys.executable, "-m", "meso_ddt.cli", "run", str(p), "-o", str(out)],):
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-        if "meso_ddt.cli" in cmd and "No module named" in r.stderr:
-            continue
         assert r.returncode == 2, (cmd, r.stderr)
         assert "Traceback" not in r.stderr
         lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
         assert len(lines) >= 6 and any("piston.u_p = -5.0" in ln for ln in lines)
         assert not out.exists()
-    r = subprocess.run([sys.executable, "-m", "meso_ddt.transient", "run", REF, "--set", "run.cfl=0",
+    r = subprocess.run([sys.executable, "-m", "meso_ddt.cli", "run", REF, "--set", "run.cfl=0",
                         "-o", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "run.cfl = 0" in r.stderr and not out.exists()
 

@@ -8,7 +8,8 @@ from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.relaxation import eval_eq, relax_cell
-from meso_ddt.transient.run import initial_bulk
+from meso_ddt.transient.stepper import make_settings
+from meso_ddt.transient.tuberun import initial_bulk
 
 P = Params(solid="murnaghan")
 MODEL = Model(P)
@@ -90,16 +91,18 @@ def test_source_step_energy_and_order(equilibrium):
     phi, V = 0.75, 1.0 / (0.75 * P.rho_s0 * 1.004)
     pt = float(MODEL.f(phi))
     # cell at rest (bracket inclusive): nothing happens, no iterations
-    r = relax_cell(1 / (P.phi0 * P.rho_s0), P.phi0, P.phi0, 1e-9, M, P.mu_c, P.mu_tilde, equilibrium)
+    r = relax_cell(1 / (P.phi0 * P.rho_s0), P.phi0, P.phi0, 1e-9, M,
+                   make_settings(1.0, P.mu_c, P.mu_tilde, equilibrium=equilibrium))
     assert r[0] == P.phi0 and r[1] == P.phi0 and r[2] == 0.0 and r[3] == 0 and r[4]
     T = 2e-8
     mu_t = 1e-9
+    s = make_settings(1.0, P.mu_c, mu_t, equilibrium=equilibrium)
 
     def integrate(n):
         p, q, d = phi, pt, 0.0
         its = 0
         for _ in range(n):
-            p, q, dd, it, ok = relax_cell(V, p, q, T / n, M, P.mu_c, mu_t, equilibrium)
+            p, q, dd, it, ok = relax_cell(V, p, q, T / n, M, s)
             assert ok
             its = max(its, it)
             d += dd
@@ -118,7 +121,7 @@ def test_source_step_energy_and_order(equilibrium):
     p, q = phi, pt
     quad = 0.0
     for _ in range(n):
-        p2, q2, _, _, _ = relax_cell(V, p, q, T / n, M, P.mu_c, mu_t, equilibrium)
+        p2, q2, _, _, _ = relax_cell(V, p, q, T / n, M, s)
         pm, qm = 0.5 * (p + p2), 0.5 * (q + q2)
         rs = 1 / (pm * V)
         Ps = MODEL.P_s(rs)

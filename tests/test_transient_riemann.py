@@ -38,8 +38,9 @@ def riemann_run(left, right, n, order, t_frac=0.5):
     rho = rs * phi
     x_f = np.concatenate([[0.0], np.cumsum(dm / rho)])
     E = 0.5 * u ** 2 + np.array([_e_cold(r) for r in rs])
-    b = Bulk(1.0 / rho, u, E, phi, phi, x_f, dm, MODEL, P.mu_c, P.mu_tilde, cfl=0.8, order=order,
-             limiter=LIMITERS["vanleer"], compaction=False, drive=0, u_p=left[1], u_wall=right[1])
+    b = Bulk.of(1.0 / rho, u, E, phi, phi, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde, cfl=0.8,
+                order=order, limiter=LIMITERS["vanleer"], compaction=False, drive=0, u_p=left[1],
+                u_wall=right[1])
     Zmax = max(left[0] * left[2] * _c(left[0]), right[0] * right[2] * _c(right[0]))
     t = t_frac * 0.5 * L * left[0] * left[2] / (1.3 * Zmax)
     b.advance(t)
@@ -123,9 +124,9 @@ def smooth_run(n, order=2, limiter="vanleer", compaction=True, t_end=2.0e-7):
     rho = rs * phi
     x_f = np.concatenate([[0.0], np.cumsum(dm / rho)])
     E = np.array([_e_cold(r) for r in rs]) + MODEL.B(phi, pt)
-    b = Bulk(1.0 / rho, np.zeros(n), E, phi, pt, x_f, dm, MODEL, P.mu_c, P.mu_tilde, cfl=0.8,
-             order=order, limiter=LIMITERS[limiter], compaction=compaction, equilibrium=True,
-             drive=0, u_p=0.0, u_wall=0.0)
+    b = Bulk.of(1.0 / rho, np.zeros(n), E, phi, pt, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde,
+                cfl=0.8, order=order, limiter=LIMITERS[limiter], compaction=compaction, equilibrium=True,
+                drive=0, u_p=0.0, u_wall=0.0)
     b.advance(t_end)
     return b
 

@@ -9,8 +9,8 @@ from scipy.optimize import brentq
 
 from meso_ddt.params import Params
 from meso_ddt.steady.endstate import end_state
-from meso_ddt.transient import simulate
-from meso_ddt.transient.boundaries import steady_history
+from helpers import simulate
+from meso_ddt.transient.drives import steady_history
 
 P = Params(solid="murnaghan")
 U_P = 85.6

@@ -13,9 +13,11 @@ from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.boundaries import piston_face, piston_velocity, wall_face
 from meso_ddt.transient.muscl import limited_slope
+from meso_ddt.transient import state as S
+from meso_ddt.transient.hydro import cell_state, hydro_step
 from meso_ddt.transient.relaxation import BLOCK, relax_all, relax_cell
 from meso_ddt.transient.riemann import acoustic_flux
-from meso_ddt.transient.stepper import cell_state, hydro_step
+from meso_ddt.transient.stepper import make_settings
 
 P = Params(solid="murnaghan")
 MODEL = Model(P)
@@ -42,10 +44,21 @@ def _states(n, seed=1):
     return V, phi, pt
 
 
+def _settings(mu_t, equilibrium):
+    return make_settings(dm=1.0, mu_c=P.mu_c, mu_tilde=mu_t, equilibrium=equilibrium)
+
+
+def _q(V, phi, pt, diss):
+    q = np.zeros((S.N_Q, V.size))
+    q[S.V], q[S.PHI], q[S.PHI_TILDE], q[S.DE_STEP] = V, phi, pt, diss
+    return q
+
+
 def _per_cell(V, phi, pt, h, m, mu_t, equilibrium):
     out = [np.empty_like(phi), np.empty_like(phi), np.empty_like(phi), np.empty(phi.size, np.int64)]
+    s = _settings(mu_t, equilibrium)
     for i in range(phi.size):
-        p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, m, P.mu_c, mu_t, equilibrium)
+        p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, m, s)
         out[0][i], out[1][i], out[2][i], out[3][i] = p2, q2, d, it if ok else -1
     return out
 
@@ -60,16 +73,16 @@ def test_relax_all_is_relax_cell(n, h, equilibrium):
     V, phi, pt = _states(n)
     ref = _per_cell(V, phi, pt, h, M, P.mu_tilde, equilibrium)
     d0 = np.linspace(0.0, 1.0, n)
-    diss = d0.copy()
-    iters = np.zeros(n, np.int64)
-    p, q = phi.copy(), pt.copy()
-    it_max, it_sum, fails = relax_all(V, p, q, h, M, P.mu_c, P.mu_tilde, equilibrium, diss, iters)
-    assert np.array_equal(p, ref[0], equal_nan=True)
-    assert np.array_equal(q, ref[1], equal_nan=True)
-    assert np.array_equal(diss, d0 + ref[2], equal_nan=True)
+    q = _q(V, phi, pt, d0)
+    iters = np.zeros(n)
+    it_max, it_sum, fails, first = relax_all(q, h, M, _settings(P.mu_tilde, equilibrium), iters)
+    assert np.array_equal(q[S.PHI], ref[0], equal_nan=True)
+    assert np.array_equal(q[S.PHI_TILDE], ref[1], equal_nan=True)
+    assert np.array_equal(q[S.DE_STEP], d0 + ref[2], equal_nan=True)
     assert np.array_equal(iters, ref[3])
     good = ref[3] >= 0
     assert fails == np.sum(~good)
+    assert first == (np.flatnonzero(~good)[0] if fails else -1)
     assert it_sum == ref[3][good].sum()
     assert it_max == (ref[3][good].max() if good.any() else 0)
     if equilibrium and h == 1e-6 and n == 2000:
@@ -84,10 +97,9 @@ def test_relax_all_generic_exponents():
     m = Model(P.replace(n_murnaghan=8.3, q_beta=1.7)).m
     V, phi, pt = _states(300, seed=3)
     ref = _per_cell(V, phi, pt, 1e-9, m, P.mu_tilde, True)
-    diss = np.zeros(300)
-    iters = np.zeros(300, np.int64)
-    relax_all(V, phi, pt, 1e-9, m, P.mu_c, P.mu_tilde, True, diss, iters)
-    for a, b in zip((phi, pt, diss), ref):
+    q = _q(V, phi, pt, np.zeros(300))
+    relax_all(q, 1e-9, m, _settings(P.mu_tilde, True), np.zeros(300))
+    for a, b in zip((q[S.PHI], q[S.PHI_TILDE], q[S.DE_STEP]), ref):
         assert np.array_equal(a, b, equal_nan=True)
 
 
@@ -106,12 +118,11 @@ def _cell_state_ref(V, phi, m, P, Z):
 
 
 @njit
-def _hydro_ref(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-               u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc):
+def _hydro_ref(V, u, E, phi, xf, t, dt, dm, order, limiter, s, tab, u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc):
     N = V.shape[0]
     _cell_state_ref(V, phi, m, P, Z)
-    u_pist_n = piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab)
-    u_pist_h = piston_velocity(t + 0.5 * dt, drive, u_p, t_ramp, t_tab, u_tab)
+    u_pist_n = piston_velocity(t, s, tab)
+    u_pist_h = piston_velocity(t + 0.5 * dt, s, tab)
     lam = dt / dm
     if order >= 2:
         for i in range(N):
@@ -177,18 +188,24 @@ def test_hydro_step_is_cell_by_cell(N, order, limiter, n_exp):
     E = 0.5 * u * u + rng.uniform(0.0, 2e4, N)
     xf = np.concatenate([[0.0], np.cumsum(V * 1e-2)])
     dt, dm = 2e-9, 1e-2
-    args = dict(t=3e-6, dt=dt, dm=dm, order=order, limiter=limiter, drive=1, u_p=85.6, t_ramp=2e-5,
-                t_tab=np.zeros(2), u_tab=np.zeros(2), u_wall=0.0)
-    res = []
-    for f in (hydro_step, _hydro_ref):
-        st = [a.copy() for a in (V, u, E, phi, xf)]
-        sc = [np.empty(N), np.empty(N), np.zeros(N), np.zeros(N), np.empty(N + 1), np.empty(N + 1)]
-        e_num = np.full(N, 0.25)
-        acc = np.zeros(7)
-        f(st[0], st[1], st[2], st[3], st[4], args["t"], dt, dm, order, limiter, 1, 85.6, 2e-5,
-          args["t_tab"], args["u_tab"], 0.0, m, *sc, e_num, acc)
-        res.append(st + [sc[4], sc[5], e_num, acc])
-    for a, b in zip(*res):
+    s = make_settings(dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde, order=order, limiter=limiter, drive=1, u_p=85.6,
+                      t_ramp=2e-5)
+    tab = np.zeros((2, 2))
+    # the package's step on the named state
+    q = np.zeros((S.N_Q, N))
+    q[S.V], q[S.U], q[S.E], q[S.PHI], q[S.E_NUM] = V, u, E, phi, 0.25
+    xq = xf.copy()
+    w = np.zeros((S.N_W, N + 1))
+    acc = np.zeros(S.N_ACC)
+    hydro_step(q, xq, 3e-6, dt, s, tab, m, w, acc)
+    # the reference loop on separate arrays
+    st = [a.copy() for a in (V, u, E, phi, xf)]
+    sc = [np.empty(N), np.empty(N), np.zeros(N), np.zeros(N), np.empty(N + 1), np.empty(N + 1)]
+    e_num = np.full(N, 0.25)
+    acc_r = np.zeros(S.N_ACC)
+    _hydro_ref(st[0], st[1], st[2], st[3], st[4], 3e-6, dt, dm, order, limiter, s, tab, 0.0, m, *sc, e_num, acc_r)
+    new = [q[S.V], q[S.U], q[S.E], q[S.PHI], xq, w[S.W_PF], w[S.W_UF], q[S.E_NUM], acc]
+    for a, b in zip(new, st + [sc[4], sc[5], e_num, acc_r]):
         assert np.array_equal(a, b)
     Pa, Za, Pb, Zb = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
     assert cell_state(V, phi, m, Pa, Za) == _cell_state_ref(V, phi, m, Pb, Zb)

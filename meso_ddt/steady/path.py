@@ -23,8 +23,13 @@ import numpy as np
 from .._numba import njit
 
 from ..material import beta_eq, compressible, fprime, solid_state_of
-from ..sphere import (GAMMA, N_WORK, error_norm, point_weights, step_deposits,
-                      trbdf2_step)
+from ..sphere.deposit import point_weights
+from ..sphere.driver import sphere_step
+from ..sphere.layout import (B_LN, B_TN, G_A, G_B, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_ITERS, SP_CV, SP_TCUT,
+                             SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1, STP_SIG2,
+                             STP_T0, WK_CF, WK_JAC, WK_QF)
+from ..sphere.linalg import factor_conduction
+from ..sphere.stage import C_STAGE, GAMMA, error_norm, ignited
 
 # status codes of march()
 ST_DONE = 0         # reached t_front + t_obs without ignition
@@ -38,6 +43,17 @@ ST_NO_FRONT = -3    # the particle never reached the mid-level of phi
 Y_PHI, Y_E, Y_SIG, Y_XI = range(4)
 # bulk constants vector layout
 BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_RHO_S0, BC_SIG0, BC_PHI_F, BC_PHI0 = range(8)
+# control vector of march()
+(CT_T_INIT,     # initial sphere temperature (K)
+ CT_PHI_START,  # phi where the path starts
+ CT_PHI_MID,    # phi that marks the front
+ CT_T_OBS,      # particle time followed after the front (s)
+ CT_H0, CT_H_MIN, CT_H_MAX,   # sphere steps (s)
+ CT_MAX_STEPS,  # steps (accepted + rejected)
+ CT_RECORD,     # 1: record every accepted step
+ CT_JH,         # bulk RK4 sub-steps keep |J| h <= this
+ ) = range(10)
+N_CT = 10
 
 
 @njit(cache=True)
@@ -191,15 +207,17 @@ def _grow(arr, n):
 
 
 @njit(cache=True)
-def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, m, rho_s0,
-          phi_start, phi_mid, t_obs, T_cut, rtol, atol, h0, h_min, h_max,
-          max_steps, record, newton_tol, jh):
+def march(grid, sp, bc, m, ct):
     """Follow one particle through the steady wave, bulk + sphere.
 
-    Arrays: ``a, b, L, U, w`` from :func:`meso_ddt.sphere.make_grid`; ``bc``
-    bulk constants (``BC_*``), ``m`` the model (:mod:`meso_ddt.material`). ``z = 0`` gives the inert sphere.
-    Runs until ``t_front + t_obs`` (``t_front``: phi passes ``phi_mid``),
-    ignition (volume-averaged lam >= 0.5, or T_hat > T_cut), or failure.
+    ``grid`` the packed sphere grid, ``sp`` the sphere settings
+    (:mod:`meso_ddt.sphere.layout`; ``SP_Z = 0`` gives the inert sphere),
+    ``bc`` the bulk constants (``BC_*``), ``m`` the model
+    (:mod:`meso_ddt.material`), ``ct`` the controls (``CT_*``). Runs until
+    ``t_front + t_obs`` (``t_front``: phi passes the mid-level), ignition
+    (volume-averaged lam >= 0.5, or T_hat > T_cut), or failure. Each sphere
+    step is one attempt of :func:`meso_ddt.sphere.driver.sphere_step`
+    (no sub-steps: this step controller shrinks a failed step).
 
     Returns (status, scalars, rec_bulk, rec_T, rec_lam) where ``scalars`` is
     [t_end, t_front, T_peak, t_peak, xi_peak, S_rate_peak, phi_S_peak,
@@ -207,26 +225,39 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, m, rho_s0,
     columns are [t, xi, phi, E, sigma, rho_s, P_s, dEdt, T_centre, T_max,
     lam_avg, T_avg].
     """
+    a = grid[G_A]
+    b = grid[G_B]
+    w = grid[G_W]
+    c_v = sp[SP_CV]
+    z = sp[SP_Z]
+    T_cut = sp[SP_TCUT]
+    T_init = ct[CT_T_INIT]
+    phi_start = ct[CT_PHI_START]
+    phi_mid = ct[CT_PHI_MID]
+    t_obs = ct[CT_T_OBS]
+    h0, h_min, h_max = ct[CT_H0], ct[CT_H_MIN], ct[CT_H_MAX]
+    max_steps = int(ct[CT_MAX_STEPS])
+    record = ct[CT_RECORD] != 0.0
+    jh = ct[CT_JH]
     N = a.shape[0]
     T = np.full(N, T_init)
     lam = np.zeros(N)
-    Tn = np.empty(N)
-    Ln = np.empty(N)
-    dep1 = np.empty(N)
-    dep2 = np.empty(N)
-    dept = np.empty(N)
-    sr0 = np.empty(N)
-    srg = np.empty(N)
-    sr1 = np.empty(N)
+    T_old = np.empty(N)
+    L_old = np.empty(N)
+    sr = np.empty((3, N))
     f1 = np.empty(N)
     wk = np.empty((N_WORK, N))
+    bufs = np.empty((N_BUF, N))
+    stp = np.zeros(N_STP)
+    res = np.zeros(N_RES)
+    F = wk[WK_CF:WK_QF + 1]
     kb = np.empty(4)
     y = np.zeros(4)
     y[Y_PHI] = phi_start
     y[Y_SIG] = bc[BC_SIG0]
     yg = np.empty(4)
     y1 = np.empty(4)
-    rho_s = rho_s0
+    rho_s = bc[BC_RHO_S0]
     cap = 1024 if record else 1
     rec_b = np.empty((cap, 12))
     rec_T = np.empty((cap, N if record else 1))
@@ -290,31 +321,43 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, m, rho_s0,
         for i in range(4):
             y1[i] = yg[i]
         rho_1, sp2, ph2 = bulk_advance(y1, rho_g, (1.0 - GAMMA) * h, bc, m, jh)
-        dE1 = yg[Y_E] - y[Y_E]
-        dEt = y1[Y_E] - y[Y_E]
-        step_deposits(dE1, dEt, y[Y_SIG], yg[Y_SIG], y1[Y_SIG], a, b, c_v, dep1, dep2, dept)
-        it = trbdf2_step(T, lam, h, dep1, dept, L, U, qc, z, T_a, Tn, Ln, wk, 25, newton_tol)
-        if it < 0:
+        stp[STP_H] = h
+        stp[STP_T0] = t
+        stp[STP_SHIFT] = 0.0
+        stp[STP_DE1] = yg[Y_E] - y[Y_E]
+        stp[STP_DE] = y1[Y_E] - y[Y_E]
+        stp[STP_SIG0] = y[Y_SIG]
+        stp[STP_SIG1] = yg[Y_SIG]
+        stp[STP_SIG2] = y1[Y_SIG]
+        for i in range(N):
+            T_old[i] = T[i]
+            L_old[i] = lam[i]
+        factor_conduction(C_STAGE * h, grid, F)
+        ok = sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res)
+        for i in range(N):
+            T[i] = T_old[i]
+            lam[i] = L_old[i]
+        if not ok:
             n_rej += 1
             h *= 0.25
             if h < h_min:
                 status = ST_STEP_FAIL
                 break
             continue
-        n_newt += it
+        n_newt += int(res[RES_ITERS])
         # point deposition rates for the error estimate
         bulk_rates(yg, bc, m, rho_g, kb)
         dEdt_g = kb[1]
         bulk_rates(y1, bc, m, rho_1, kb)
         dEdt_1 = kb[1]
-        point_weights(y[Y_SIG], a, b, sr0)
-        point_weights(yg[Y_SIG], a, b, srg)
-        point_weights(y1[Y_SIG], a, b, sr1)
+        point_weights(y[Y_SIG], a, b, sr[0])
+        point_weights(yg[Y_SIG], a, b, sr[1])
+        point_weights(y1[Y_SIG], a, b, sr[2])
         for i in range(N):
-            sr0[i] *= dEdt0 / c_v
-            srg[i] *= dEdt_g / c_v
-            sr1[i] *= dEdt_1 / c_v
-        err = error_norm(T, lam, Tn, Ln, h, sr0, srg, sr1, L, U, qc, z, T_a, rtol, atol, wk, f1)
+            sr[0, i] *= dEdt0 / c_v
+            sr[1, i] *= dEdt_g / c_v
+            sr[2, i] *= dEdt_1 / c_v
+        err = error_norm(T, lam, h, sr, grid, sp, wk, bufs, f1)
         if not (err <= 1.0):
             n_rej += 1
             if err == math.inf:
@@ -326,7 +369,9 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, m, rho_s0,
                 break
             continue
         # accepted: peak of the centre temperature on this step
-        f0c = wk[0, 0]
+        Tn = bufs[B_TN]
+        Ln = bufs[B_LN]
+        f0c = wk[WK_JAC, 0]
         Tp, th = _hermite_max(T[0], f0c, Tn[0], f1[0], h)
         if Tp > T_peak:
             T_peak = Tp
@@ -350,12 +395,11 @@ def march(a, b, L, U, w, c_v, qc, z, T_a, T_init, bc, m, rho_s0,
         if t_front < 0.0 and y[Y_PHI] >= phi_mid:
             t_front = t
             t_end = t + t_obs
-        if z != 0.0:
-            lam_avg = (lam * w).sum()
-            if lam_avg >= 0.5 or T.max() > T_cut:
-                status = ST_IGNITED_LAM if lam_avg >= 0.5 else ST_IGNITED_TCUT
-                t_ign = t
-                xi_ign = y[Y_XI]
+        lam_avg = (lam * w).sum()
+        if ignited(T.max(), lam_avg, T_cut, z):
+            status = ST_IGNITED_LAM if lam_avg >= 0.5 else ST_IGNITED_TCUT
+            t_ign = t
+            xi_ign = y[Y_XI]
         # predictive (Gustafsson) step-size controller, order 2 method
         e = max(err, 1e-10)
         fac = 0.9 * e ** (-1.0 / 3.0)

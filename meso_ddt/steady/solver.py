@@ -118,12 +118,20 @@ def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProble
 
 def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
     """Call the Numba kernel; returns (status, scalars, rec_b, rec_T, rec_L)."""
-    p, g = prob.params, prob.grid
-    z = 0.0 if inert else p.z
-    return path.march(g.a, g.b, g.L, g.U, g.w, p.c_v, p.q / p.c_v, z, p.T_a, p.T0,
-                      prob.bc, prob.model.m, p.rho_s0, prob.phi_start, prob.phi_mid,
-                      o.t_obs, o.T_cut, o.rtol, o.atol, o.h0, o.h_min, o.h_max,
-                      o.max_steps, record, o.newton_tol, o.jh)
+    from ..sphere import settings
+    p = prob.params
+    sp = settings(p, inert=inert, T_cut=o.T_cut, maxit=25, tol=o.newton_tol, max_level=0, rtol=o.rtol,
+                  atol=o.atol)
+    ct = np.zeros(path.N_CT)
+    ct[path.CT_T_INIT] = p.T0
+    ct[path.CT_PHI_START] = prob.phi_start
+    ct[path.CT_PHI_MID] = prob.phi_mid
+    ct[path.CT_T_OBS] = o.t_obs
+    ct[path.CT_H0], ct[path.CT_H_MIN], ct[path.CT_H_MAX] = o.h0, o.h_min, o.h_max
+    ct[path.CT_MAX_STEPS] = o.max_steps
+    ct[path.CT_RECORD] = 1.0 if record else 0.0
+    ct[path.CT_JH] = o.jh
+    return path.march(prob.grid.g, sp, prob.bc, prob.model.m, ct)
 
 
 def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int = 100,

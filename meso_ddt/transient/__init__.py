@@ -1,18 +1,22 @@
 """Transient Lagrangian Godunov solver of the bulk equations (Eqs. 1-3) in a
-piston-driven tube (DESIGN 3).
+piston-driven tube, a hot-spot sphere in every cell (DESIGN 3).
 
+* :class:`TubeRun` - one run: configure, then ``run()``
 * :func:`run` - ``run(config) -> xarray.Dataset`` (config: RunConfig, dict or TOML path)
-* :func:`run_from_toml` - the ``meso-ddt run`` entry: validate, stream frames
-  to netCDF, progress bar on stderr, returns a summary dict
-* :func:`load_config`, :func:`config_from_dict`, :class:`RunConfig` - TOML schema
+* :func:`run_from_toml` - the ``meso-ddt run`` entry
+* :func:`load_config`, :func:`config_from_dict`, :class:`RunConfig` - the TOML schema
 
-Modules: ``riemann`` (acoustic and exact Riemann solvers), ``muscl``
-(limiters), ``boundaries`` (piston drives, wall), ``relaxation`` (SDIRK2
-source step, Eqs. 2, 3, 5), ``stepper`` (Strang-split time step, kernels),
-``run`` (orchestration), ``writer`` (streaming netCDF), ``config``.
+Modules, one job each: ``state`` (named rows), ``riemann`` (acoustic
+solver), ``muscl`` (limiters), ``boundaries`` (piston and wall faces),
+``drives`` (drive tables), ``relaxation`` (SDIRK2 source step, Eqs. 2, 3,
+5), ``hydro`` (hydro step, Eq. 1), ``stepper`` (Strang step and chunk
+kernel, Bulk), ``spheres`` (every cell's sphere), ``zones`` (ignition log),
+``fields`` and ``writer`` (frames), ``checkpoint`` (restart files),
+``tuberun`` (the run), ``threshold`` (tube threshold), ``config``.
 """
 from .config import RunConfig, config_from_dict, load_config
-from .run import HealthError, format_summary, run, run_from_toml, simulate
+from .stepper import SolverFailure
+from .tuberun import HealthError, TubeRun, run, run_from_toml
 
-__all__ = ["run", "run_from_toml", "simulate", "load_config", "config_from_dict", "RunConfig",
-           "format_summary", "HealthError"]
+__all__ = ["TubeRun", "run", "run_from_toml", "load_config", "config_from_dict", "RunConfig",
+           "HealthError", "SolverFailure"]

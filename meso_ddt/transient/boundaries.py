@@ -9,7 +9,8 @@ velocity prescribed. The acoustic solver's left-running invariant
 * ``ramp`` (code 1): linear from 0 to ``u_p`` over ``t_ramp`` (s);
 * ``steady-history`` (code 2): the particle-velocity history ``u(t)`` of
   the steady wave-frame solution for the same ``u_p``, tabulated
-  (``t_tab``, ``u_tab``) and interpolated, ``u_p`` after the table.
+  (``tab``, built at set-up by :mod:`~meso_ddt.transient.drives`) and
+  interpolated, ``u_p`` after the table.
 
 Right: a wall moving at ``u_w`` (a rigid tube end is ``u_w = 0``);
 ``P* = P_L + Z_L (u_L - u_w)``.
@@ -18,19 +19,24 @@ from __future__ import annotations
 
 import numpy as np
 from .._numba import njit
-
-DRIVES = {"impulsive": 0, "ramp": 1, "steady-history": 2}
-
+from .state import S_DRIVE, S_T_RAMP, S_U_P
 
 @njit(cache=True)
-def piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab):
-    """Piston speed u_p(t) (m/s) at time t (s) for a drive code."""
+def piston_velocity(t, s, tab):
+    """Piston speed u_p(t) (m/s) at time t (s) for the drive of the run's
+    settings ``s`` (``S_DRIVE``, ``S_U_P``, ``S_T_RAMP``); ``tab`` (2, n)
+    holds the table of the ``steady-history`` drive (times, speeds)."""
+    drive = int(s[S_DRIVE])
+    u_p = s[S_U_P]
     if drive == 0:
         return u_p
     if drive == 1:
+        t_ramp = s[S_T_RAMP]
         if t >= t_ramp:
             return u_p
         return u_p * max(t, 0.0) / t_ramp
+    t_tab = tab[0]
+    u_tab = tab[1]
     n = t_tab.shape[0]
     if t <= t_tab[0]:
         return u_tab[0]
@@ -78,23 +84,3 @@ def piston_face(u_face, P_R, u_R, Z_R):
 def wall_face(u_wall, P_L, u_L, Z_L):
     """Half Riemann problem at the right wall: face pressure (Pa)."""
     return P_L + Z_L * (u_L - u_wall)
-
-
-# ----------------------------------------------------------------------
-def steady_history(u_p, params, n_max=20000):
-    """Particle-velocity history (t, u) of the steady wave for the drive
-    ``steady-history``, from :func:`meso_ddt.steady.solve` (inert, same
-    Params, densely recorded: steps <= 10 ns, the bulk followed 60 us past
-    the front, a small inert sphere). ``t`` starts at 0 (s), ``u`` in m/s
-    (lab frame), ending at ``u_p``."""
-    from ..steady import solve
-    ds = solve(u_p, params=params, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
-    t = np.asarray(ds["t"].values, dtype=float)
-    u = np.asarray(ds["u"].values, dtype=float)
-    t = t - t[0]
-    keep = np.concatenate([[True], np.diff(t) > 0.0])
-    t, u = t[keep], u[keep]
-    if t.size > n_max:
-        idx = np.unique(np.linspace(0, t.size - 1, n_max).round().astype(int))
-        t, u = t[idx], u[idx]
-    return np.ascontiguousarray(t), np.ascontiguousarray(u)

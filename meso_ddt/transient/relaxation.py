@@ -37,12 +37,13 @@ import numpy as np
 
 from .._numba import njit, prange
 from ..material import B, e_cold, f, fprime, psi_max, rho_s_of, solid_state_of, stress_fixed_V, stress_partials_V
+from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, DE_STEP, PHI,
+                    PHI_TILDE, S_EQUILIBRIUM, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, V)
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 TOL = 1e-8        # Newton accepts x + dx once |dx| <= TOL: quadratic convergence
                   # leaves an error ~ C dx^2 far below round-off
 SKIP = 1e-15      # a cell whose change h G is within a few ulps of phi is left as it is
-MAX_IT = 50
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -63,11 +64,11 @@ def eval_eq(phi, V, pt_n, m, mu_c):
 
 
 @njit(cache=True)
-def _newton_eq(a, g, x, V, pt_n, m, mu_c):
+def _newton_eq(a, g, x, V, pt_n, m, mu_c, maxit):
     """Solve x - a - g G(x) = 0 from the guess x; returns (x, dG at the last
     iterate, iterations, ok)."""
     dG = 0.0
-    for it in range(MAX_IT):
+    for it in range(maxit):
         G, dG = eval_eq(x, V, pt_n, m, mu_c)
         R = x - a - g * G
         if R == 0.0:
@@ -82,7 +83,7 @@ def _newton_eq(a, g, x, V, pt_n, m, mu_c):
         x = xn
         if abs(dx) <= TOL:
             return x, dG, it + 1, True
-    return x, dG, MAX_IT, False
+    return x, dG, maxit, False
 
 
 @njit(cache=True)
@@ -116,12 +117,12 @@ def rates_finite(phi, pt, V, m, mu_c, mu_t):
 
 
 @njit(cache=True)
-def _stage_finite(a1, a2, g, x0, y0, V, m, mu_c, mu_t):
+def _stage_finite(a1, a2, g, x0, y0, V, m, mu_c, mu_t, maxit):
     """Solve (x, y) = (a1, a2) + g (G, H)(x, y); returns (x, y, iterations, ok)."""
     x, y = x0, y0
     if not _valid(x, y, m):
         x, y = a1, a2
-    for it in range(MAX_IT):
+    for it in range(maxit):
         G, H, Gx, Gy, Hx, Hy = rates_finite(x, y, V, m, mu_c, mu_t)
         R1 = x - a1 - g * G
         R2 = y - a2 - g * H
@@ -144,7 +145,7 @@ def _stage_finite(a1, a2, g, x0, y0, V, m, mu_c, mu_t):
         x, y = xn, yn
         if abs(dx) <= TOL and abs(dy) <= TOL:
             return x, y, it + 1, True
-    return x, y, MAX_IT, False
+    return x, y, maxit, False
 
 
 @njit(cache=True)
@@ -155,12 +156,16 @@ def stored_energy(m, V, phi, pt):
 
 
 @njit(cache=True)
-def relax_cell(V, phi, pt, h, m, mu_c, mu_t, equilibrium):
-    """One SDIRK2 step of length h (s) for one cell at fixed V.
+def relax_cell(V, phi, pt, h, m, s):
+    """One SDIRK2 step of length h (s) for one cell at fixed V, with the
+    run's settings ``s`` (``S_MU_C``, ``S_MU_TILDE``, ``S_EQUILIBRIUM``,
+    ``S_NEWTON_MAXIT``).
 
     Returns (phi_new, phi_tilde_new, dissipation J/kg, Newton iterations, ok)."""
+    mu_c, mu_t = s[S_MU_C], s[S_MU_TILDE]
+    maxit = int(s[S_NEWTON_MAXIT])
     g = GAMMA * h
-    if equilibrium:
+    if s[S_EQUILIBRIUM] != 0.0:
         G0, dG0 = eval_eq(phi, V, pt, m, mu_c)
         if abs(h * G0) <= SKIP * phi:
             return phi, pt, 0.0, 0, True
@@ -168,14 +173,14 @@ def relax_cell(V, phi, pt, h, m, mu_c, mu_t, equilibrium):
         xg = phi + g * G0 / (1.0 - g * dG0)
         if not (xg > 0.0 and xg < 1.0):
             xg = phi
-        x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, pt, m, mu_c)
+        x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, pt, m, mu_c, maxit)
         G1 = (x1 - phi) / g          # G(x1) from the stage equation
         a = phi + (1.0 - GAMMA) * h * G1
         # stage 2 from the guess linearized about x1
         xg = (a + g * (G1 - dG1 * x1)) / (1.0 - g * dG1)
         if not (xg > 0.0 and xg < 1.0):
             xg = x1
-        x2, _, i2, ok2 = _newton_eq(a, g, xg, V, pt, m, mu_c)
+        x2, _, i2, ok2 = _newton_eq(a, g, xg, V, pt, m, mu_c, maxit)
         pt2 = max(pt, f(m, x2))
         it = i1 + i2
         ok = ok1 and ok2
@@ -183,11 +188,11 @@ def relax_cell(V, phi, pt, h, m, mu_c, mu_t, equilibrium):
         G0, H0, _, _, _, _ = rates_finite(phi, pt, V, m, mu_c, mu_t)
         if abs(h * G0) <= SKIP * phi and abs(h * H0) <= SKIP * phi:
             return phi, pt, 0.0, 0, True
-        x1, y1, i1, ok1 = _stage_finite(phi, pt, g, phi + g * G0, pt + g * H0, V, m, mu_c, mu_t)
+        x1, y1, i1, ok1 = _stage_finite(phi, pt, g, phi + g * G0, pt + g * H0, V, m, mu_c, mu_t, maxit)
         G1, H1, _, _, _, _ = rates_finite(x1, y1, V, m, mu_c, mu_t)
         a1 = phi + (1.0 - GAMMA) * h * G1
         a2 = pt + (1.0 - GAMMA) * h * H1
-        x2, pt2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, m, mu_c, mu_t)
+        x2, pt2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, m, mu_c, mu_t, maxit)
         it = i1 + i2
         ok = ok1 and ok2
     # Eq. 5 dissipation = -(Delta e_cold + Delta B) at fixed V and e
@@ -209,6 +214,9 @@ def relax_cell(V, phi, pt, h, m, mu_c, mu_t, equilibrium):
 BLOCK = 64        # cells per block: a block's scratch stays in L1, and the
                   # blocks are spread over the threads (relax_all) because the
                   # active cells lie in one part of the bed (behind the wave)
+# rows of the passes' scratch
+SC_XG, SC_A, SC_G2, SC_X, SC_EO, SC_EC, SC_ST = range(7)
+N_SC = 7
 
 
 @njit(cache=True, error_model="numpy")
@@ -242,7 +250,7 @@ def _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st):
         if not (xg > 0.0 and xg < 1.0):
             xg = p
         s_xg[i] = xg
-        s_st[i] = 0 if abs(h * G0) <= SKIP * p else 1    # as relax_cell (a NaN rate is not skipped)
+        s_st[i] = 0.0 if abs(h * G0) <= SKIP * p else 1.0    # as relax_cell (a NaN rate is not skipped)
 
 
 @njit(cache=True, error_model="numpy")
@@ -290,17 +298,22 @@ def _pass_cold(lo, hi, V, phi, m, s_x, s_eo, s_ec):
 
 
 @njit(cache=True)
-def _pass_finish(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_x, s_eo, s_ec, s_st):
+def _pass_finish(lo, hi, q, h, m, s, iters, scr):
     """Pass 5: phi_tilde = max(phi_tilde, f(phi)), B (log1p, not vectorized)
     and the Eq. 5 dissipation e_old - e_new (J/kg) of the cells done in
     passes 1-4 (:func:`stored_energy` split in its two terms); cells at rest
-    are left as they are, and the others (``s_x`` NaN) are redone from the
+    are left as they are, and the others (new phi NaN) are redone from the
     old state by relax_cell."""
+    Vq = q[V]
+    phi = q[PHI]
+    pt = q[PHI_TILDE]
+    diss = q[DE_STEP]
+    s_x, s_eo, s_ec, s_st = scr[SC_X], scr[SC_EO], scr[SC_EC], scr[SC_ST]
     for i in range(lo, hi):
         x2 = s_x[i]
-        if s_st[i] == 0:
+        if s_st[i] == 0.0:
             diss[i] += 0.0
-            iters[i] = 0
+            iters[i] = 0.0
         elif x2 == x2:
             p = phi[i]
             q0 = pt[i]
@@ -310,36 +323,42 @@ def _pass_finish(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_x, s_eo, s
             phi[i] = x2
             pt[i] = pt2
             diss[i] += e_old - e_new
-            iters[i] = 2
+            iters[i] = 2.0
         else:
-            p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, m, mu_c, mu_t, True)
+            p2, q2, d, it, ok = relax_cell(Vq[i], phi[i], pt[i], h, m, s)
             phi[i] = p2
             pt[i] = q2
             diss[i] += d
-            iters[i] = it if ok else -1
+            iters[i] = it if ok else -1.0
 
 
 @njit(cache=True)
-def _relax_block_eq(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_xg, s_a, s_g2, s_x, s_eo, s_ec,
-                    s_st):
+def _relax_block_eq(lo, hi, q, h, m, s, iters, scr):
     """SDIRK2 source step (equilibrium phi_tilde) of cells lo..hi-1 in five
-    passes, bit for bit :func:`relax_cell` per cell. ``s_*`` is scratch
-    (length >= hi); ``s_st`` 0 for a cell at rest (skipped), 1 otherwise.
-    A cell whose stages are not both done in one undamped Newton iteration
-    (``s_x`` NaN) is redone by relax_cell. Passes 2-4 run only over the
-    block's active range (the bed ahead of the wave is at rest)."""
-    _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st)
+    passes, bit for bit :func:`relax_cell` per cell. ``scr`` is scratch
+    (rows ``SC_*``, length >= hi); ``scr[SC_ST]`` 0 for a cell at rest
+    (skipped), 1 otherwise. A cell whose stages are not both done in one
+    undamped Newton iteration (new phi NaN) is redone by relax_cell.
+    Passes 2-4 run only over the block's active range (the bed ahead of the
+    wave is at rest)."""
+    Vq = q[V]
+    phi = q[PHI]
+    pt = q[PHI_TILDE]
+    mu_c = s[S_MU_C]
+    s_xg, s_a, s_g2, s_x, s_eo, s_ec, s_st = (scr[SC_XG], scr[SC_A], scr[SC_G2], scr[SC_X], scr[SC_EO],
+                                               scr[SC_EC], scr[SC_ST])
+    _pass_start(lo, hi, Vq, phi, pt, h, m, mu_c, s_xg, s_st)
     a0 = lo
-    while a0 < hi and s_st[a0] == 0:
+    while a0 < hi and s_st[a0] == 0.0:
         a0 += 1
     a1 = hi
-    while a1 > a0 and s_st[a1 - 1] == 0:
+    while a1 > a0 and s_st[a1 - 1] == 0.0:
         a1 -= 1
     if a1 > a0:
-        _pass_stage1(a0, a1, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2)
-        _pass_stage2(a0, a1, V, pt, h, m, mu_c, s_g2, s_a, s_x)
-        _pass_cold(a0, a1, V, phi, m, s_x, s_eo, s_ec)
-    _pass_finish(lo, hi, V, phi, pt, h, m, mu_c, mu_t, diss, iters, s_x, s_eo, s_ec, s_st)
+        _pass_stage1(a0, a1, Vq, phi, pt, h, m, mu_c, s_xg, s_a, s_g2)
+        _pass_stage2(a0, a1, Vq, pt, h, m, mu_c, s_g2, s_a, s_x)
+        _pass_cold(a0, a1, Vq, phi, m, s_x, s_eo, s_ec)
+    _pass_finish(lo, hi, q, h, m, s, iters, scr)
 
 
 @njit(cache=True)
@@ -359,34 +378,27 @@ def _spread_step(m):
     return 1
 
 
-# Not cached on disk (the callers are): a cached caller compiled against a
-# cached parallel callee loaded from another process's cache segfaults when
-# both are loaded from the cache later (the parfor kernel names do not match;
-# numba/numba issues 8578, 10128). Uncached, relax_all's code is linked into
-# the cached callers (stepper.strang_step, advance, coupled.hydro_chunk), and
-# only a direct call (tests, benchmarks) compiles it afresh.
-@njit(parallel=True)
-def relax_all(V, phi, pt, h, m, mu_c, mu_t, equilibrium, diss, iters):
-    """Source step of length h (s) in every cell; adds the Eq. 5 dissipation
-    (J/kg) to ``diss``. ``iters`` (int64 scratch, one per cell) gets the
-    Newton iterations, negative where Newton failed. Returns (max iterations
-    in a cell, total iterations, failures).
+@njit(cache=True, inline="always")
+def relax_all(q, h, m, s, iters):
+    """Source step of length h (s) in every cell of the bulk state ``q``
+    (rows of :mod:`~meso_ddt.transient.state`): ``q[PHI]``, ``q[PHI_TILDE]``
+    updated at fixed ``q[V]`` and ``e``, the Eq. 5 dissipation (J/kg) added
+    to ``q[DE_STEP]``. ``iters`` (scratch, one per cell) gets the Newton
+    iterations, negative where Newton failed. Returns (max iterations in a
+    cell, total iterations, failures, first failed cell or -1).
 
     Each cell gets exactly :func:`relax_cell`'s result. With equilibrium
     phi_tilde the cells go in blocks of BLOCK through :func:`_relax_block_eq`,
-    the blocks dealt to the threads in turn; otherwise relax_cell per cell."""
-    N = V.shape[0]
+    the blocks dealt out with ``prange``; otherwise relax_cell per cell.
+    Inlined (Numba IR) into the chunk kernel, which is the parallel function
+    (a cached caller of a cached parallel callee crashes in a later process:
+    numba issues 8578, 10128); called alone it runs serially."""
+    N = q.shape[1]
     # a parallel region takes flat tuples only (numba issue 9098): the
     # model goes in as its parts and is put together again inside
     cl, cp, so, ep = m
-    if equilibrium:
-        s_xg = np.empty(N)
-        s_a = np.empty(N)
-        s_g2 = np.empty(N)
-        s_x = np.empty(N)
-        s_eo = np.empty(N)
-        s_ec = np.empty(N)
-        s_st = np.empty(N, dtype=np.int64)
+    if s[S_EQUILIBRIUM] != 0.0:
+        scr = np.empty((N_SC, N))
         nblk = (N + BLOCK - 1) // BLOCK
         # prange hands each thread one contiguous range of j; j -> b = j P mod nblk
         # (P coprime to nblk, near nblk/golden ratio) spreads every such range
@@ -396,24 +408,43 @@ def relax_all(V, phi, pt, h, m, mu_c, mu_t, equilibrium, diss, iters):
             b = (j * P) % nblk
             lo = b * BLOCK
             hi = min(lo + BLOCK, N)
-            _relax_block_eq(lo, hi, V, phi, pt, h, (cl, cp, so, ep), mu_c, mu_t, diss, iters, s_xg, s_a,
-                            s_g2, s_x, s_eo, s_ec, s_st)
+            _relax_block_eq(lo, hi, q, h, (cl, cp, so, ep), s, iters, scr)
     else:
+        Vq = q[V]
+        phi = q[PHI]
+        pt = q[PHI_TILDE]
+        diss = q[DE_STEP]
         for i in prange(N):
-            p2, q2, d, it, ok = relax_cell(V[i], phi[i], pt[i], h, (cl, cp, so, ep), mu_c, mu_t,
-                                           equilibrium)
+            p2, q2, d, it, ok = relax_cell(Vq[i], phi[i], pt[i], h, (cl, cp, so, ep), s)
             phi[i] = p2
             pt[i] = q2
             diss[i] += d
-            iters[i] = it if ok else -1
+            iters[i] = it if ok else -1.0
     it_max = 0
     it_sum = 0
     fails = 0
+    first = -1
     for i in range(N):
-        if iters[i] < 0:
+        if iters[i] < 0.0:
             fails += 1
+            if first < 0:
+                first = i
         else:
-            it_sum += iters[i]
+            it_sum += int(iters[i])
             if iters[i] > it_max:
-                it_max = iters[i]
-    return it_max, it_sum, fails
+                it_max = int(iters[i])
+    return it_max, it_sum, fails, first
+
+
+@njit(cache=True, inline="always")
+def source_step(q, h, t, m, s, iters, acc):
+    """One compaction source step of length h (s) at time t (s) (Eqs. 2-3,
+    5) with its Newton accounts in ``acc`` (the first failure's cell and
+    time kept)."""
+    it, its, nf, first = relax_all(q, h, m, s, iters)
+    acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
+    acc[ACC_NEWTON_SUM] += its
+    if nf > 0 and acc[ACC_NEWTON_FAIL] == 0.0:
+        acc[ACC_FAIL_CELL] = first
+        acc[ACC_FAIL_TIME] = t
+    acc[ACC_NEWTON_FAIL] += nf

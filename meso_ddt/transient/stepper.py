@@ -1,223 +1,106 @@
 """Time stepping of the bulk equations (Eqs. 1-3) in the Lagrangian mass
-coordinate (DESIGN 3).
+coordinate (DESIGN 3): the Strang step and the chunk kernel.
 
-Cell ``i`` (mass ``dm`` per unit area, kg m-2) carries the specific volume
-``V`` (m3/kg), velocity ``u`` (m/s), total energy ``E = e + u^2/2`` (J/kg),
-``phi``, ``phi_tilde``; faces ``j = 0..N`` sit at ``x_f`` (m). Hydro step
-(Eq. 1 in the mass coordinate, ``P = phi P_s``, phi frozen)::
+A step is ``S(dt/2) H(dt) S(dt/2)``: the compaction source step of
+:mod:`~meso_ddt.transient.relaxation` (SDIRK2, Eqs. 2-3, 5) around the
+hydro step of :mod:`~meso_ddt.transient.hydro` (Eq. 1, MUSCL-Hancock),
+with ``dt = cfl dm / max Z`` (CFL on the solid sound speed). Per cell,
+``q[DE_STEP]`` is the Eq. 5 dissipation of the last full step (both source
+halves, J/kg), ``q[E_DISS]`` its running sum.
 
-    V_i += dt/dm (u*_{i+1} - u*_i)
-    u_i -= dt/dm (P*_{i+1} - P*_i)
-    E_i -= dt/dm (P*u*_{i+1} - P*u*_i)
-    x_j += dt u*_j
-
-with face states from :func:`~meso_ddt.transient.riemann.acoustic_flux`,
-MUSCL-Hancock (limited slopes of ``P`` and ``u``, half-step predictor
-``P_t = -Z^2 u_m``, ``u_t = -P_m``) or first order. Sources (Eqs. 2-3) by
-Strang splitting, ``S(dt/2) H(dt) S(dt/2)``, with the SDIRK2 step of
-:mod:`~meso_ddt.transient.relaxation`. Mass is exact (fixed ``dm``),
-momentum and energy change only by the boundary fluxes, which are
-accumulated in ``acc``: [piston impulse (Pa s), piston work (J m-2),
-wall impulse, wall work].
-
-Per cell: ``de_step`` is the Eq. 5 dissipation of the last full step (both
-source half steps, J/kg), ``e_diss`` its running sum, ``e_num`` the running
-sum of what the hydro step adds to the thermal energy
-``e_th = e - e_cold - B`` (numerical dissipation, J/kg).
+:func:`bulk_chunk` takes up to ``k`` steps and, for the hot-spot spheres,
+records after each the time, the dissipation since the chunk start and
+``sigma = (r_c/r_o)^3`` grown by Eq. 12 with the actual ``rho_s``. It is
+the one parallel function of the bulk (the source step's cells are dealt
+to the threads), called from Python. A Newton failure of the source step
+ends the chunk; :meth:`Bulk.check` turns it into a :class:`SolverFailure`.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
+
 from .._numba import njit
-
-from .boundaries import piston_face, piston_velocity, wall_face
-from .muscl import limited_slope
-from ..material import e_cold, rho_s_of, solid_state_of
-from .relaxation import relax_all
-from .riemann import acoustic_flux
-
-ACC_PISTON_IMPULSE, ACC_PISTON_WORK, ACC_WALL_IMPULSE, ACC_WALL_WORK, ACC_NEWTON_MAX, ACC_NEWTON_FAIL, ACC_NEWTON_SUM = range(7)
-N_ACC = 7
+from .hydro import cell_state, hydro_step
+from . import state as st
+from .relaxation import source_step
+from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, DE_STEP, E_DISS, N_ACC, N_Q, N_REC, N_S,
+                    N_W, PHI, REC_E, REC_S, REC_T, S_CFL, S_COMPACTION, S_DM, S_DRIVE, S_EQUILIBRIUM,
+                    S_LIMITER, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, S_ORDER, S_P_Y, S_T_RAMP, S_U_P,
+                    S_U_WALL, SIGMA, W_ITERS, W_P, W_RS, W_Z)
 
 
-@njit(cache=True, error_model="numpy")
-def cell_state(V, phi, m, P, Z):
-    """Pressure P = phi P_s (Pa) and impedance Z = rho c_s (kg m-2 s-1) per cell;
-    returns max Z."""
-    N = V.shape[0]
-    for i in range(N):
-        P_s, c2 = solid_state_of(m, rho_s_of(phi[i], V[i]))
-        P[i] = phi[i] * P_s
-        Z[i] = math.sqrt(c2) / V[i]
-    zmax = 0.0
-    for i in range(N):
-        if Z[i] > zmax:
-            zmax = Z[i]
-    return zmax
+class SolverFailure(RuntimeError):
+    """A solver could not go on (Newton failed); the run stops."""
 
 
 @njit(cache=True, inline="always")
-def _edge_slope(i, N, P, u, u_pist_n, u_wall, limiter):
-    """Limited slopes (dP, du) of cell i with the mirror ghosts at the piston
-    and at the wall (used for the end cells)."""
-    if i > 0:
-        Pm, um = P[i - 1], u[i - 1]
-    else:
-        Pm, um = P[0], 2.0 * u_pist_n - u[0]
-    if i < N - 1:
-        Pp, up = P[i + 1], u[i + 1]
-    else:
-        Pp, up = P[N - 1], 2.0 * u_wall - u[N - 1]
-    return limited_slope(P[i] - Pm, Pp - P[i], limiter), limited_slope(u[i] - um, up - u[i], limiter)
+def strang_step(q, xf, t, dt, s, tab, m, w, acc):
+    """One Strang step S(dt/2) H(dt) S(dt/2) from t (s); ``q[DE_STEP]``
+    receives the Eq. 5 dissipation of both source halves (J/kg)."""
+    N = q.shape[1]
+    de = q[DE_STEP]
+    for i in range(N):
+        de[i] = 0.0
+    iters = w[W_ITERS, :N]
+    if s[S_COMPACTION] != 0.0:
+        source_step(q, 0.5 * dt, t, m, s, iters, acc)
+    hydro_step(q, xf, t, dt, s, tab, m, w, acc)
+    if s[S_COMPACTION] != 0.0:
+        source_step(q, 0.5 * dt, t, m, s, iters, acc)
 
 
-@njit(cache=True, inline="always")
-def _face_flux(j, P, u, Z, dP, du, lam):
-    """(P*, u*) at interior face j from the Hancock-predicted edge states of
-    cells j-1 and j (:func:`~meso_ddt.transient.riemann.acoustic_flux`)."""
-    iL = j - 1
-    PbL = P[iL] - 0.5 * lam * Z[iL] * Z[iL] * du[iL]
-    ubL = u[iL] - 0.5 * lam * dP[iL]
-    PbR = P[j] - 0.5 * lam * Z[j] * Z[j] * du[j]
-    ubR = u[j] - 0.5 * lam * dP[j]
-    return acoustic_flux(PbL + 0.5 * dP[iL], ubL + 0.5 * du[iL], Z[iL],
-                         PbR - 0.5 * dP[j], ubR - 0.5 * du[j], Z[j])
+@njit(cache=True, parallel=True)
+def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
+    """Up to ``rec.shape[1] - 1`` Strang steps from ``t`` (s), stopping at
+    ``t_stop`` (the last step cut to land on it) or after a Newton failure.
 
-
-@njit(cache=True)
-def strang_scratch(N):
-    """Scratch arrays of :func:`strang_step` for N cells:
-    (P, Z, dP, du, Pf, uf, iters)."""
-    return (np.empty(N), np.empty(N), np.zeros(N), np.zeros(N), np.empty(N + 1), np.empty(N + 1),
-            np.zeros(N, dtype=np.int64))
-
-
-@njit(cache=True, error_model="numpy")
-def hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-               u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc):
-    """One hydro step of length dt (s) from time t (s), phi frozen (Eq. 1).
-
-    The loops are written so that LLVM vectorizes them (end cells apart,
-    few arrays per loop, no data-dependent branches); every value is
-    computed by the same operations as a cell-by-cell loop would. ``dP``
-    holds the old thermal energy in the update."""
-    N = V.shape[0]
-    cell_state(V, phi, m, P, Z)
-    u_pist_n = piston_velocity(t, drive, u_p, t_ramp, t_tab, u_tab)
-    u_pist_h = piston_velocity(t + 0.5 * dt, drive, u_p, t_ramp, t_tab, u_tab)
-    lam = dt / dm
-    # slopes (mirror ghosts at the piston and at the wall)
-    if order >= 2:
-        dP[0], du[0] = _edge_slope(0, N, P, u, u_pist_n, u_wall, limiter)
-        if limiter == 1:
-            for i in range(1, N - 1):       # van Leer, as muscl.limited_slope
-                a = P[i] - P[i - 1]
-                b = P[i + 1] - P[i]
-                dP[i] = 0.0 if a * b <= 0.0 else 2.0 * a * b / (a + b)
-                a = u[i] - u[i - 1]
-                b = u[i + 1] - u[i]
-                du[i] = 0.0 if a * b <= 0.0 else 2.0 * a * b / (a + b)
-        else:
-            for i in range(1, N - 1):
-                dP[i] = limited_slope(P[i] - P[i - 1], P[i + 1] - P[i], limiter)
-                du[i] = limited_slope(u[i] - u[i - 1], u[i + 1] - u[i], limiter)
-        if N > 1:
-            dP[N - 1], du[N - 1] = _edge_slope(N - 1, N, P, u, u_pist_n, u_wall, limiter)
-    else:
+    When ``rec`` has a column per cell (the spheres' chunks), after step
+    ``j`` (1-based) ``rec[REC_T, j, 0]`` is the time, ``rec[REC_E, j, i]`` the dissipation since the chunk start
+    (J/kg) and ``rec[REC_S, j, i]`` the cell's ``sigma``, which grows by
+    Eq. 12, ``dsigma = rho_s de / P_Y`` with ``rho_s`` the mean over the
+    step; row 0 is the start. Returns (t, steps taken)."""
+    N = q.shape[1]
+    k = rec.shape[1] - 1
+    record = rec.shape[2] == N
+    P_Y = s[S_P_Y]
+    Vq, phi, e_diss, de, sig = q[st.V], q[PHI], q[E_DISS], q[DE_STEP], q[SIGMA]
+    rs_old = w[W_RS, :N]
+    P = w[W_P, :N]
+    Z = w[W_Z, :N]
+    if record:
+        rec[REC_T, 0, 0] = t
         for i in range(N):
-            dP[i] = 0.0
-            du[i] = 0.0
-    # faces: interior from the Hancock-predicted edge states (acoustic_flux;
-    # P* and u* in two loops, each vectorizes)
-    for j in range(1, N):
-        Pf[j] = _face_flux(j, P, u, Z, dP, du, lam)[0]
-    for j in range(1, N):
-        uf[j] = _face_flux(j, P, u, Z, dP, du, lam)[1]
-    # piston face
-    Pb0 = P[0] - 0.5 * lam * Z[0] * Z[0] * du[0]
-    ub0 = u[0] - 0.5 * lam * dP[0]
-    uf[0] = u_pist_h
-    Pf[0] = piston_face(u_pist_h, Pb0 - 0.5 * dP[0], ub0 - 0.5 * du[0], Z[0])
-    # wall face
-    k = N - 1
-    PbN = P[k] - 0.5 * lam * Z[k] * Z[k] * du[k]
-    ubN = u[k] - 0.5 * lam * dP[k]
-    uf[N] = u_wall
-    Pf[N] = wall_face(u_wall, PbN + 0.5 * dP[k], ubN + 0.5 * du[k], Z[k])
-    # conservative update; e_num gains what the update adds to e_th = E - u^2/2 - e_cold
-    eth_old = dP                            # slopes no longer needed
-    for i in range(N):
-        eth_old[i] = E[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], V[i]))
-    for i in range(N):
-        V[i] += lam * (uf[i + 1] - uf[i])
-    for i in range(N):
-        u[i] -= lam * (Pf[i + 1] - Pf[i])
-    for i in range(N):
-        E[i] -= lam * (Pf[i + 1] * uf[i + 1] - Pf[i] * uf[i])
-    for i in range(N):
-        e_num[i] += (E[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], V[i]))) - eth_old[i]
-    for j in range(N + 1):
-        xf[j] += dt * uf[j]
-    acc[ACC_PISTON_IMPULSE] += dt * Pf[0]
-    acc[ACC_PISTON_WORK] += dt * Pf[0] * uf[0]
-    acc[ACC_WALL_IMPULSE] += dt * Pf[N]
-    acc[ACC_WALL_WORK] += dt * Pf[N] * uf[N]
-
-
-@njit(cache=True)
-def _source_half(V, phi, pt, dt_half, m, mu_c, mu_t, equilibrium, de_step, iters, acc):
-    """One compaction source half step (Eqs. 2-3, 5) with its Newton statistics."""
-    it, its, nf = relax_all(V, phi, pt, dt_half, m, mu_c, mu_t, equilibrium, de_step, iters)
-    acc[ACC_NEWTON_MAX] = max(acc[ACC_NEWTON_MAX], it)
-    acc[ACC_NEWTON_SUM] += its
-    acc[ACC_NEWTON_FAIL] += nf
-
-
-@njit(cache=True)
-def strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
-                u_p, t_ramp, t_tab, u_tab, u_wall, m, mu_c, mu_t, equilibrium, compaction,
-                P, Z, dP, du, Pf, uf, iters):
-    """One Strang step S(dt/2) H(dt) S(dt/2); ``de_step`` receives the Eq. 5
-    dissipation of both source halves (J/kg). ``P, Z, dP, du, Pf, uf, iters``
-    are scratch (``P``, ``Z`` as filled by :func:`cell_state`)."""
-    for i in range(V.shape[0]):
-        de_step[i] = 0.0
-    if compaction:
-        _source_half(V, phi, pt, 0.5 * dt, m, mu_c, mu_t, equilibrium, de_step, iters, acc)
-    hydro_step(V, u, E, phi, xf, t, dt, dm, order, limiter, drive, u_p, t_ramp, t_tab, u_tab,
-               u_wall, m, P, Z, dP, du, Pf, uf, e_num, acc)
-    if compaction:
-        _source_half(V, phi, pt, 0.5 * dt, m, mu_c, mu_t, equilibrium, de_step, iters, acc)
-
-
-@njit(cache=True)
-def advance(V, u, E, phi, pt, xf, e_diss, e_num, de_step, acc, t, t_stop, max_steps,
-            dm, cfl, order, limiter, drive, u_p, t_ramp, t_tab, u_tab, u_wall,
-            m, mu_c, mu_t, equilibrium, compaction):
-    """Strang-split steps S(dt/2) H(dt) S(dt/2) from t until t_stop (s) or
-    max_steps; dt = cfl dm / max(Z) (CFL on the solid sound speed), cut to
-    land on t_stop. Returns (t, steps taken, last dt)."""
-    N = V.shape[0]
-    P, Z, dP, du, Pf, uf, iters = strang_scratch(N)
+            rec[REC_E, 0, i] = 0.0
+            rec[REC_S, 0, i] = sig[i]
     steps = 0
-    dt = 0.0
-    while t < t_stop and steps < max_steps:
-        zmax = cell_state(V, phi, m, P, Z)
-        dt = cfl * dm / zmax
+    while t < t_stop and steps < k:
+        zmax = cell_state(Vq, phi, m, P, Z)
+        dt = s[S_CFL] * s[S_DM] / zmax
         last = False
         if t + dt >= t_stop:
             dt = t_stop - t
             last = True
-        strang_step(V, u, E, phi, pt, xf, e_num, de_step, acc, t, dt, dm, order, limiter, drive,
-                    u_p, t_ramp, t_tab, u_tab, u_wall, m, mu_c, mu_t, equilibrium, compaction,
-                    P, Z, dP, du, Pf, uf, iters)
-        for i in range(N):
-            e_diss[i] += de_step[i]
+        if record:
+            for i in range(N):
+                rs_old[i] = 1.0 / (phi[i] * Vq[i])
+        strang_step(q, xf, t, dt, s, tab, m, w, acc)
         t = t_stop if last else t + dt
         steps += 1
-    return t, steps, dt
+        if record:
+            rec[REC_T, steps, 0] = t
+            for i in range(N):
+                d = de[i]
+                e_diss[i] += d
+                rs = 0.5 * (rs_old[i] + 1.0 / (phi[i] * Vq[i]))
+                sig[i] += rs * d / P_Y
+                rec[REC_E, steps, i] = rec[REC_E, steps - 1, i] + d
+                rec[REC_S, steps, i] = sig[i]
+        else:
+            for i in range(N):
+                e_diss[i] += de[i]
+        if acc[ACC_NEWTON_FAIL] > 0.0:
+            break
+    return t, steps
 
 
 @njit(cache=True)
@@ -239,50 +122,82 @@ def front_position(xf, phi, level):
 
 
 # ----------------------------------------------------------------------
+def make_settings(dm, mu_c, mu_tilde, cfl=0.8, order=2, limiter=1, drive=0, u_p=0.0, t_ramp=2e-6,
+                  u_wall=0.0, equilibrium=True, compaction=True, P_Y=1.11e9, newton_maxit=50) -> np.ndarray:
+    """The settings vector ``s`` (:mod:`~meso_ddt.transient.state`), SI units."""
+    s = np.zeros(N_S)
+    s[S_DM], s[S_CFL], s[S_ORDER], s[S_LIMITER] = dm, cfl, order, limiter
+    s[S_DRIVE], s[S_U_P], s[S_T_RAMP], s[S_U_WALL] = drive, u_p, t_ramp, u_wall
+    s[S_MU_C], s[S_MU_TILDE] = mu_c, mu_tilde
+    s[S_EQUILIBRIUM], s[S_COMPACTION] = float(bool(equilibrium)), float(bool(compaction))
+    s[S_P_Y], s[S_NEWTON_MAXIT] = P_Y, newton_maxit
+    return s
+
+
 class Bulk:
-    """Bulk state and settings of a tube run; :meth:`advance` calls the kernel.
+    """Bulk state of a tube run (``q``, faces ``x_f``), its settings ``s``,
+    the drive table ``tab``, the model (:class:`meso_ddt.model.Model`) and
+    the accounts ``acc``; :meth:`advance` calls :func:`bulk_chunk`.
 
-    Parameters are plain arrays and floats, and ``model`` (the
-    :class:`meso_ddt.model.Model` of the run: ``model.m`` goes to the
-    kernels): ``mu_c`` (kg m-1 s-1), ``mu_tilde`` (s), ``dm`` (kg m-2).
-    """
+    Rows of ``q`` read as attributes (``b.V``, ``b.phi``, ``b.e_diss``, ...,
+    views); ``b.t`` (s) and ``b.steps`` count the run."""
 
-    def __init__(self, V, u, E, phi, phi_tilde, x_faces, dm, model, mu_c, mu_tilde,
-                 cfl=0.8, order=2, limiter=1, equilibrium=True, compaction=True,
-                 drive=0, u_p=0.0, t_ramp=2e-6, t_tab=None, u_tab=None, u_wall=0.0):
-        f = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.float64).copy())
-        self.V, self.u, self.E, self.phi, self.phi_tilde = f(V), f(u), f(E), f(phi), f(phi_tilde)
-        self.x_f = f(x_faces)
-        n = self.V.size
-        self.e_diss = np.zeros(n)
-        self.e_num = np.zeros(n)
-        self.de_step = np.zeros(n)
-        self.acc = np.zeros(N_ACC)
-        self.dm = float(dm)
+    CHUNK = 50      # steps per kernel call of advance()
+
+    def __init__(self, q, x_f, s, model, tab=None):
+        self.q = np.ascontiguousarray(q, dtype=np.float64)
+        self.x_f = np.ascontiguousarray(x_f, dtype=np.float64)
+        self.s = np.ascontiguousarray(s, dtype=np.float64)
+        self.tab = np.zeros((2, 2)) if tab is None else np.ascontiguousarray(tab, dtype=np.float64)
         self.model = model
-        self.mu_c, self.mu_tilde = float(mu_c), float(mu_tilde)
-        self.cfl, self.order, self.limiter = float(cfl), int(order), int(limiter)
-        self.equilibrium, self.compaction = bool(equilibrium), bool(compaction)
-        self.drive, self.u_p, self.t_ramp = int(drive), float(u_p), float(t_ramp)
-        self.t_tab = f(t_tab) if t_tab is not None else np.zeros(2)
-        self.u_tab = f(u_tab) if u_tab is not None else np.zeros(2)
-        self.u_wall = float(u_wall)
+        n = self.q.shape[1]
+        self.w = np.zeros((N_W, n + 1))
+        self.acc = np.zeros(N_ACC)
+        self.acc[ACC_FAIL_CELL] = -1.0
+        self.rec = np.zeros((N_REC, self.CHUNK + 1, 1))
         self.t = 0.0
         self.steps = 0
 
+    @classmethod
+    def of(cls, V, u, E, phi, phi_tilde, x_faces, model, sigma=0.0, tab=None, **settings):
+        """A Bulk from its fields (arrays, SI) and :func:`make_settings` keywords."""
+        n = np.size(V)
+        q = np.zeros((N_Q, n))
+        for row, a in ((st.V, V), (st.U, u), (st.E, E), (st.PHI, phi), (st.PHI_TILDE, phi_tilde),
+                       (st.SIGMA, sigma)):
+            q[row] = a
+        return cls(q, x_faces, make_settings(**settings), model, tab)
+
+    def __getattr__(self, name):
+        row = ROWS.get(name)
+        if row is None or name.startswith("__"):
+            raise AttributeError(name)
+        return self.__dict__["q"][row]
+
+    @property
+    def dm(self):
+        return float(self.s[S_DM])
+
     def advance(self, t_stop, max_steps=10 ** 9):
         """Advance to ``t_stop`` (s) or by ``max_steps``; returns steps taken."""
-        t, n, _ = advance(self.V, self.u, self.E, self.phi, self.phi_tilde, self.x_f, self.e_diss,
-                          self.e_num, self.de_step, self.acc, self.t, float(t_stop), int(max_steps),
-                          self.dm, self.cfl, self.order, self.limiter, self.drive, self.u_p,
-                          self.t_ramp, self.t_tab, self.u_tab, self.u_wall, self.model.m,
-                          self.mu_c, self.mu_tilde, self.equilibrium, self.compaction)
-        self.t = t
-        self.steps += n
-        if self.acc[ACC_NEWTON_FAIL] > 0:
-            raise RuntimeError(f"compaction source step: Newton failed in {int(self.acc[ACC_NEWTON_FAIL])} "
-                               f"cell updates by t = {t:.6e} s")
+        n = 0
+        while self.t < t_stop and n < max_steps:
+            rec = self.rec if max_steps - n >= self.CHUNK else np.zeros((N_REC, max_steps - n + 1, 1))
+            t, k = bulk_chunk(self.q, self.x_f, self.t, float(t_stop), self.s, self.tab, self.model.m,
+                              self.w, self.acc, rec)
+            self.t = t
+            self.steps += k
+            n += k
+            self.check()
         return n
+
+    def check(self):
+        """Raise :class:`SolverFailure` if a source step's Newton failed."""
+        if self.acc[ACC_NEWTON_FAIL] > 0:
+            raise SolverFailure(
+                f"compaction source step: Newton did not converge in cell {int(self.acc[ACC_FAIL_CELL])} "
+                f"at t = {self.acc[ACC_FAIL_TIME]:.6e} s, step {self.steps} "
+                f"({int(self.acc[ACC_NEWTON_FAIL])} cell updates failed)")
 
     # diagnostics -------------------------------------------------------
     @property
@@ -292,11 +207,11 @@ class Bulk:
 
     @property
     def rho(self):
-        return 1.0 / self.V
+        return 1.0 / self.q[st.V]
 
     @property
     def rho_s(self):
-        return 1.0 / (self.phi * self.V)
+        return 1.0 / (self.q[st.PHI] * self.q[st.V])
 
     def P_s(self):
         """Solid pressure per cell (Pa)."""
@@ -307,9 +222,25 @@ class Bulk:
         return self.model.e_cold(self.rho_s)
 
     def momentum(self):
-        """Total momentum per unit area (kg m-1 s-1... i.e. Pa s)."""
-        return float(np.sum(self.u) * self.dm)
+        """Total momentum per unit area (Pa s)."""
+        return float(np.sum(self.q[st.U]) * self.dm)
 
     def energy(self):
         """Total energy per unit area (J m-2)."""
-        return float(np.sum(self.E) * self.dm)
+        return float(np.sum(self.q[st.E]) * self.dm)
+
+
+ROWS = {"V": st.V, "u": st.U, "E": st.E, "phi": st.PHI, "phi_tilde": st.PHI_TILDE, "sigma": st.SIGMA,
+        "e_diss": st.E_DISS, "e_num": st.E_NUM, "de_step": st.DE_STEP}
+
+
+def warm(model) -> None:
+    """Compile (or load) the bulk kernels for a model: a few steps of a
+    tiny bed."""
+    p = model.params
+    n = 8
+    rho0 = p.rho_s0 * p.phi0
+    b = Bulk.of(np.full(n, 1.0 / rho0), np.zeros(n), np.zeros(n), np.full(n, p.phi0), np.full(n, p.phi0),
+                np.linspace(0.0, 1e-4, n + 1), model, dm=rho0 * 1e-4 / n, mu_c=p.mu_c, mu_tilde=p.mu_tilde,
+                u_p=10.0)
+    b.advance(1e-9, 2)

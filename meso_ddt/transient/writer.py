@@ -12,37 +12,8 @@ from __future__ import annotations
 import netCDF4
 import numpy as np
 
-from ..output import global_attrs, nc_attr, var_attrs
-
-CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
-SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
-                 "sphere_state")
-PROFILE_FIELDS = ("T_hat", "lam_hat")
-FRAME_SCALARS = ("x_front", "x_piston", "u_piston", "P_piston")
-EXTRA_ATTRS = {
-    "e_num": ("J kg-1", "cumulative numerical dissipation of the hydro step (thermal energy it adds)"),
-    "x_front": ("m", "compaction front position (phi at the mid-level between phi0 and phi_f)"),
-    "x_piston": ("m", "piston face position"),
-    "u_piston": ("m s-1", "piston speed"),
-    "P_piston": ("Pa", "granular pressure on the piston face"),
-    "e_diss": ("J kg-1", "cumulative Eq. 5 dissipation per unit mass"),
-    "T": ("K", "bulk temperature (with spheres: the sphere volume average, Eq. 17; "
-               "without: T0 + (e - e_cold - B)/c_v)"),
-    "T_hat_peak": ("K", "peak centre hot-spot temperature so far"),
-    "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
-    "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
-                            "dissipation of the hydro step)"),
-    "sphere_state": ("1", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
-    "S_hat": ("W m-3", "heating rate in the localization centre over the last sphere step (Eq. 21)"),
-}
-
-
-def attrs_for(name):
-    if name in EXTRA_ATTRS:
-        u, ln = EXTRA_ATTRS[name]
-        return {"units": u, "long_name": ln}
-    return var_attrs(name)
-
+from ..output import attrs_for, global_attrs, nc_attr, var_attrs
+from .fields import CELL_FIELDS, FRAME_SCALARS, PROFILE_FIELDS
 
 class FrameWriter:
     """Append frames of ``n_cells`` (already strided) cells to ``path``."""

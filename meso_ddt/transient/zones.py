@@ -105,3 +105,100 @@ def zone(x0, x_face, x_startup, t_pass, t_event, t, dev, tol):
     k = zones_of_cells(np.array([x0]), x_face, x_startup, np.array([t_pass]), np.array([t_event]),
                        t, dev, tol)[0]
     return ZONE_NAMES[max(k, 1) if k < 0 else k]
+
+
+class IgnitionLog:
+    """The ignition bookkeeping of a tube run: the front's history, when
+    the front reached each cell, the first ignition anywhere and the first
+    beyond the face layer, each with its zone (module docstring).
+
+    ``x0`` (m): the cells' initial distances from the piston; ``x_face``,
+    ``x_startup`` (m, or None), ``D_s`` the steady wave speed (m/s),
+    ``tol`` the steadiness tolerance, ``stop`` the run's stop mode ("any",
+    "beyond-face", "never")."""
+
+    def __init__(self, x0, x_face, x_startup, D_s, tol, stop):
+        self.x0 = np.asarray(x0, dtype=float)
+        self.x_face = float(x_face)
+        self.x_startup = None if x_startup is None else float(x_startup)
+        self.D_s = float(D_s)
+        self.tol = float(tol)
+        self.stop = stop
+        self.t_pass = np.full(self.x0.size, np.nan)   # when the front reached each cell (s)
+        self.hist_t = [0.0]
+        self.hist_x = [0.0]
+        self.ign = {"first": None, "beyond_face": None, "n_ignited": 0}
+
+    # loop state (restart files) -----------------------------------------
+    def state(self) -> dict:
+        return {"hist_t": np.array(self.hist_t), "hist_x": np.array(self.hist_x), "ign": self.ign,
+                "t_pass": self.t_pass}
+
+    def restore(self, loop: dict) -> None:
+        self.hist_t, self.hist_x = list(loop["hist_t"]), list(loop["hist_x"])
+        self.ign.update(loop["ign"])
+        self.t_pass[:] = loop["t_pass"]
+
+    # ------------------------------------------------------------------
+    def note_front(self, t, x_front, phi, phi_mid) -> None:
+        """After a chunk: the front position at ``t`` (s) and the cells the
+        front (``phi >= phi_mid``) has reached."""
+        self.hist_t.append(t)
+        self.hist_x.append(x_front)
+        passed = np.flatnonzero(phi >= phi_mid)
+        if passed.size:
+            new = passed[-1] + 1
+            self.t_pass[:new][np.isnan(self.t_pass[:new])] = t
+
+    def deviation(self):
+        t = np.asarray(self.hist_t)
+        return t, speed_deviation(t, self.hist_x, self.D_s)
+
+    def note_spheres(self, ignited_cells, t_ign, x_cells, x_piston) -> bool:
+        """Record newly ignited spheres (indices ``ignited_cells``, ignition
+        times ``t_ign`` per cell, positions ``x_cells`` now); returns True if
+        the run should stop."""
+        ig = np.asarray(ignited_cells)
+        if ig.size == self.ign["n_ignited"]:
+            return False
+        self.ign["n_ignited"] = int(ig.size)
+        x0 = self.x0
+        t, dev = self.deviation()
+        for key, sel in (("first", ig), ("beyond_face", ig[x0[ig] > self.x_face])):
+            if self.ign[key] is None and sel.size:
+                c = int(sel[np.argmin(t_ign[sel])])
+                tc = float(t_ign[c])
+                self.ign[key] = {"cell": c, "time": tc, "x0": float(x0[c]),
+                                 "distance": float(x_cells[c] - x_piston), "x": float(x_cells[c]),
+                                 "zone": zone(x0[c], self.x_face, self.x_startup, self.t_pass[c], tc, t, dev,
+                                              self.tol)}
+        if self.stop == "any":
+            return True
+        if self.stop == "beyond-face":
+            return self.ign["beyond_face"] is not None
+        return False
+
+    def summary(self, T_peak, t_peak) -> dict:
+        """The ignition report: ignited flags, first ignitions (cell, time,
+        initial position, distance from the piston, zone), steadiness of the
+        wave, and the peak centre T_hat per zone (``T_peak`` at ``t_peak``
+        per cell)."""
+        t, dev = self.deviation()
+        t_st, x_st = steady_since(t, np.asarray(self.hist_x), dev, self.tol)
+        ign = self.ign
+        out = {"ignited": int(ign["beyond_face"] is not None),
+               "face_ignited": int(ign["first"] is not None and ign["first"]["zone"] == "face"),
+               "n_ignited_cells": ign["n_ignited"], "x_face": self.x_face, "steady_tol": self.tol,
+               "t_steady": t_st, "x_front_steady": x_st, "stop": self.stop}
+        if self.x_startup is not None:
+            out["x_startup"] = self.x_startup
+        for key, pre in (("first", "first_ignition"), ("beyond_face", "ignition")):
+            g = ign[key]
+            out[f"{pre}_zone"] = "none" if g is None else g["zone"]
+            for f in ("cell", "time", "x0", "distance"):
+                out[f"{pre}_{f}"] = (-1 if f == "cell" else float("nan")) if g is None else g[f]
+        zc = zones_of_cells(self.x0, self.x_face, self.x_startup, self.t_pass, t_peak, t, dev, self.tol)
+        for k, name in enumerate(("face", "startup", "steady")):
+            sel = zc == k
+            out[f"T_hat_peak_{name}"] = float(T_peak[sel].max()) if sel.any() else float("nan")
+        return out

@@ -33,14 +33,15 @@ class TubeThreshold:
 def ignites(base: dict, u_p: float, x_min: float, drive_table=None):
     """Run the config dict ``base`` at ``u_p``; returns (ignited beyond
     x_min, summary)."""
-    from .run import simulate
+    from .tuberun import TubeRun
     cfg = copy.deepcopy(base)
     cfg.setdefault("piston", {})["u_p"] = float(u_p)
     sp = cfg.setdefault("spheres", {})
     sp.update(enabled=True, inert=False, stop="beyond-face", x_face=float(x_min) if x_min > 0 else 1e-30)
     cfg.setdefault("output", {}).update(frame_every=1.0, profiles=False)
-    _, s, _ = simulate(cfg, keep_frames=False, drive_table=drive_table)
-    return bool(s["ignited"]), s
+    run = TubeRun(cfg, keep_frames=False, drive_table=drive_table)
+    run.run()
+    return bool(run.summary["ignited"]), run.summary
 
 
 def threshold(base: dict, lo: float, hi: float, tol: float = 0.005, x_min: float = 1e-3,

@@ -1,0 +1,71 @@
+"""What a transient frame holds: the per-cell output fields of the bulk
+and of the spheres (SI units), and the finished frames as a Dataset
+(DESIGN 6). The names and their units are the output schema's
+(:mod:`meso_ddt.output`)."""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..material import EV_B, EV_BETA, EV_E_COLD, EV_P_S
+from ..output import attrs_for, global_attrs
+
+CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
+SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
+                 "sphere_state")
+PROFILE_FIELDS = ("T_hat", "lam_hat")
+FRAME_SCALARS = ("x_front", "x_piston", "u_piston", "P_piston")
+
+
+def cell_fields(b, params) -> dict:
+    """Per-cell bulk fields of Bulk ``b``: x, phi, phi_tilde, rho, u, P,
+    P_s, beta, T = T0 + (e - e_cold - B)/c_v, e_diss, e_num."""
+    rho_s = b.rho_s
+    ev = b.model.evaluate(b.phi, b.phi_tilde, rho_s)
+    P_s = ev[EV_P_S]
+    beta = ev[EV_BETA]
+    e_th = b.E - 0.5 * b.u ** 2 - ev[EV_E_COLD] - ev[EV_B]
+    return {"x": b.x, "phi": b.phi.copy(), "phi_tilde": b.phi_tilde.copy(), "rho": b.rho,
+            "u": b.u.copy(), "P": b.phi * P_s, "P_s": P_s, "beta": beta,
+            "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}
+
+
+def sphere_fields(s, b, params) -> dict:
+    """Per-cell sphere outputs of Spheres ``s``: T (volume average), lam,
+    r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
+    T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
+    sphere_state, and the profiles T_hat, lam_hat (cell, r)."""
+    from .spheres import D_ENUM, D_LAVG, D_SRATE, D_STATE, D_TAVG, D_TMAX, D_TPEAK
+    d = s.cells
+    return {"T": d[:, D_TAVG].copy(), "lam": d[:, D_LAVG].copy(), "r_c": s.r_c(b),
+            "S_hat": params.rho_s0 * d[:, D_SRATE], "T_hat_max": d[:, D_TMAX].copy(),
+            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, D_TPEAK].copy(),
+            "e_uniform": d[:, D_ENUM].copy(), "sphere_state": d[:, D_STATE].copy(),
+            "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
+
+
+def frames_dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FIELDS, r=None) -> xr.Dataset:
+    """The frames kept in memory, ``[(t, fields, scalars), ...]``, as a
+    Dataset on ``time``, ``cell`` (and ``r``)."""
+    t = np.array([f[0] for f in frames])
+    data = {}
+    for name in fields:
+        if name == "x":
+            continue
+        data[name] = (("time", "cell"), np.array([f[1][name] for f in frames]), attrs_for(name))
+    coords_r = {}
+    if r is not None:
+        for name in PROFILE_FIELDS:
+            data[name] = (("time", "cell", "r"), np.array([f[1][name] for f in frames]), attrs_for(name))
+        coords_r = {"r": ("r", np.asarray(r), attrs_for("r"))}
+    for name in FRAME_SCALARS:
+        data[name] = (("time",), np.array([f[2][name] for f in frames]), attrs_for(name))
+    ds = xr.Dataset(data, coords={"time": ("time", t, attrs_for("time")),
+                                  "cell": ("cell", cells, attrs_for("cell")),
+                                  "x": (("time", "cell"), np.array([f[1]["x"] for f in frames]),
+                                        attrs_for("x")), **coords_r})
+    ds.attrs.update(global_attrs("meso_ddt transient compaction run", toml_text))
+    ds.attrs.update(info_attrs)
+    ds.attrs.update({k: v for k, v in summary.items()
+                     if isinstance(v, (int, float, str)) and k not in ("u_p", "output")})
+    return ds

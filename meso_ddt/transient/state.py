@@ -1,0 +1,60 @@
+"""Named rows and entries of the transient kernels' arrays (as clawpack's
+``*_constants.py`` name the components of ``q``), DESIGN 3.
+
+``q`` (shape ``(N_Q, n_cells)``) is the bulk state of the Lagrangian cells
+and their running accounts; the cell faces ``x_f`` (m, ``n_cells + 1``)
+are separate. ``s`` is the settings vector of a run, ``w`` the scratch of a
+step, ``acc`` the boundary and Newton accounts, ``rec`` what a chunk of
+steps records for the spheres, ``tab`` the piston drive's table.
+"""
+# bulk state rows
+(V,          # specific volume (m3/kg)
+ U,          # velocity (m/s)
+ E,          # total specific energy e + u^2/2 (J/kg)
+ PHI,        # solid volume fraction
+ PHI_TILDE,  # no-load solid volume fraction
+ SIGMA,      # (r_c/r_o)^3 of the cell's localization centre (Eq. 12)
+ E_DISS,     # cumulative Eq. 5 dissipation (J/kg)
+ E_NUM,      # cumulative thermal energy added by the hydro step (J/kg)
+ DE_STEP,    # Eq. 5 dissipation of the last step (J/kg)
+ ) = range(9)
+N_Q = 9
+
+# settings vector
+(S_DM,          # cell mass per unit area (kg m-2)
+ S_CFL,         # CFL number on the solid sound speed
+ S_ORDER,       # 1 or 2 (MUSCL-Hancock)
+ S_LIMITER,     # code of meso_ddt.transient.muscl.LIMITERS
+ S_DRIVE,       # code of meso_ddt.transient.drives.DRIVES
+ S_U_P,         # piston speed (m/s)
+ S_T_RAMP,      # ramp time (s)
+ S_U_WALL,      # speed of the far wall (m/s)
+ S_MU_C,        # compaction viscosity (kg m-1 s-1), Eq. 2
+ S_MU_TILDE,    # no-load relaxation time (s), Eq. 3
+ S_EQUILIBRIUM, # 1: phi_tilde = max(phi_tilde, f(phi)) (Eq. 3's limit)
+ S_COMPACTION,  # 0 freezes phi (pure hydro)
+ S_P_Y,         # plastic flow stress (Pa), Eq. 12
+ S_NEWTON_MAXIT,  # Newton iterations per source-step stage
+ ) = range(14)
+N_S = 14
+
+# step scratch rows (length n_cells + 1)
+W_P, W_Z, W_DP, W_DU, W_PF, W_UF, W_ITERS, W_RS = range(8)
+N_W = 8
+
+# accounts
+(ACC_PISTON_IMPULSE,   # Pa s
+ ACC_PISTON_WORK,      # J m-2
+ ACC_WALL_IMPULSE,
+ ACC_WALL_WORK,
+ ACC_NEWTON_MAX,       # most Newton iterations in a cell's source step
+ ACC_NEWTON_FAIL,      # source-step cell updates whose Newton failed
+ ACC_NEWTON_SUM,
+ ACC_FAIL_CELL,        # first cell whose Newton failed (-1: none)
+ ACC_FAIL_TIME,        # time (s) of the step where it failed
+ ) = range(9)
+N_ACC = 9
+
+# records of a chunk (shape (N_REC, k + 1, n_cells)); REC_T uses column 0
+REC_T, REC_E, REC_S = range(3)
+N_REC = 3

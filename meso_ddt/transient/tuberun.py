@@ -1,0 +1,448 @@
+"""A transient tube run (DESIGN 3, 6), configured, then run(): the
+Controller of the solver, as PyClaw's. It owns the run loop and the output
+cadence; the kernels (:mod:`.stepper`, :mod:`.spheres`) see arrays and
+floats only.
+
+    run = TubeRun("runs/hmx_piston_85p6.toml", output="run.nc", progress=True)
+    ds = run.run()            # frames (if kept) as an xarray Dataset
+    run.summary               # wave speed, end state, ignition report, costs
+
+Set-up builds the bed at rest, the drive (and the steady wave's history
+for the ``steady-history`` drive), the spheres and the ignition log
+(:class:`~meso_ddt.transient.zones.IgnitionLog`). Each :meth:`step_chunk`
+advances the bulk (and the spheres) to the next frame time or by one
+chunk, checks the state's health and logs the front and the ignitions;
+:meth:`write_frame` streams a frame, :meth:`checkpoint` writes a restart
+file. SIGINT/SIGTERM stop the run after the current chunk: a final frame
+is written, the file closed, then KeyboardInterrupt is raised. A
+non-finite state, ``phi`` or ``phi_tilde`` outside (0, 1), or a
+non-positive temperature stops the run with :class:`HealthError` naming the
+variable, cell, time and step; the last good frame stays in the file.
+"""
+from __future__ import annotations
+
+import os
+import time as _time
+
+import numpy as np
+
+from .. import localization as loc
+from ..model import model_for
+from ..output import check_writable
+from ..params import ParameterError
+from ..progress import Progress
+from ..steady.endstate import end_state
+from . import state as st
+from .boundaries import piston_velocity
+from .config import RunConfig, config_from_dict, load_config
+from .drives import DRIVES, drive_table
+from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, frames_dataset, sphere_fields
+from ..sphere.layout import SP_SKIP_E
+from .muscl import LIMITERS
+from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
+from .stepper import Bulk, front_position
+from .writer import FrameWriter
+from .zones import IgnitionLog
+
+CHUNK_STEPS = Bulk.CHUNK     # bulk-only: steps between front samples / progress updates
+CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
+
+
+class HealthError(RuntimeError):
+    """The solution left the physical range (NaN, phi outside (0, 1), T <= 0)."""
+
+
+def as_config(config, overrides=()) -> RunConfig:
+    """A RunConfig from a RunConfig, a config dict (TOML layout) or a TOML path."""
+    if isinstance(config, RunConfig):
+        return config_from_dict(config.data, overrides) if overrides else config
+    if isinstance(config, dict):
+        return config_from_dict(config, overrides)
+    return load_config(config, overrides)
+
+
+def initial_bulk(cfg: RunConfig, tab=None) -> Bulk:
+    """Bed at rest (phi0, rho_s0, T0, P = 0) on [0, length], piston at x = 0;
+    ``tab``: the drive's (times, speeds) if already computed."""
+    p = cfg.params
+    N = cfg.n_cells
+    dx = cfg.length / N
+    rho0 = p.rho_s0 * p.phi0
+    sigma0 = (loc.r_c0(p) / loc.r_o(p)) ** 3
+    return Bulk.of(np.full(N, 1.0 / rho0), np.zeros(N), np.zeros(N), np.full(N, p.phi0), np.full(N, p.phi0),
+                   np.linspace(0.0, cfg.length, N + 1), model_for(p), sigma=sigma0,
+                   tab=drive_table(cfg) if tab is None else np.vstack(tab),
+                   dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
+                   limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
+                   u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction,
+                   P_Y=p.P_Y)
+
+
+def make_spheres(cfg: RunConfig):
+    """The cells' hot-spot spheres for a config (None if [spheres] enabled = false)."""
+    sp = cfg.spheres
+    if not sp.get("enabled", False):
+        return None
+    from ..sphere import make_grid, settings
+    p = cfg.params
+    errs = loc.check_geometry(p)
+    if errs:
+        raise ParameterError(errs)
+    grid = make_grid(int(sp["N"]), loc.r_o(p), p.alpha)
+    sv = settings(p, inert=bool(sp["inert"]), T_cut=float(sp["T_cut"]), maxit=25, tol=float(sp["newton_tol"]),
+                  max_level=50, skip_e=float(sp["skip_energy"]) if sp["skip"] else -1.0)
+    return Spheres(cfg.n_cells, grid, sv, k=int(sp["substeps"]))
+
+
+def wave_speed(t, x_front, x_lo, x_hi):
+    """Wave speed (m/s): least-squares slope of the front position over the
+    samples with x_lo <= x_front <= x_hi; nan with fewer than 3 samples."""
+    t, x = np.asarray(t), np.asarray(x_front)
+    sel = (x >= x_lo) & (x <= x_hi)
+    if sel.sum() < 3:
+        return float("nan")
+    return float(np.polyfit(t[sel], x[sel], 1)[0])
+
+
+def end_state_behind(b: Bulk, x_front):
+    """Mean (phi, P_s) of the compacted cells between 1/4 and 1/2 of the way
+    from the piston face to the front (clear of start-up and of the wave)."""
+    x = b.x
+    xp = b.x_f[0]
+    d = x_front - xp
+    sel = (x >= xp + 0.25 * d) & (x <= xp + 0.5 * d)
+    if not sel.any():
+        return float("nan"), float("nan")
+    return float(b.phi[sel].mean()), float(b.P_s()[sel].mean())
+
+
+def bad_value(name, a, t, steps, lo=None, hi=None, cells=None):
+    """Message for the first non-finite or out-of-range entry of ``a``
+    (allowed: lo < a < hi where given), else None."""
+    a = np.asarray(a)
+    ok = np.isfinite(a)
+    if lo is not None:
+        ok &= a > lo
+    if hi is not None:
+        ok &= a < hi
+    if ok.all():
+        return None
+    i = np.unravel_index(int(np.argmin(ok)), a.shape)
+    c = int(i[0]) if cells is None else int(cells[i[0]])
+    allowed = "finite" + (f", > {lo:g}" if lo is not None else "") + (f", < {hi:g}" if hi is not None else "")
+    return (f"{name} = {float(a[i])!r} in cell {c} at t = {t:.6e} s, step {steps} "
+            f"(allowed: {allowed}): the run stopped; the last good frame is kept")
+
+
+class _SignalFlag:
+    """Turn SIGINT/SIGTERM into a flag the time loop checks after each chunk
+    (the kernels cannot be interrupted mid-step); a second signal stops at once."""
+
+    def __init__(self):
+        import signal
+        import threading
+        self.caught = None
+        self.old = {}
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self.old[sig] = signal.signal(sig, self._handler)
+
+    def _handler(self, signum, _frame):
+        import signal
+        if self.caught is not None:
+            raise KeyboardInterrupt(signal.Signals(signum).name)
+        self.caught = signal.Signals(signum).name
+
+    def restore(self):
+        import signal
+        for sig, h in self.old.items():
+            signal.signal(sig, h)
+        self.old = {}
+
+
+class TubeRun:
+    """One piston-driven tube run (see the module docstring).
+
+    ``config``: a RunConfig, a config dict (TOML layout) or a TOML path.
+    ``output``: netCDF path to stream frames to (optional). ``keep_frames``:
+    also keep them in memory for :meth:`run`'s Dataset. ``drive_table``:
+    the (2, n) table of the ``steady-history`` drive, if already computed.
+    ``restart``: a restart file written by an earlier run of the same
+    config (only ``run.t_end`` and ``run.front_fraction`` may differ); the
+    run continues from it bit for bit, appending to ``output`` (which must
+    hold the frames written up to the checkpoint). With
+    ``output.checkpoint_every`` set, a restart file ``OUTPUT.restart.nc`` is
+    written every that much simulated time and at the end."""
+
+    def __init__(self, config, output=None, progress=False, keep_frames=True, drive_table=None,
+                 restart=None):
+        cfg = self.cfg = as_config(config)
+        self.output = output
+        self.keep_frames = keep_frames
+        self._restart = _read_restart(restart, cfg, output) if restart is not None else None
+        if output is not None:
+            msg = check_writable(output)
+            if msg:
+                raise ParameterError([msg])
+        p = self.params = cfg.params
+        self.es = end_state(cfg.u_p, p)
+        self.bulk = initial_bulk(cfg, drive_table)
+        self.phi_mid = 0.5 * (p.phi0 + self.es.phi_f)
+        self.cells = np.arange(0, cfg.n_cells, cfg.cell_stride)
+        self.spheres = make_spheres(cfg)
+        dx = cfg.length / cfg.n_cells
+        x0 = (np.arange(cfg.n_cells) + 0.5) * dx           # initial distance from the piston
+        sp = cfg.spheres
+        x_face = sp.get("x_face") or 4.0 * p.R
+        self.log = IgnitionLog(x0, x_face, sp.get("x_startup"), self.es.D, float(sp.get("steady_tol", 1e-3)),
+                               sp.get("stop", "beyond-face"))
+        self.fields = CELL_FIELDS + (SPHERE_FIELDS if self.spheres is not None else ())
+        self.with_profiles = self.spheres is not None and cfg.profiles
+        self.x_stop = cfg.front_fraction * cfg.length
+        self.t_end = cfg.t_end if cfg.t_end is not None else np.inf
+        self.toml_text = cfg.to_toml()
+        self.info = self._info_attrs()
+        self.writer = self._open_writer()
+        self.ck_path = f"{output}.restart.nc" if (cfg.checkpoint_every is not None and output is not None) else None
+        self.frames = []
+        self.bar = Progress(enabled=progress)
+        self.x_front = 0.0
+        self.next_frame = cfg.frame_every
+        self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
+        self.summary = None
+        self.wall = 0.0
+
+    # set-up -----------------------------------------------------------
+    def _info_attrs(self) -> dict:
+        cfg, es, sph = self.cfg, self.es, self.spheres
+        info = {"u_p": cfg.u_p, "ignited": 0, "drive": cfg.drive, "t_ramp": cfg.t_ramp,
+                "dx": cfg.length / cfg.n_cells, "length": cfg.length, "order": cfg.order,
+                "limiter": cfg.limiter, "cfl": cfg.cfl, "equilibrium_phi_tilde": int(cfg.equilibrium_phi_tilde),
+                "D_steady": es.D, "phi_f_steady": es.phi_f, "P_s_f_steady": es.P_s_f}
+        if sph is not None:
+            lg = self.log
+            info.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.k,
+                        skip=int(sph.sp[SP_SKIP_E] >= 0), x_face=lg.x_face, T_cut=float(self.cfg.spheres["T_cut"]),
+                        steady_tol=lg.tol)
+            if lg.x_startup is not None:
+                info["x_startup"] = lg.x_startup
+        return info
+
+    def _open_writer(self):
+        if self.output is None:
+            return None
+        try:
+            return FrameWriter(self.output, self.cells, "meso_ddt transient compaction run", self.toml_text,
+                               self.info, fields=self.fields,
+                               r=self.spheres.grid.r if self.with_profiles else None,
+                               append_at=None if self._restart is None else self._restart[1]["frames_written"])
+        except ValueError as e:
+            raise ParameterError([str(e)]) from None
+
+    # the loop ---------------------------------------------------------
+    def run(self):
+        """Run to the end (t_end, the front at front_fraction of the bed, or
+        the sphere stop mode); returns the frames as an ``xarray.Dataset``
+        if they were kept, else None. The summary is in :attr:`summary`."""
+        wall0 = _time.perf_counter()
+        signals = _SignalFlag()
+        try:
+            if self._restart is None:
+                self.write_frame()
+            else:
+                self._resume()
+            while True:
+                stop_now = self.step_chunk()
+                done = (self.bulk.t >= self.t_end or self.x_front >= self.x_stop or stop_now
+                        or signals.caught is not None)
+                if self.bulk.t >= self.next_frame or done:
+                    self.write_frame()
+                    self.next_frame = (np.floor(self.bulk.t / self.cfg.frame_every + 1e-9) + 1.0) * self.cfg.frame_every
+                    if self.ck_path is not None and (self.bulk.t >= self.next_ckpt or
+                                                     (done and signals.caught is None)):
+                        ce = self.cfg.checkpoint_every
+                        self.next_ckpt = (np.floor(self.bulk.t / ce + 1e-9) + 1.0) * ce
+                        self.checkpoint()
+                frac = max(self.x_front / self.x_stop, self.bulk.t / self.t_end if np.isfinite(self.t_end) else 0.0)
+                self.bar.update(frac, f"t = {self.bulk.t * 1e6:9.3f} us  front = {self.x_front * 1e3:8.4f} mm",
+                                force=done)
+                if done:
+                    break
+        except BaseException as e:
+            if self.writer is not None:
+                self.writer.close({"status": f"stopped: {type(e).__name__}: {' '.join(str(e).split())}"})
+            raise
+        finally:
+            signals.restore()
+            self.bar.close()
+        self.wall = _time.perf_counter() - wall0
+        return self._finish(signals.caught)
+
+    def step_chunk(self) -> bool:
+        """Advance to the next frame time (or t_end) by one chunk: the bulk's
+        CHUNK_STEPS steps, or the spheres' substeps and one sphere step; check
+        the health of the state and log the front and the ignitions. Returns
+        True if the sphere stop mode says stop."""
+        b, sph = self.bulk, self.spheres
+        t_stop = min(self.next_frame, self.t_end)
+        if sph is None:
+            b.advance(t_stop, CHUNK_STEPS)
+        else:
+            sph.advance_chunk(b, t_stop)
+        bad = self._health(full=b.t >= self.next_frame)
+        if bad:
+            raise HealthError(bad)
+        self.x_front = front_position(b.x_f, b.phi, self.phi_mid)
+        self.log.note_front(b.t, self.x_front, b.phi, self.phi_mid)
+        if sph is None:
+            return False
+        ig = np.flatnonzero(sph.cells[:, D_STATE] == S_IGNITED)
+        return self.log.note_spheres(ig, sph.cells[:, D_T_IGN], b.x, b.x_f[0])
+
+    def write_frame(self):
+        """Stream the current state as a frame (and keep it if asked)."""
+        b, p, sph = self.bulk, self.params, self.spheres
+        f = cell_fields(b, p)
+        if sph is not None:
+            sf = sphere_fields(sph, b, p)
+            if not self.with_profiles:
+                for k in PROFILE_FIELDS:
+                    sf.pop(k)
+            f.update(sf)
+        stride = self.cfg.cell_stride
+        f = {k: v[::stride] for k, v in f.items()}
+        sc = {"x_front": front_position(b.x_f, b.phi, self.phi_mid), "x_piston": b.x_f[0],
+              "u_piston": piston_velocity(b.t, b.s, b.tab), "P_piston": float(b.phi[0] * b.P_s()[0])}
+        bad = bad_value("T", f["T"], b.t, b.steps, lo=0.0, hi=None, cells=self.cells)
+        if bad:
+            raise HealthError(bad)
+        if self.writer is not None:
+            self.writer.write(b.t, f, sc)
+        if self.keep_frames:
+            self.frames.append((b.t, f, sc))
+
+    def checkpoint(self):
+        """Write the restart file (every array and scalar of the Bulk and the
+        Spheres, and the loop's state)."""
+        from .checkpoint import save
+        loop = {"next_frame": self.next_frame, "next_ckpt": self.next_ckpt,
+                "frames_written": self.writer.k if self.writer is not None else 0}
+        loop.update(self.log.state())
+        save(self.ck_path, {"bulk": self.bulk, "spheres": self.spheres}, loop, self.toml_text)
+
+    def _resume(self):
+        from .checkpoint import restore
+        groups, loop = self._restart
+        restore(self.bulk, groups["bulk"])
+        if self.spheres is not None:
+            restore(self.spheres, groups["spheres"])
+        self.next_frame, self.next_ckpt = loop["next_frame"], loop["next_ckpt"]
+        self.log.restore(loop)
+
+    def _health(self, full=True):
+        """First problem of the state after a chunk, or None. Without ``full``
+        the spheres are checked through their per-cell max and average (a NaN
+        or inf anywhere in a sphere reaches both; the sphere step itself
+        refuses T_hat <= 0), and in full where those are bad."""
+        b, sph = self.bulk, self.spheres
+        for name, a, lo, hi in (("phi", b.phi, 0.0, 1.0), ("phi_tilde", b.phi_tilde, 0.0, 1.0),
+                                ("V", b.V, 0.0, None), ("u", b.u, None, None), ("E", b.E, None, None)):
+            msg = bad_value(name, a, b.t, b.steps, lo, hi)
+            if msg:
+                return msg
+        if sph is not None:
+            c = sph.cells
+            if full or not np.isfinite(c[:, D_TAVG]).all() or not np.isfinite(c[:, D_TMAX]).all():
+                return bad_value("T_hat", sph.T, b.t, b.steps, lo=0.0)
+        return None
+
+    # the end ----------------------------------------------------------
+    def _finish(self, caught):
+        b, es, cfg, sph = self.bulk, self.es, self.cfg, self.spheres
+        hist_t, hist_x = np.array(self.log.hist_t), np.array(self.log.hist_x)
+        x_front = self.x_front
+        D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front)
+        phi_f, P_s_f = end_state_behind(b, x_front)
+        wall = self.wall
+        s = {
+            "output": None if self.output is None else os.path.abspath(self.output),
+            "u_p": cfg.u_p, "drive": cfg.drive,
+            "D_measured": D, "D_steady": es.D, "D_rel_error": (D - es.D) / es.D,
+            "phi_f": phi_f, "phi_f_steady": es.phi_f, "P_s_f": P_s_f, "P_s_f_steady": es.P_s_f,
+            "x_front": float(x_front), "t_end": b.t, "wall_time": wall, "cells": cfg.n_cells,
+            "steps": b.steps, "cell_updates_per_s": cfg.n_cells * b.steps / wall if wall > 0 else float("nan"),
+            "frames": len(self.frames) if self.keep_frames else (self.writer.k if self.writer else 0),
+            "newton_max_iterations": int(b.acc[st.ACC_NEWTON_MAX]),
+            "piston_impulse": float(b.acc[st.ACC_PISTON_IMPULSE]), "piston_work": float(b.acc[st.ACC_PISTON_WORK]),
+        }
+        if sph is not None:
+            s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME]))
+            s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
+                      "sphere_node_updates": sph.node_updates,
+                      "sphere_node_updates_per_s": sph.node_updates / wall if wall > 0 else float("nan"),
+                      "inert": int(sph.z == 0.0)})
+            self.info["ignited"] = s["ignited"]
+        s["front_history"] = (hist_t, hist_x)
+        s["status"] = "completed" if caught is None else f"interrupted by {caught}"
+        if self.ck_path is not None:
+            s["restart_file"] = os.path.abspath(self.ck_path)
+        self.summary = s
+        if self.writer is not None:
+            self.writer.close({k: v for k, v in s.items()
+                               if isinstance(v, (int, float, str)) and v is not None and k not in ("u_p", "output")})
+        if caught is not None:
+            raise KeyboardInterrupt(f"{caught}: stopped at t = {b.t:.6e} s after {b.steps} steps; "
+                                    f"{s['frames']} frames in {self.output}")
+        if not self.keep_frames:
+            return None
+        return frames_dataset(self.frames, self.cells, self.info, self.toml_text, s, self.fields,
+                              self.spheres.grid.r if self.with_profiles else None)
+
+
+def _read_restart(path, cfg, output):
+    """Checkpoint state for ``cfg``; refuses a file of another config."""
+    import tomllib
+    from .checkpoint import load
+    if not os.path.isfile(path):
+        raise ParameterError([f"restart = {str(path)!r}: file not found"])
+    try:
+        groups, loop, toml_text = load(path)
+    except (OSError, ValueError) as e:
+        raise ParameterError([f"restart = {str(path)!r}: {e}"]) from None
+    old, new = tomllib.loads(toml_text), tomllib.loads(cfg.to_toml())
+    for s_, k in CONTINUATION_KEYS:
+        for d in (old, new):
+            d.get(s_, {}).pop(k, None)
+    if old != new:
+        raise ParameterError([f"restart = {str(path)!r} was written by another configuration "
+                              f"(only run.t_end and run.front_fraction may change on restart)"])
+    if output is None or not os.path.isfile(output):
+        raise ParameterError([f"output = {output!r}: a restart appends to the output file of the "
+                              f"interrupted run, which must exist"])
+    return groups, loop
+
+
+def run(config, output=None, progress=False):
+    """Run a tube problem from a :class:`RunConfig`, a config dict (TOML
+    layout) or a TOML path; returns the frames as an ``xarray.Dataset``
+    (dimensions ``time``, ``cell``; summary figures in ``attrs``)."""
+    return TubeRun(config, output=output, progress=progress).run()
+
+
+def run_from_toml(path, overrides=(), output=None, progress=True, restart=None) -> dict:
+    """``meso-ddt run CONFIG.toml [--set section.key=value ...] -o FILE.nc``.
+
+    Validates everything before the run (a :class:`ParameterError` with one
+    one-line message per violation), streams frames to ``output``, shows a
+    progress bar on stderr, and returns the summary as a dict
+    (``D_measured``, ``D_steady``, ``phi_f``, ``P_s_f``, ``wall_time``,
+    ``cells``, ``steps``, ``output``, ...)."""
+    cfg = load_config(path, list(overrides or ()))
+    if output is None:
+        raise ParameterError(["output = None: an output file (-o FILE.nc) is required"])
+    r = TubeRun(cfg, output=output, progress=progress, keep_frames=False, restart=restart)
+    r.run()
+    s = dict(r.summary)
+    s.pop("front_history", None)
+    return s
