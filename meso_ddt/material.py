@@ -15,9 +15,9 @@ From the closure's ``psi_eq``, ``B``, ``dB`` and the solid's ``state``,
 
 and, at fixed specific volume ``V = 1/rho`` (the compaction source step),
 ``beta = rho B'(psi)`` with ``dbeta/dphi = rho B''(psi) dpsi/dphi``.
-These are small ``@njit`` functions (numpy error model: a zero divisor
-gives inf/NaN, which the solvers reject); LLVM inlines them into the
-calling kernel's loops.
+They are small ``@njit`` functions inlined by Numba (numpy error model: a
+zero divisor gives inf/NaN, which the solvers reject), so a kernel's call
+reaches the plug-in's function directly.
 """
 from __future__ import annotations
 
@@ -28,55 +28,55 @@ from .dispatch import (closure_B, closure_dB, closure_psi_eq, closure_psi_max, s
 M_CL, M_CP, M_SO, M_EP = range(4)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def psi_eq(m, phi):
     """(phi - f(phi), 1 - f'(phi)) of the closure."""
     return closure_psi_eq(m[M_CL], phi, m[M_CP])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def f(m, phi):
     """Equilibrium no-load volume fraction f(phi)."""
     return phi - psi_eq(m, phi)[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def fprime(m, phi):
     """df/dphi."""
     return 1.0 - psi_eq(m, phi)[1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def B(m, phi, phi_tilde):
     """Recoverable compaction energy B(phi - phi_tilde) (J/kg), Eq. 6."""
     return closure_B(m[M_CL], phi - phi_tilde, m[M_CP])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def dB(m, psi):
     """(B'(psi), B''(psi)) (J/kg)."""
     return closure_dB(m[M_CL], psi, m[M_CP])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def psi_max(m):
     """Lock-up bound on phi - phi_tilde."""
     return closure_psi_max(m[M_CL], m[M_CP])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def beta(m, phi, phi_tilde, rho_s):
     """Intragranular stress beta = rho_s phi B'(phi - phi_tilde) (Pa)."""
     return rho_s * phi * dB(m, phi - phi_tilde)[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def beta_eq(m, phi, rho_s):
     """beta on the equilibrium branch phi_tilde = f(phi) (Pa)."""
     return rho_s * phi * dB(m, psi_eq(m, phi)[0])[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def stress_fixed_V(m, phi, pt_n, rho):
     """(beta, dbeta/dphi) at fixed V = 1/rho (Pa) with phi_tilde =
     max(pt_n, f(phi)) (Eq. 3's equilibrium limit): on the equilibrium branch
@@ -96,7 +96,7 @@ def stress_fixed_V(m, phi, pt_n, rho):
     return rho * b1, rho * b2 * dpsi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def stress_partials_V(m, phi, phi_tilde, rho):
     """(beta, dbeta/dphi, dbeta/dphi_tilde) at fixed V = 1/rho and free
     phi_tilde (Eq. 3 with finite mu_tilde)."""
@@ -104,25 +104,25 @@ def stress_partials_V(m, phi, phi_tilde, rho):
     return rho * b1, rho * b2, -rho * b2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def rho_s_of(phi, V):
     """Solid density 1/(phi V) (kg m-3)."""
     return 1.0 / (phi * V)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solid_state_of(m, rho_s):
     """(P_s (Pa), c2 = dP_s/drho_s (m2 s-2))."""
     return solid_state(m[M_SO], rho_s, m[M_EP])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def e_cold(m, rho_s):
     """Cold energy (J/kg)."""
     return solid_e_cold(m[M_SO], rho_s, m[M_EP])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def compressible(m):
     """True if the solid has a cold curve."""
     return solid_compressible(m[M_SO])

@@ -37,8 +37,9 @@ from .spec import ParameterError, Spec
 KINDS = ("closure", "solid")
 GROUPS = {"closure": "meso_ddt.closures", "solid": "meso_ddt.solids"}
 PROTOCOL = {"closure": ("psi_eq", "B", "dB", "psi_max"), "solid": ("state", "e_cold")}
-BUILTIN = {"closure": ("meso_ddt.closures.a", "meso_ddt.closures.b"),
-           "solid": ("meso_ddt.solids.incompressible", "meso_ddt.solids.murnaghan")}
+_PKG = __package__ or "meso_ddt"
+BUILTIN = {"closure": (f"{_PKG}.closures.a", f"{_PKG}.closures.b"),
+           "solid": (f"{_PKG}.solids.incompressible", f"{_PKG}.solids.murnaghan")}
 
 _REGISTRY: dict = {"closure": {}, "solid": {}}
 _BY_TYPE: dict = {}

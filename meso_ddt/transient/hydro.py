@@ -87,10 +87,10 @@ def hydro_step(q, xf, t, dt, s, tab, m, w, acc):
     few arrays per loop, no data-dependent branches); every value is
     computed by the same operations as a cell-by-cell loop would. ``dP``
     holds the old thermal energy in the update."""
-    V, u, E, phi, e_num = q[QV], q[QU], q[QE], q[QPHI], q[QE_NUM]
-    N = V.shape[0]
+    N = xf.shape[0] - 1
+    V, u, E, phi, e_num = q[QV, :N], q[QU, :N], q[QE, :N], q[QPHI, :N], q[QE_NUM, :N]
     P, Z, dP, du = w[W_P, :N], w[W_Z, :N], w[W_DP, :N], w[W_DU, :N]
-    Pf, uf = w[W_PF], w[W_UF]
+    Pf, uf = w[W_PF, :N + 1], w[W_UF, :N + 1]
     order = int(s[S_ORDER])
     limiter = int(s[S_LIMITER])
     u_wall = s[S_U_WALL]

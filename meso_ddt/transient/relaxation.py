@@ -37,6 +37,7 @@ import numpy as np
 
 from .._numba import njit, prange
 from ..material import B, e_cold, f, fprime, psi_max, rho_s_of, solid_state_of, stress_fixed_V, stress_partials_V
+from .state import row_length
 from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, DE_STEP, PHI,
                     PHI_TILDE, S_EQUILIBRIUM, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, V)
 
@@ -214,9 +215,14 @@ def relax_cell(V, phi, pt, h, m, s):
 BLOCK = 64        # cells per block: a block's scratch stays in L1, and the
                   # blocks are spread over the threads (relax_all) because the
                   # active cells lie in one part of the bed (behind the wave)
-# rows of the passes' scratch
-SC_XG, SC_A, SC_G2, SC_X, SC_EO, SC_EC, SC_ST = range(7)
-N_SC = 7
+# The passes' scratch, grouped so that no pass reads one row of an array
+# and writes another row of the same array (LLVM then cannot vectorize
+# the loop): pass 1 writes ``s1``, pass 2 reads ``s1`` and writes ``s2``,
+# pass 3 reads ``s2`` and writes ``s3``, pass 4 reads ``s3`` and writes
+# ``s4``; pass 5 reads them all.
+S1_XG, S1_ST = range(2)       # stage-1 guess, 0 at rest / 1 active
+S2_A, S2_G2 = range(2)        # stage-2 start and guess
+S4_EO, S4_EC = range(2)       # e_cold at the old and the new phi
 
 
 @njit(cache=True, error_model="numpy")
@@ -298,19 +304,20 @@ def _pass_cold(lo, hi, V, phi, m, s_x, s_eo, s_ec):
 
 
 @njit(cache=True)
-def _pass_finish(lo, hi, q, h, m, s, iters, scr):
+def _pass_finish(lo, hi, q, h, m, s, iters, s1, s3, s4):
     """Pass 5: phi_tilde = max(phi_tilde, f(phi)), B (log1p, not vectorized)
     and the Eq. 5 dissipation e_old - e_new (J/kg) of the cells done in
     passes 1-4 (:func:`stored_energy` split in its two terms); cells at rest
-    are left as they are, and the others (new phi NaN) are redone from the
-    old state by relax_cell."""
+    are left as they are, and the others (new phi ``s3`` NaN) are redone
+    from the old state by relax_cell."""
     Vq = q[V]
     phi = q[PHI]
     pt = q[PHI_TILDE]
     diss = q[DE_STEP]
-    s_x, s_eo, s_ec, s_st = scr[SC_X], scr[SC_EO], scr[SC_EC], scr[SC_ST]
+    s_st = s1[S1_ST]
+    s_eo, s_ec = s4[S4_EO], s4[S4_EC]
     for i in range(lo, hi):
-        x2 = s_x[i]
+        x2 = s3[i]
         if s_st[i] == 0.0:
             diss[i] += 0.0
             iters[i] = 0.0
@@ -333,11 +340,10 @@ def _pass_finish(lo, hi, q, h, m, s, iters, scr):
 
 
 @njit(cache=True)
-def _relax_block_eq(lo, hi, q, h, m, s, iters, scr):
+def _relax_block_eq(lo, hi, q, h, m, s, iters, s1, s2, s3, s4):
     """SDIRK2 source step (equilibrium phi_tilde) of cells lo..hi-1 in five
-    passes, bit for bit :func:`relax_cell` per cell. ``scr`` is scratch
-    (rows ``SC_*``, length >= hi); ``scr[SC_ST]`` 0 for a cell at rest
-    (skipped), 1 otherwise. A cell whose stages are not both done in one
+    passes, bit for bit :func:`relax_cell` per cell (scratch ``s1``..``s4``
+    as above, length >= hi). A cell whose stages are not both done in one
     undamped Newton iteration (new phi NaN) is redone by relax_cell.
     Passes 2-4 run only over the block's active range (the bed ahead of the
     wave is at rest)."""
@@ -345,8 +351,8 @@ def _relax_block_eq(lo, hi, q, h, m, s, iters, scr):
     phi = q[PHI]
     pt = q[PHI_TILDE]
     mu_c = s[S_MU_C]
-    s_xg, s_a, s_g2, s_x, s_eo, s_ec, s_st = (scr[SC_XG], scr[SC_A], scr[SC_G2], scr[SC_X], scr[SC_EO],
-                                               scr[SC_EC], scr[SC_ST])
+    s_xg, s_st = s1[S1_XG], s1[S1_ST]
+    s_a, s_g2 = s2[S2_A], s2[S2_G2]
     _pass_start(lo, hi, Vq, phi, pt, h, m, mu_c, s_xg, s_st)
     a0 = lo
     while a0 < hi and s_st[a0] == 0.0:
@@ -356,9 +362,9 @@ def _relax_block_eq(lo, hi, q, h, m, s, iters, scr):
         a1 -= 1
     if a1 > a0:
         _pass_stage1(a0, a1, Vq, phi, pt, h, m, mu_c, s_xg, s_a, s_g2)
-        _pass_stage2(a0, a1, Vq, pt, h, m, mu_c, s_g2, s_a, s_x)
-        _pass_cold(a0, a1, Vq, phi, m, s_x, s_eo, s_ec)
-    _pass_finish(lo, hi, q, h, m, s, iters, scr)
+        _pass_stage2(a0, a1, Vq, pt, h, m, mu_c, s_g2, s_a, s3)
+        _pass_cold(a0, a1, Vq, phi, m, s3, s4[S4_EO], s4[S4_EC])
+    _pass_finish(lo, hi, q, h, m, s, iters, s1, s3, s4)
 
 
 @njit(cache=True)
@@ -381,7 +387,8 @@ def _spread_step(m):
 @njit(cache=True, inline="always")
 def relax_all(q, h, m, s, iters):
     """Source step of length h (s) in every cell of the bulk state ``q``
-    (rows of :mod:`~meso_ddt.transient.state`): ``q[PHI]``, ``q[PHI_TILDE]``
+    (rows of :mod:`~meso_ddt.transient.state`; ``iters.shape[0]`` cells):
+    ``q[PHI]``, ``q[PHI_TILDE]``
     updated at fixed ``q[V]`` and ``e``, the Eq. 5 dissipation (J/kg) added
     to ``q[DE_STEP]``. ``iters`` (scratch, one per cell) gets the Newton
     iterations, negative where Newton failed. Returns (max iterations in a
@@ -393,12 +400,16 @@ def relax_all(q, h, m, s, iters):
     Inlined (Numba IR) into the chunk kernel, which is the parallel function
     (a cached caller of a cached parallel callee crashes in a later process:
     numba issues 8578, 10128); called alone it runs serially."""
-    N = q.shape[1]
+    N = iters.shape[0]
     # a parallel region takes flat tuples only (numba issue 9098): the
     # model goes in as its parts and is put together again inside
     cl, cp, so, ep = m
     if s[S_EQUILIBRIUM] != 0.0:
-        scr = np.empty((N_SC, N))
+        rl = row_length(N)
+        s1 = np.empty((2, rl))
+        s2 = np.empty((2, rl))
+        s3 = np.empty(rl)
+        s4 = np.empty((2, rl))
         nblk = (N + BLOCK - 1) // BLOCK
         # prange hands each thread one contiguous range of j; j -> b = j P mod nblk
         # (P coprime to nblk, near nblk/golden ratio) spreads every such range
@@ -408,7 +419,7 @@ def relax_all(q, h, m, s, iters):
             b = (j * P) % nblk
             lo = b * BLOCK
             hi = min(lo + BLOCK, N)
-            _relax_block_eq(lo, hi, q, h, (cl, cp, so, ep), s, iters, scr)
+            _relax_block_eq(lo, hi, q, h, (cl, cp, so, ep), s, iters, s1, s2, s3, s4)
     else:
         Vq = q[V]
         phi = q[PHI]

@@ -53,7 +53,7 @@ from ..sphere.layout import (G_W, N_BUF, N_RES, N_STP, N_WORK, RES_DONE, RES_IGN
                              STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1, STP_SIG2, STP_T0)
 from ..sphere.linalg import FAST, factor_conduction
 from ..sphere.stage import C_STAGE, GAMMA
-from .state import E, PHI, PHI_TILDE, REC_E, REC_S, REC_T, U, V
+from .state import E, PHI, PHI_TILDE, REC_E, REC_S, REC_T, U, V, row_length
 from .stepper import SolverFailure, bulk_chunk
 
 # sphere states
@@ -84,7 +84,7 @@ BLOCK = 8          # cells per thread work unit
 def thermal_energy(q, m, out):
     """Bulk thermal energy e_th = E - u^2/2 - e_cold - B (J/kg) per cell."""
     Vq, u, Eq, phi, pt = q[V], q[U], q[E], q[PHI], q[PHI_TILDE]
-    for i in range(Vq.shape[0]):
+    for i in range(out.shape[0]):
         out[i] = Eq[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], Vq[i])) - B(m, phi[i], pt[i])
 
 
@@ -107,7 +107,7 @@ def stage_values(rec, k, prev, stage):
     rec_E = rec[REC_E]
     rec_S = rec[REC_S]
     prev_dt = prev[0, 0]
-    n = rec_E.shape[1]
+    n = stage.shape[1]
     h = rec_t[k] - rec_t[0]
     if k >= 2:
         j = 1
@@ -287,7 +287,7 @@ class Spheres:
         self.cells[:, D_TAVG] = T0
         self.cells[:, D_T_IGN] = np.nan
         self.k = int(k)
-        self.rec = np.zeros((3, self.k + 1, n_cells))
+        self.rec = np.zeros((3, self.k + 1, row_length(n_cells)))
         self.prev = np.zeros((3, n_cells))
         self.stage = np.zeros((N_ST, n_cells))
         self.n_threads = get_num_threads()
@@ -317,8 +317,9 @@ class Spheres:
             return 0
         stage_values(self.rec, m, self.prev, self.stage)
         self.prev[0, 0] = self.rec[REC_T, m, 0] - self.rec[REC_T, m - 1, 0]
-        self.prev[1] = self.rec[REC_E, m] - self.rec[REC_E, m - 1]
-        self.prev[2] = self.rec[REC_S, m] - self.rec[REC_S, m - 1]
+        n = self.n
+        self.prev[1] = self.rec[REC_E, m, :n] - self.rec[REC_E, m - 1, :n]
+        self.prev[2] = self.rec[REC_S, m, :n] - self.rec[REC_S, m - 1, :n]
         thermal_energy(b.q, b.model.m, self.cells[:, D_ETH])
         h = t - t0
         self.node_updates += int(np.count_nonzero(self.cells[:, D_STATE] == S_ACTIVE)) * self.N

@@ -7,6 +7,7 @@ are separate. ``s`` is the settings vector of a run, ``w`` the scratch of a
 step, ``acc`` the boundary and Newton accounts, ``rec`` what a chunk of
 steps records for the spheres, ``tab`` the piston drive's table.
 """
+from .._numba import njit
 # bulk state rows
 (V,          # specific volume (m3/kg)
  U,          # velocity (m/s)
@@ -58,3 +59,17 @@ N_ACC = 9
 # records of a chunk (shape (N_REC, k + 1, n_cells)); REC_T uses column 0
 REC_T, REC_E, REC_S = range(3)
 N_REC = 3
+
+
+@njit(cache=True)
+def row_length(n):
+    """Row length of the 2-D arrays above for ``n`` entries: padded to an
+    odd number of 64-byte cache lines. With rows a multiple of 4 KiB apart
+    (or close to it: 2000 cells of 8 bytes), a loop that reads one row and
+    writes another stalls on false store-to-load dependencies between
+    addresses equal modulo 4 KiB; the cell loops then run 2-3x slower.
+    Kernels use the first ``n`` entries of each row."""
+    lines = (n + 7) // 8
+    if lines % 2 == 0:
+        lines += 1
+    return 8 * lines

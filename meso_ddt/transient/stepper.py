@@ -23,6 +23,7 @@ from .._numba import njit
 from .hydro import cell_state, hydro_step
 from . import state as st
 from .relaxation import source_step
+from .state import row_length
 from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, DE_STEP, E_DISS, N_ACC, N_Q, N_REC, N_S,
                     N_W, PHI, REC_E, REC_S, REC_T, S_CFL, S_COMPACTION, S_DM, S_DRIVE, S_EQUILIBRIUM,
                     S_LIMITER, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, S_ORDER, S_P_Y, S_T_RAMP, S_U_P,
@@ -37,8 +38,8 @@ class SolverFailure(RuntimeError):
 def strang_step(q, xf, t, dt, s, tab, m, w, acc):
     """One Strang step S(dt/2) H(dt) S(dt/2) from t (s); ``q[DE_STEP]``
     receives the Eq. 5 dissipation of both source halves (J/kg)."""
-    N = q.shape[1]
-    de = q[DE_STEP]
+    N = xf.shape[0] - 1
+    de = q[DE_STEP, :N]
     for i in range(N):
         de[i] = 0.0
     iters = w[W_ITERS, :N]
@@ -54,16 +55,16 @@ def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
     """Up to ``rec.shape[1] - 1`` Strang steps from ``t`` (s), stopping at
     ``t_stop`` (the last step cut to land on it) or after a Newton failure.
 
-    When ``rec`` has a column per cell (the spheres' chunks), after step
+    When ``rec`` has room for every cell (the spheres' chunks), after step
     ``j`` (1-based) ``rec[REC_T, j, 0]`` is the time, ``rec[REC_E, j, i]`` the dissipation since the chunk start
     (J/kg) and ``rec[REC_S, j, i]`` the cell's ``sigma``, which grows by
     Eq. 12, ``dsigma = rho_s de / P_Y`` with ``rho_s`` the mean over the
     step; row 0 is the start. Returns (t, steps taken)."""
-    N = q.shape[1]
+    N = xf.shape[0] - 1
     k = rec.shape[1] - 1
-    record = rec.shape[2] == N
+    record = rec.shape[2] >= N
     P_Y = s[S_P_Y]
-    Vq, phi, e_diss, de, sig = q[st.V], q[PHI], q[E_DISS], q[DE_STEP], q[SIGMA]
+    Vq, phi, e_diss, de, sig = q[st.V, :N], q[PHI, :N], q[E_DISS, :N], q[DE_STEP, :N], q[SIGMA, :N]
     rs_old = w[W_RS, :N]
     P = w[W_P, :N]
     Z = w[W_Z, :N]
@@ -140,18 +141,22 @@ class Bulk:
     the accounts ``acc``; :meth:`advance` calls :func:`bulk_chunk`.
 
     Rows of ``q`` read as attributes (``b.V``, ``b.phi``, ``b.e_diss``, ...,
-    views); ``b.t`` (s) and ``b.steps`` count the run."""
+    views of the first ``b.n`` entries; the rows are padded,
+    :func:`~meso_ddt.transient.state.row_length`); ``b.t`` (s) and
+    ``b.steps`` count the run."""
 
     CHUNK = 50      # steps per kernel call of advance()
 
     def __init__(self, q, x_f, s, model, tab=None):
-        self.q = np.ascontiguousarray(q, dtype=np.float64)
         self.x_f = np.ascontiguousarray(x_f, dtype=np.float64)
+        n = self.x_f.size - 1
+        self.q = np.zeros((N_Q, row_length(n)))
+        self.q[:, :n] = q
         self.s = np.ascontiguousarray(s, dtype=np.float64)
         self.tab = np.zeros((2, 2)) if tab is None else np.ascontiguousarray(tab, dtype=np.float64)
         self.model = model
-        n = self.q.shape[1]
-        self.w = np.zeros((N_W, n + 1))
+        self.n = n
+        self.w = np.zeros((N_W, row_length(n + 1)))
         self.acc = np.zeros(N_ACC)
         self.acc[ACC_FAIL_CELL] = -1.0
         self.rec = np.zeros((N_REC, self.CHUNK + 1, 1))
@@ -172,7 +177,7 @@ class Bulk:
         row = ROWS.get(name)
         if row is None or name.startswith("__"):
             raise AttributeError(name)
-        return self.__dict__["q"][row]
+        return self.__dict__["q"][row, : self.__dict__["n"]]
 
     @property
     def dm(self):
@@ -207,11 +212,11 @@ class Bulk:
 
     @property
     def rho(self):
-        return 1.0 / self.q[st.V]
+        return 1.0 / self.V
 
     @property
     def rho_s(self):
-        return 1.0 / (self.q[st.PHI] * self.q[st.V])
+        return 1.0 / (self.phi * self.V)
 
     def P_s(self):
         """Solid pressure per cell (Pa)."""
@@ -223,11 +228,11 @@ class Bulk:
 
     def momentum(self):
         """Total momentum per unit area (Pa s)."""
-        return float(np.sum(self.q[st.U]) * self.dm)
+        return float(np.sum(self.u) * self.dm)
 
     def energy(self):
         """Total energy per unit area (J m-2)."""
-        return float(np.sum(self.q[st.E]) * self.dm)
+        return float(np.sum(self.E) * self.dm)
 
 
 ROWS = {"V": st.V, "u": st.U, "E": st.E, "phi": st.PHI, "phi_tilde": st.PHI_TILDE, "sigma": st.SIGMA,
