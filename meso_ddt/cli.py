@@ -114,22 +114,9 @@ def cmd_threshold(a):
     return 0
 
 
-def _config_errors(path, e: ParameterError) -> ParameterError:
-    """The same errors, each pointed at its line of the TOML file."""
-    from .tomllines import annotate
-    try:
-        with open(path, encoding="utf-8") as f:
-            return ParameterError(annotate(e.errors, f.read()))
-    except OSError:
-        return e
-
-
 def cmd_validate(a):
     from .transient import load_config
-    try:
-        cfg = load_config(a.config, a.set or [])
-    except ParameterError as e:
-        raise _config_errors(a.config, e) from None
+    cfg = load_config(a.config, a.set or [])
     print(f"{a.config}: valid ({cfg.n_cells} cells, u_p = {cfg.u_p:g} m/s, drive {cfg.drive})")
     return 0
 
@@ -138,21 +125,17 @@ def cmd_run(a):
     from .transient import run_from_toml
     if a.output:
         _check_output(a.output)
-    try:
-        summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet,
-                                restart=a.restart)
-    except ParameterError as e:
-        raise _config_errors(a.config, e) from None
+    summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet, restart=a.restart)
     print(transient_summary(summary))
     return 0
 
 
 def cmd_sweep(a):
-    from .studies import make_security, summary_table, sweep_main
+    from .studies import make_security, run_sweeps, summary_table
     _check_output(a.output)
     security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
     t0 = time.perf_counter()
-    tree = sweep_main(a.config, a.output, a.scheduler, progress=not a.quiet, security=security)
+    tree = run_sweeps(a.config, a.output, a.scheduler, progress=not a.quiet, security=security)
     print(summary_table(tree))
     at = tree.attrs
     print(f"{at.get('n_done', '?')} of {at.get('n_points', '?')} points done "

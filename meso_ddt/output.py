@@ -7,6 +7,7 @@ transient solver; it takes its attributes from :data:`VAR_ATTRS` and
 """
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 import sys
@@ -102,6 +103,20 @@ def nc_attr(v):
     return v
 
 
+@contextlib.contextmanager
+def atomic(path: str):
+    """The one atomic writer: yields a temporary name beside ``path``; when
+    the block ends without error the file is renamed onto ``path``, else it
+    is removed, so a crash or Ctrl-C never leaves a half-written file."""
+    tmp = f"{path}.part{os.getpid()}"
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
 def write_netcdf(ds: xr.Dataset, path: str) -> str:
     """Write ``ds`` to netCDF4 with CF-clean coordinates (no _FillValue on
     coordinates). Writes to a temporary file first, then renames, so a crash
@@ -114,13 +129,8 @@ def write_netcdf(ds: xr.Dataset, path: str) -> str:
             encoding[name] = {"_FillValue": None}
         for k, v in list(ds[name].attrs.items()):
             ds[name].attrs[k] = nc_attr(v)
-    tmp = f"{path}.part{os.getpid()}"
-    try:
+    with atomic(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=encoding)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

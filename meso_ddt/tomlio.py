@@ -1,13 +1,122 @@
-"""TOML text of parameters, for the ``config`` attribute of output files."""
+"""TOML in and out: the one loader of configuration files, the one writer
+of embedded settings, and errors pointed at their line.
+
+Validation messages start with the dotted name of what is wrong
+(``grid.dx = ...``, ``unknown key run.cfll: ...``, ``params.phi0 = ...``,
+``[params] unknown parameter 'gama' ...``); :func:`annotate` finds that
+key in the file's text and appends `` (line N)``.
+"""
 from __future__ import annotations
+
+import re
+import tomllib
 
 import tomli_w
 
-from .params import Params
+from .spec import ParameterError
+
+_KEY = re.compile(r"^\s*([A-Za-z0-9_\-]+|\"[^\"]+\")\s*=")
+_TABLE = re.compile(r"^\s*\[+\s*([A-Za-z0-9_.\-]+)\s*\]+")
+_MSG = [
+    re.compile(r"^(?:unknown key )?([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\b"),
+    re.compile(r"^\[([A-Za-z_][A-Za-z0-9_]*)\] unknown parameter '([^']+)'"),
+    re.compile(r"^unknown section \[([A-Za-z_][A-Za-z0-9_]*)\]()"),
+]
 
 
-def params_toml(params: Params, **sections) -> str:
-    """The resolved parameters (and any extra sections) as TOML text."""
-    doc = {"params": {k: v for k, v in params.as_dict().items() if v is not None}}
+def read(path, what: str = "config") -> tuple[dict, str]:
+    """(document, text) of the TOML file ``path``; a missing, unreadable or
+    malformed file is a :class:`ParameterError` naming ``what`` and the path
+    (a syntax error with its line and column)."""
+    p = str(path)
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise ParameterError([f"{what} = {p!r}: file not found"]) from None
+    except OSError as e:
+        raise ParameterError([f"{what} = {p!r}: cannot read: {e.strerror or e}"]) from None
+    text = raw.decode("utf-8", errors="replace")
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError([f"{what} = {p!r} is not valid TOML: {e}"]) from None
+
+
+def load_checked(path, check, what: str = "config"):
+    """``check(document)`` of the file ``path``; its :class:`ParameterError`
+    comes back with every message pointed at its line of the file."""
+    doc, text = read(path, what)
+    try:
+        return check(doc)
+    except ParameterError as e:
+        raise ParameterError(annotate(e.errors, text)) from None
+
+
+def value(raw: str):
+    """The TOML value of ``raw`` (number, boolean, quoted string, array);
+    anything that is not TOML is the string itself."""
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw
+
+
+def drop_none(d):
+    """``d`` without its None values, recursively (TOML has no null)."""
+    if isinstance(d, dict):
+        return {k: drop_none(v) for k, v in d.items() if v is not None}
+    return d
+
+
+def dumps(doc: dict) -> str:
+    """TOML text of ``doc`` (None values left out)."""
+    return tomli_w.dumps(drop_none(doc))
+
+
+def loads(text: str) -> dict:
+    return tomllib.loads(text)
+
+
+def params_toml(params, **sections) -> str:
+    """The resolved parameters (and any extra non-empty sections) as TOML
+    text, for the ``config`` attribute of output files."""
+    doc = {"params": params.as_dict()}
     doc.update({k: v for k, v in sections.items() if v})
-    return tomli_w.dumps(doc)
+    return dumps(doc)
+
+
+def key_lines(text: str) -> dict:
+    """{(table, key): line} for every ``key = value`` line, and
+    {(table, ''): line} for every table header (1-based lines)."""
+    out = {}
+    table = ""
+    for n, line in enumerate(text.splitlines(), start=1):
+        m = _TABLE.match(line)
+        if m:
+            table = m.group(1)
+            out.setdefault((table, ""), n)
+            continue
+        m = _KEY.match(line)
+        if m:
+            key = m.group(1).strip('"')
+            if "." in key and not table:
+                t, k = key.split(".", 1)
+                out.setdefault((t, k), n)
+            out.setdefault((table, key), n)
+    return out
+
+
+def annotate(messages, text: str) -> list[str]:
+    """Messages with `` (line N)`` appended where the key is found in ``text``."""
+    lines = key_lines(text)
+    out = []
+    for msg in messages:
+        where = None
+        for rx in _MSG:
+            m = rx.match(msg)
+            if m:
+                where = lines.get((m.group(1), m.group(2))) or lines.get((m.group(1), ""))
+                break
+        out.append(f"{msg} (line {where})" if where else msg)
+    return out

@@ -32,7 +32,7 @@ def main(argv=None):
 
     from dask.distributed import Client, LocalCluster
 
-    from meso_ddt.studies import _warm_worker, load_config, run_sweeps, summary_table
+    from meso_ddt.studies import warm_worker, load_config, run_sweeps, summary_table
 
     cfg = load_config(a.config)
     print(f"config {os.path.relpath(a.config)}: {len(cfg.sweeps)} sweeps, {cfg.n_points} points, "
@@ -53,7 +53,7 @@ def main(argv=None):
             client = Client(cluster)
             t_start = time.perf_counter() - t0
             t0 = time.perf_counter()
-            client.run(_warm_worker)
+            client.run(warm_worker)
             t_warm = time.perf_counter() - t0
             t0 = time.perf_counter()
             warm_tree = run_sweeps(cfg, os.path.join(tmp, f"warm_{n}.nc"), client=client,

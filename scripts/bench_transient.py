@@ -20,10 +20,10 @@ again, on one core like the C loop. Targets: reactive reference run
 ``--reference``: wall time of the bulk reference run alone
 (runs/hmx_piston_85p6.toml with ``spheres.enabled=false``, compile
 excluded; target <= 7 s on 2 cores), then, on its end state (every cell
-active), ns per cell of one source half step (relaxation.relax_all) and of
-one hydro step. Parallel kernels are sensitive to other load on the cores
-(a descheduled thread stalls every fork-join): compare runs made in the
-same process, or with NUMBA_NUM_THREADS=1.
+active), ns per cell-update of the whole step and of the step with
+compaction off (the hydro alone). Parallel kernels are sensitive to other
+load on the cores (a descheduled thread stalls every fork-join): compare
+runs made in the same process, or with NUMBA_NUM_THREADS=1.
 
 Default: a 5 mm bed on 1,000-8,000 cells to t = 2 us (the elastic
 precursor has then loaded the whole bed, so every cell is active; steps
@@ -67,7 +67,7 @@ def main():
     if a.reference:
         return reference(a)
     from meso_ddt.transient.config import config_from_dict
-    from meso_ddt.transient.run import initial_bulk
+    from meso_ddt.transient.tuberun import initial_bulk
 
     def bulk(n, compaction=True):
         length = n * 1e-5 if a.quiet_bed else 5e-3
@@ -161,70 +161,65 @@ def c_loop_rate(N, n_cells, steps, grid, ch):
     return n_cells * N * steps / w
 
 
+def _ref_path():
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    return os.path.join(here, "runs", "hmx_piston_85p6.toml")
+
+
+def _run(cfg):
+    """(TubeRun, wall s) of a run with no frames kept."""
+    from meso_ddt.transient import TubeRun
+    r = TubeRun(cfg, keep_frames=False)
+    t0 = time.perf_counter()
+    r.run()
+    return r, time.perf_counter() - t0
+
+
 def reference(a):
     """Bulk reference run (no spheres), compile excluded, and the per-cell
-    cost of the source half step and of the hydro step on its end state."""
+    cost of a step on its end state, with and without the source step."""
     import numba
 
-    from meso_ddt.transient import simulate
-    from meso_ddt.transient.config import load_config
-    from meso_ddt.transient.relaxation import relax_all
-    from meso_ddt.transient.stepper import cell_state, hydro_step
-    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-    ref = os.path.join(here, "runs", "hmx_piston_85p6.toml")
+    from meso_ddt.transient import load_config
+    from meso_ddt.transient import state as st
+    ref = _ref_path()
     sets = ["spheres.enabled=false", "output.profiles=false", "output.frame_every=1.0"]
     t0 = time.perf_counter()
-    simulate(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]), keep_frames=False)
+    _run(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]))
     print(f"compile/load: {time.perf_counter() - t0:.2f} s; threads {numba.get_num_threads()}")
-    walls = []
+    walls, r = [], None
     for _ in range(a.repeat):
-        t0 = time.perf_counter()
-        _, s, b = simulate(load_config(ref, sets), keep_frames=False)
-        walls.append(time.perf_counter() - t0)
-    n = b.V.size
+        r, w = _run(load_config(ref, sets))
+        walls.append(w)
+    b, s = r.bulk, r.summary
+    n = b.n
     print(f"bulk reference run: wall {' '.join(f'{w:.2f}' for w in walls)} s (best {min(walls):.2f}; "
           f"target <= 7 s on 2 cores); {b.steps} steps x {n} cells = "
           f"{n * b.steps / min(walls) / 1e6:.2f} M cell-updates/s; Newton max {s['newton_max_iterations']}")
-    P, Z = np.empty(n), np.empty(n)
-    dt = b.cfl * b.dm / cell_state(b.V, b.phi, b.ep, P, Z)
-    iters = np.zeros(n, dtype=np.int64)
-    diss = np.zeros(n)
-    scratch = [np.empty(n), np.empty(n), np.zeros(n), np.zeros(n), np.empty(n + 1), np.empty(n + 1)]
 
-    def per_cell(f, reps=500):
+    def per_cell(compaction, steps=200):
         best = np.inf
         for _ in range(5):
+            c = type(b)(b.q[:, : b.n].copy(), b.x_f.copy(), b.s.copy(), b.model, b.tab.copy())
+            c.t, c.acc[:] = b.t, b.acc
+            c.s[st.S_COMPACTION] = 1.0 if compaction else 0.0
             t1 = time.perf_counter()
-            for _ in range(reps):
-                f()
-            best = min(best, (time.perf_counter() - t1) / reps / n * 1e9)
+            k = c.advance(np.inf, steps)
+            best = min(best, (time.perf_counter() - t1) / (k * n) * 1e9)
         return best
 
-    def src():
-        phi, pt = b.phi.copy(), b.phi_tilde.copy()      # the same half step every time
-        relax_all(b.V, phi, pt, 0.5 * dt, b.cp, b.ep, b.mu_c, b.mu_tilde, b.equilibrium, diss, iters)
-
-    V, u, E, xf, e_num, acc = b.V.copy(), b.u.copy(), b.E.copy(), b.x_f.copy(), np.zeros(n), np.zeros(7)
-
-    def hyd():
-        hydro_step(V, u, E, b.phi, xf, b.t, dt, b.dm, b.order, b.limiter, b.drive, b.u_p, b.t_ramp,
-                   b.t_tab, b.u_tab, b.u_wall, b.ep, *scratch, e_num, acc)
-
-    src()
-    active = int(np.sum(iters != 0))
-    print(f"end state ({active} of {n} cells active): source half step {per_cell(src):.1f} ns/cell "
-          f"(incl. copying phi, phi_tilde), hydro step {per_cell(hyd):.1f} ns/cell")
+    full, hydro = per_cell(True), per_cell(False)
+    print(f"end state: step {full:.1f} ns/cell-update, hydro alone (compaction off) {hydro:.1f} "
+          f"ns/cell-update, source steps {full - hydro:.1f} ns/cell-update")
 
 
 def coupled(a):
     """Reference run with spheres (compile excluded) and the C comparison."""
     import numba
 
-    from meso_ddt.sphere import make_grid
-    from meso_ddt.transient import format_summary, simulate
-    from meso_ddt.transient.config import load_config
-    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
-    ref = os.path.join(here, "runs", "hmx_piston_85p6.toml")
+    from meso_ddt.cli import transient_summary
+    from meso_ddt.transient import load_config
+    ref = _ref_path()
     sets = ["spheres.stop=never", f"spheres.N={a.N}", "output.profiles=false", "output.frame_every=1.0"]
     if a.inert:
         sets.append("spheres.inert=true")
@@ -236,25 +231,20 @@ def coupled(a):
         sets.append(f"grid.dx={a.dx}")
     # compile/load on a tiny bed first
     t0 = time.perf_counter()
-    simulate(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]), keep_frames=False)
+    _run(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]))
     print(f"compile/load: {time.perf_counter() - t0:.2f} s; threads {numba.get_num_threads()}")
     cfg = load_config(ref, sets)
-    t0 = time.perf_counter()
-    _, s, b = simulate(cfg, keep_frames=False)
-    wall = time.perf_counter() - t0
-    s["output"] = None
-    print(format_summary(s))
+    r, wall = _run(cfg)
+    s = dict(r.summary, output=None)
+    print(transient_summary(s))
     # the hydro alone, same run
-    cfg0 = load_config(ref, sets + ["spheres.enabled=false"])
-    t1 = time.perf_counter()
-    simulate(cfg0, keep_frames=False)
-    w0 = time.perf_counter() - t1
+    _, w0 = _run(load_config(ref, sets + ["spheres.enabled=false"]))
     kind = "inert" if a.inert else "reactive"
     rate = s["sphere_node_updates"] / max(wall - w0, 1e-9)
     print(f"\n{kind} reference run: wall {wall:.2f} s (target <= 20 s on 2 cores), bulk alone {w0:.2f} s")
     print(f"sphere node-updates: {s['sphere_node_updates']:.3e}, {rate / 1e6:.1f} M/s on "
           f"{numba.get_num_threads()} threads (sphere time = wall - bulk alone)")
-    g = b.spheres.grid
+    g = r.spheres.grid
     ch = 0.29 * 20 * 3e-9
     c = c_loop_rate(g.N, 2000, 20, g, ch)
     if c is None:
@@ -262,21 +252,22 @@ def coupled(a):
         return
     nt = numba.get_num_threads()
     per_core = rate / nt
-    k_core = s["sphere_node_updates"] / b.spheres.kernel_time / nt
+    k_core = s["sphere_node_updates"] / r.spheres.kernel_time / nt
     print(f"C -O3 Thomas loop (one core, two stage solves per step): {c / 1e6:.1f} M node-updates/s")
-    print(f"sphere kernel on {nt} threads (time inside sphere_chunk, {b.spheres.kernel_time:.2f} s): "
+    print(f"sphere kernel on {nt} threads (time inside sphere_chunk, {r.spheres.kernel_time:.2f} s): "
           f"{k_core / 1e6:.1f} M/s per core = {100 * k_core / c:.0f} % of C")
     print(f"all sphere costs (wall - bulk alone): {per_core / 1e6:.1f} M/s per core = {100 * per_core / c:.0f} % of C")
     if nt > 1:
         # the same run with the kernel on one core, as the C loop
         numba.set_num_threads(1)
-        _, s1, b1 = simulate(cfg, keep_frames=False)
+        r1, _ = _run(cfg)
         numba.set_num_threads(nt)
-        k1 = s1["sphere_node_updates"] / b1.spheres.kernel_time
+        k1 = r1.summary["sphere_node_updates"] / r1.spheres.kernel_time
         c1 = c_loop_rate(g.N, 2000, 20, g, ch)
-        print(f"sphere kernel on 1 thread ({b1.spheres.kernel_time:.2f} s): {k1 / 1e6:.1f} M/s = "
+        print(f"sphere kernel on 1 thread ({r1.spheres.kernel_time:.2f} s): {k1 / 1e6:.1f} M/s = "
               f"{100 * k1 / c1:.0f} % of the C loop measured next to it ({c1 / 1e6:.1f} M/s; target >= 50 %); "
-              f"{nt}-thread speed-up {b1.spheres.kernel_time / b.spheres.kernel_time:.2f}")
+              f"{nt}-thread speed-up {r1.spheres.kernel_time / r.spheres.kernel_time:.2f}")
+
 
 if __name__ == "__main__":
     main()

@@ -51,9 +51,15 @@ def main():
         os.environ["MESO_DDT_NUMBA_CACHE"] = "0"
     from meso_ddt.params import Params
     from meso_ddt.steady import solve, threshold as st_threshold
-    from meso_ddt.transient import simulate
-    from meso_ddt.transient.coupled import D_TMAX, D_TPEAK
-    from meso_ddt.transient.ignition import ignites, threshold
+    from meso_ddt.transient import TubeRun
+    from meso_ddt.transient.spheres import D_STATE, D_TPEAK, S_IGNITED
+    from meso_ddt.transient.threshold import threshold
+
+    def simulate(cfg):
+        """(summary, run) of a run with no frames kept."""
+        r = TubeRun(cfg, keep_frames=False)
+        r.run()
+        return r.summary, r
 
     P = Params(solid="murnaghan")
     x_face = 4 * P.R
@@ -81,10 +87,10 @@ def main():
         cfg = base(drive, t_ramp)
         cfg["piston"]["u_p"] = a.up
         cfg["spheres"].update(inert=True, stop="never")
-        _, s, b = simulate(cfg, keep_frames=False)
-        x0 = (np.arange(b.V.size) + 0.5) * a.dx
-        pk = b.spheres.diag[:, D_TPEAK]
-        done = b.x < s["x_front"] - 1e-3
+        s, b = simulate(cfg)
+        x0 = (np.arange(b.bulk.n) + 0.5) * a.dx
+        pk = b.spheres.cells[:, D_TPEAK]
+        done = b.bulk.x < s["x_front"] - 1e-3
         row = {"drive": label, "bins": []}
         for lo, hi in bins:
             sel = (x0 > lo) & (x0 <= hi) & done
@@ -95,8 +101,8 @@ def main():
         cfg = base(drive, t_ramp)
         cfg["piston"]["u_p"] = probe
         cfg["spheres"].update(stop="never")
-        _, s, b = simulate(cfg, keep_frames=False)
-        ig = b.spheres.state == 2
+        s, b = simulate(cfg)
+        ig = b.spheres.cells[:, D_STATE] == S_IGNITED
         row["probe_face"] = bool(ig[x0 <= x_face].any())
         row["probe_startup"] = bool(ig[(x0 > x_face) & (x0 <= a.x_startup)].any())
         row["probe_steady"] = bool(ig[x0 > a.x_startup].any())

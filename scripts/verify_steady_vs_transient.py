@@ -32,9 +32,8 @@ def main():
     from scipy.interpolate import interp1d
 
     from meso_ddt.steady import solve
-    from meso_ddt.transient import simulate
-    from meso_ddt.transient.config import load_config
-    from meso_ddt.transient.coupled import D_TPEAK
+    from meso_ddt.transient import TubeRun, load_config
+    from meso_ddt.transient.spheres import D_TPEAK
 
     ref = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "runs", "hmx_piston_85p6.toml")
     base = [f"piston.u_p={a.up}", "spheres.stop=never", "output.frame_every=1.0"]
@@ -59,7 +58,9 @@ def main():
     for drive in ("steady-history", "default"):
         sets = list(base) + (["piston.drive=steady-history"] if drive == "steady-history" else [])
         t0 = time.perf_counter()
-        ds, s, b = simulate(load_config(ref, sets), keep_frames=True)
+        r = TubeRun(load_config(ref, sets), keep_frames=True)
+        ds = r.run()
+        s, b = r.summary, r
         f = ds.isel(time=-1)
         xt = f["x"].values - float(f["x_front"])
         runs[drive] = (xt, f, s, b)
@@ -70,7 +71,7 @@ def main():
     names = ["phi", "u", "P_s", "r_c", "S_hat", "T", "T_hat_centre"]
     units = {"phi": ("", 1), "u": ("m/s", 1), "P_s": ("MPa", 1e-6), "r_c": ("um", 1e6),
              "S_hat": ("GW/cm3", 1e-15), "T": ("K", 1), "T_hat_centre": ("K", 1)}
-    print(f"\nmax |transient - steady| over the wave (xi from -4 to +1.5 mm of the front):")
+    print("\nmax |transient - steady| over the wave (xi from -4 to +1.5 mm of the front):")
     print(f"{'':16s}" + "".join(f"{n:>14s}" for n in names))
     for drive, (xt, f, s, b) in runs.items():
         sel = (xt > -4e-3) & (xt < 1.5e-3) & (xt > sx.min()) & (xt < sx.max())
@@ -82,9 +83,9 @@ def main():
         print(f"{drive:16s}" + "".join(f"{v:14.4g}" for v in row))
     print("(units: " + ", ".join(f"{n} {u[0]}" for n, u in units.items() if u[0]) + ")")
     for drive, (xt, f, s, b) in runs.items():
-        x0 = (np.arange(b.V.size) + 0.5) * (cfg0.length / cfg0.n_cells)
-        done = (x0 > 1e-3) & (b.x < s["x_front"] - 1e-3)
-        pk = b.spheres.diag[done, D_TPEAK]
+        x0 = (np.arange(b.bulk.n) + 0.5) * (cfg0.length / cfg0.n_cells)
+        done = (x0 > 1e-3) & (b.bulk.x < s["x_front"] - 1e-3)
+        pk = b.spheres.cells[done, D_TPEAK]
         print(f"{drive}: peak centre T_hat of the cells > 1 mm from the piston behind the peak: "
               f"{pk.min():.2f} .. {pk.max():.2f} K (steady {st.attrs['T_hat_peak']:.2f} K)")
     import matplotlib

@@ -64,7 +64,7 @@ def synthetic_transient(path, n_t=12, n_cell=40, n_r=8, with_hot=True):
 
 def synthetic_sweep(path):
     """A sweep file written by the studies writer, with one failed point."""
-    from meso_ddt.studies import _write, empty_dataset, parse_config
+    from meso_ddt.studies import write_sweeps, empty_dataset, parse_config
     cfg = parse_config({"sweep": [{"name": "a", "values": {"gamma": [2.0, 6.0, 12.0]}},
                                   {"name": "grid", "values": {"R": [10e-6, 25e-6],
                                                               "PY_over_Y": [2.0, 4.0]}}]})
@@ -75,7 +75,7 @@ def synthetic_sweep(path):
         sweeps[spec.name] = ds
     sweeps["a"]["u_p_threshold"].values[1] = np.nan
     sweeps["a"]["error"].values[1] = "SteadySolverError: step failure"
-    _write(str(path), {**global_attrs("synthetic sweep"), "meso_ddt_kind": "sweep",
+    write_sweeps(str(path), {**global_attrs("synthetic sweep"), "meso_ddt_kind": "sweep",
                        "sweeps": "a grid"}, sweeps)
     return str(path)
 

@@ -9,7 +9,7 @@ import psutil
 import pytest
 
 from meso_ddt.params import ParameterError
-from meso_ddt.studies import _connect, make_security, run_sweeps
+from meso_ddt.studies import connect, make_security, run_sweeps
 
 SMALL = """
 [solver]
@@ -45,7 +45,7 @@ def _cluster_pids(cluster):
 
 def test_default_cluster_listens_on_loopback_only():
     before = _listening([os.getpid()])
-    client, cluster = _connect(None, 2)
+    client, cluster = connect(None, 2)
     try:
         addr = client.scheduler.address
         assert addr.startswith("tcp://127.0.0.1:")
@@ -112,4 +112,4 @@ def test_tls_options_are_checked(tmp_path):
     with pytest.raises(ParameterError, match="no such file"):
         make_security(str(tmp_path / "ca.pem"), str(tmp_path / "c.pem"))
     with pytest.raises(ParameterError, match="tls:// address needs"):
-        _connect("tls://127.0.0.1:1", 1, None)
+        connect("tls://127.0.0.1:1", 1, None)

@@ -208,7 +208,7 @@ def test_bad_config_one_line_messages(tmp_path, body, words):
 
 
 def test_unreadable_config_and_output(tmp_path):
-    with pytest.raises(ParameterError, match="no such file"):
+    with pytest.raises(ParameterError, match="file not found"):
         load_config(str(tmp_path / "missing.toml"))
     cfg = write(tmp_path, "[[sweep]]\nname = 'x'\nvalues.gamma = [2]\n")
     junk = tmp_path / "junk.nc"

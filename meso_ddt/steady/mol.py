@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from ..model import model_for
 from . import path
-from .solver import STATUS_MESSAGES, SteadySolverError, build_dataset, setup
+from .problem import STATUS_MESSAGES, SteadySolverError, build_dataset, setup
 
 
 class _Bulk:

@@ -17,7 +17,6 @@ Right: a wall moving at ``u_w`` (a rigid tube end is ``u_w = 0``);
 """
 from __future__ import annotations
 
-import numpy as np
 from .._numba import njit
 from .state import S_DRIVE, S_T_RAMP, S_U_P
 

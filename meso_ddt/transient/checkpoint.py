@@ -13,10 +13,11 @@ checkpoint.
 from __future__ import annotations
 
 import json
-import os
 
 import netCDF4
 import numpy as np
+
+from ..output import atomic
 
 FORMAT_VERSION = 1
 _SCALARS = (bool, int, float, np.bool_, np.integer, np.floating)
@@ -100,8 +101,7 @@ def _get_group(group) -> dict:
 def save(path: str, objects: dict, loop: dict, config_toml: str) -> str:
     """Write a checkpoint: ``objects`` {group name: solver object}, ``loop``
     {name: scalar, array or JSON-able value}."""
-    tmp = f"{path}.part{os.getpid()}"
-    try:
+    with atomic(path) as tmp:
         with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
             nc.setncattr("title", "meso_ddt transient restart file")
             nc.setncattr("format_version", FORMAT_VERSION)
@@ -122,10 +122,6 @@ def save(path: str, objects: dict, loop: dict, config_toml: str) -> str:
                 else:
                     g.setncattr(k, json.dumps(v))
                     g.setncattr(f"{k}__kind", "json")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

@@ -38,56 +38,83 @@ carries one one-line message per violation (parameter, value, allowed range).
 """
 from __future__ import annotations
 
-import math
-import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as dc_field
 
-from .. import plugins
-from ..params import ParameterError, Params, check_value, param_spec, unknown_message
+from .. import plugins, tomlio
+from ..params import Params, check_value, param_spec, unknown_message
+from ..spec import REQUIRED, ParameterError, Spec, check_table, field, specs_of
+from .drives import DRIVES as DRIVE_CODES
+from .muscl import LIMITERS as LIMITER_CODES
 
-# name: (default, kind, lo, hi, lo_open, hi_open, choices, units)
-#   kind: "float", "int", "bool", "choice"; default REQUIRED means required
-REQUIRED = object()
-SCHEMA = {
-    "piston": {
-        "u_p": (REQUIRED, "float", 0.0, None, True, True, None, "m/s"),
-        "drive": ("ramp", "choice", None, None, True, True, ("impulsive", "ramp", "steady-history"), ""),
-        "t_ramp": (2e-6, "float", 0.0, None, True, True, None, "s"),
-    },
-    "grid": {
-        "length": (0.02, "float", 0.0, 10.0, True, False, None, "m"),
-        "dx": (1e-5, "float", 0.0, None, True, True, None, "m"),
-    },
-    "run": {
-        "t_end": (None, "float", 0.0, None, True, True, None, "s"),
-        "front_fraction": (0.75, "float", 0.0, 1.0, True, False, None, ""),
-        "cfl": (0.8, "float", 0.0, 1.0, True, False, None, ""),
-        "order": (2, "int", 1, 2, False, False, None, ""),
-        "limiter": ("vanleer", "choice", None, None, True, True, ("minmod", "vanleer", "mc", "superbee"), ""),
-        "equilibrium_phi_tilde": (True, "bool", None, None, True, True, None, ""),
-        "compaction": (True, "bool", None, None, True, True, None, ""),
-    },
-    "spheres": {
-        "enabled": (True, "bool", None, None, True, True, None, ""),
-        "N": (100, "int", 2, 10000, False, False, None, ""),
-        "inert": (False, "bool", None, None, True, True, None, ""),
-        "substeps": (20, "int", 1, 1000, False, False, None, ""),
-        "skip": (True, "bool", None, None, True, True, None, ""),
-        "skip_energy": (1e-3, "float", 0.0, None, True, True, None, "J/kg"),
-        "T_cut": (1500.0, "float", 0.0, None, True, True, None, "K"),
-        "stop": ("beyond-face", "choice", None, None, True, True, ("any", "beyond-face", "never"), ""),
-        "x_face": (None, "float", 0.0, None, False, True, None, "m"),
-        "x_startup": (None, "float", 0.0, None, False, True, None, "m"),
-        "steady_tol": (1e-3, "float", 0.0, 1.0, False, False, None, ""),
-        "newton_tol": (1e-10, "float", 0.0, 1e-3, True, False, None, ""),
-    },
-    "output": {
-        "frame_every": (1e-6, "float", 0.0, None, True, True, None, "s"),
-        "cell_stride": (1, "int", 1, None, False, True, None, ""),
-        "profiles": (True, "bool", None, None, True, True, None, ""),
-        "checkpoint_every": (None, "float", 0.0, None, True, True, None, "s"),
-    },
-}
+DRIVES = tuple(DRIVE_CODES)
+LIMITERS = tuple(LIMITER_CODES)
+STOPS = ("any", "beyond-face", "never")
+
+
+def _flag(long_name, default):
+    return field(Spec(long_name=long_name, kind="bool", default=default))
+
+
+@dataclass(frozen=True)
+class Piston:
+    """[piston]: the drive u_p(t) (meso_ddt.transient.boundaries)."""
+    u_p: float = field(Spec("m s-1", "piston speed", 0.0, default=REQUIRED))
+    drive: str = field(Spec(long_name="piston drive", kind="choice", choices=DRIVES, default="ramp"))
+    t_ramp: float = field(Spec("s", "ramp time of the ramp drive", 0.0, default=2e-6))
+
+
+@dataclass(frozen=True)
+class Grid:
+    """[grid]: the tube and its cells."""
+    length: float = field(Spec("m", "bed length", 0.0, 10.0, hi_open=False, default=0.02))
+    dx: float = field(Spec("m", "cell size", 0.0, default=1e-5))
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """[run]: stop time and scheme."""
+    t_end: float = field(Spec("s", "stop time", 0.0, optional=True, default=None))
+    front_fraction: float = field(Spec("1", "stop when the front reaches this fraction of the bed",
+                                       0.0, 1.0, hi_open=False, default=0.75))
+    cfl: float = field(Spec("1", "CFL number", 0.0, 1.0, hi_open=False, default=0.8))
+    order: int = field(Spec("1", "spatial order", 1, 2, False, False, kind="int", default=2))
+    limiter: str = field(Spec(long_name="slope limiter", kind="choice", choices=LIMITERS, default="vanleer"))
+    equilibrium_phi_tilde: bool = _flag("phi_tilde = max(phi_tilde, f(phi))", True)
+    compaction: bool = _flag("compaction on (false freezes phi)", True)
+
+
+@dataclass(frozen=True)
+class Spheres:
+    """[spheres]: every cell's hot-spot sphere and the ignition test."""
+    enabled: bool = _flag("hot-spot spheres on", True)
+    N: int = field(Spec("1", "radial cells of a sphere", 2, 10000, False, False, kind="int", default=100))
+    inert: bool = _flag("no reaction in the spheres", False)
+    substeps: int = field(Spec("1", "hydro steps per sphere step", 1, 1000, False, False, kind="int",
+                               default=20))
+    skip: bool = _flag("skip cells below skip_energy", True)
+    skip_energy: float = field(Spec("J kg-1", "dissipated energy that wakes a sphere", 0.0, default=1e-3))
+    T_cut: float = field(Spec("K", "ignition temperature cut-off", 0.0, default=1500.0))
+    stop: str = field(Spec(long_name="stop at ignition", kind="choice", choices=STOPS, default="beyond-face"))
+    x_face: float = field(Spec("m", "face-ignition distance", 0.0, lo_open=False, optional=True, default=None))
+    x_startup: float = field(Spec("m", "start-up length", 0.0, lo_open=False, optional=True, default=None))
+    steady_tol: float = field(Spec("1", "relative tolerance of a steady wave speed", 0.0, 1.0, False, False,
+                                   default=1e-3))
+    newton_tol: float = field(Spec("1", "sphere Newton tolerance", 0.0, 1e-3, hi_open=False, default=1e-10))
+
+
+@dataclass(frozen=True)
+class Output:
+    """[output]: frames and restart files."""
+    frame_every: float = field(Spec("s", "time between frames", 0.0, default=1e-6))
+    cell_stride: int = field(Spec("1", "cells between written cells", 1, None, False, kind="int", default=1))
+    profiles: bool = _flag("write T_hat(time, cell, r) and lam_hat", True)
+    checkpoint_every: float = field(Spec("s", "simulated time between restart files", 0.0, optional=True,
+                                         default=None))
+
+
+SECTIONS = {"piston": Piston, "grid": Grid, "run": RunOptions, "spheres": Spheres, "output": Output}
+SCHEMA = {name: specs_of(cls) for name, cls in SECTIONS.items()}
 MAX_CELLS = 10_000_000
 
 
@@ -111,58 +138,17 @@ class RunConfig:
     compaction: bool
     frame_every: float
     cell_stride: int
-    spheres: dict = field(default_factory=dict)
+    spheres: dict = dc_field(default_factory=dict)
     profiles: bool = True
     checkpoint_every: float | None = None
-    data: dict = field(default_factory=dict, compare=False, repr=False)
+    data: dict = dc_field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_cells(self) -> int:
         return int(round(self.length / self.dx))
 
     def to_toml(self) -> str:
-        import tomli_w
-        return tomli_w.dumps(_toml_clean(self.data))
-
-
-def _toml_clean(d):
-    if isinstance(d, dict):
-        return {k: _toml_clean(v) for k, v in d.items() if v is not None}
-    return d
-
-
-def _range_text(lo, hi, lo_open, hi_open, choices, units):
-    u = f" {units}" if units else ""
-    if choices:
-        return "one of " + ", ".join(repr(c) for c in choices)
-    if lo is not None and hi is not None:
-        return ("(" if lo_open else "[") + f"{lo:g}, {hi:g}" + (")" if hi_open else "]") + u
-    if lo is not None:
-        return (">" if lo_open else ">=") + f" {lo:g}{u}"
-    return "a finite number"
-
-
-def _check(section, name, value, spec):
-    default, kind, lo, hi, lo_open, hi_open, choices, units = spec
-    key = f"{section}.{name}"
-    rng = _range_text(lo, hi, lo_open, hi_open, choices, units)
-    if kind == "choice":
-        if value not in choices:
-            return f"{key} = {value!r} is not allowed: must be {rng}"
-        return None
-    if kind == "bool":
-        if not isinstance(value, bool):
-            return f"{key} = {value!r} is not allowed: must be true or false"
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        return f"{key} = {value!r} is not a finite number: must be {rng}"
-    if kind == "int" and int(value) != value:
-        return f"{key} = {value!r} is not an integer: must be an integer in {rng}"
-    bad = (lo is not None and (value < lo or (lo_open and value == lo))) or \
-          (hi is not None and (value > hi or (hi_open and value == hi)))
-    if bad:
-        return f"{key} = {value!r} is out of range: must be {rng}"
-    return None
+        return tomlio.dumps(self.data)
 
 
 def parse_override(text: str):
@@ -172,11 +158,7 @@ def parse_override(text: str):
         raise ParameterError([f"--set {text!r} is not of the form section.key=value"])
     lhs, raw = (s.strip() for s in text.split("=", 1))
     section, key = lhs.split(".", 1)
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return section, key, value
+    return section, key, tomlio.value(raw)
 
 
 def config_from_dict(d: dict, overrides=()) -> RunConfig:
@@ -200,26 +182,9 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
         elif not isinstance(data[s], dict):
             errors.append(f"[{s}] must be a table of key = value")
     resolved = {}
-    for section, spec in SCHEMA.items():
+    for section, specs in SCHEMA.items():
         given = data.get(section, {}) if isinstance(data.get(section, {}), dict) else {}
-        out = {}
-        for k in given:
-            if k not in spec:
-                errors.append(f"unknown key {section}.{k}: allowed keys are {', '.join(spec)}")
-        for name, sp in spec.items():
-            if name in given:
-                v = given[name]
-                msg = _check(section, name, v, sp)
-                if msg:
-                    errors.append(msg)
-                out[name] = v
-            elif sp[0] is REQUIRED:
-                errors.append(f"{section}.{name} is missing: must be "
-                              f"{_range_text(*sp[2:])}")
-                out[name] = None
-            else:
-                out[name] = sp[0]
-        resolved[section] = out
+        resolved[section] = check_table(section, specs, given, errors)
     # params
     praw = data.get("params", {}) if isinstance(data.get("params", {}), dict) else {}
     pvals = {"solid": "murnaghan"}
@@ -243,8 +208,8 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
             errors.extend("params." + m for m in e.errors)
     # cross checks
     g = resolved["grid"]
-    ok = lambda sec, key: _check(sec, key, resolved[sec][key], SCHEMA[sec][key]) is None \
-        and resolved[sec][key] is not None
+    ok = lambda sec, key: resolved[sec][key] is not None and \
+        SCHEMA[sec][key].check(key, resolved[sec][key]) is None
     if ok("grid", "length") and ok("grid", "dx"):      # consistency, whatever else is wrong
         n = g["length"] / g["dx"]
         if n < 4:
@@ -272,12 +237,6 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
 
 
 def load_config(path, overrides=()) -> RunConfig:
-    """Read a TOML run file and validate it (with ``--set`` overrides)."""
-    try:
-        with open(path, "rb") as fh:
-            d = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParameterError([f"config = {str(path)!r}: file not found"]) from None
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError([f"config = {str(path)!r} is not valid TOML: {e}"]) from None
-    return config_from_dict(d, overrides)
+    """Read a TOML run file and validate it (with ``--set`` overrides);
+    errors name their line of the file."""
+    return tomlio.load_checked(path, lambda d: config_from_dict(d, overrides))

@@ -1,0 +1,155 @@
+"""What a steady solve is, whichever path solves it: options, the problem
+set-up (end state, grid, boundary vector), status messages and the
+Dataset built from the records (DESIGN 2, 6). Shared by the Numba path
+(:mod:`~meso_ddt.steady.solver`) and the method of lines
+(:mod:`~meso_ddt.steady.mol`), so neither imports the other's module.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import xarray as xr
+
+from .. import localization as loc
+from ..model import Model, model_for
+from ..output import global_attrs, var_attrs
+from ..params import Params, ParameterError
+from ..spec import Spec, field, specs_of, unknown_name
+from ..sphere import make_grid
+from ..tomlio import params_toml
+from . import path
+from .endstate import EndState, end_state
+
+STATUS_MESSAGES = {
+    path.ST_DONE: "followed the particle to t_front + t_obs: no ignition",
+    path.ST_IGNITED_LAM: "ignited: volume-averaged lam reached 0.5",
+    path.ST_IGNITED_TCUT: "ignited: T_hat passed T_cut",
+    path.ST_STEP_FAIL: "step failure: the step size fell below h_min (Newton or error test)",
+    path.ST_MAX_STEPS: "step failure: max_steps exceeded",
+    path.ST_NO_FRONT: "step failure: the particle did not reach the wave within 1 s",
+}
+
+
+class SteadySolverError(RuntimeError):
+    """The steady solver could not follow the particle (never 'no ignition')."""
+
+
+def _positive(units, long_name, default, kind="float"):
+    return field(Spec(units, long_name, 0.0, kind=kind, default=default))
+
+
+@dataclass(frozen=True)
+class SteadyOptions:
+    """Numerical options of the steady solver (each field's Spec gives its
+    units and range).
+
+    N: radial cells of the sphere; t_obs: particle time followed after the
+    front (phi mid-level) passes (s); T_cut: stop and call it ignition once
+    T_hat exceeds this (K); rtol, atol (K): TR-BDF2 error tolerances;
+    h0, h_min, h_max: initial, smallest and largest sphere step (s);
+    jh: bulk RK4 sub-steps keep |J| h <= jh; start_offset: the path starts
+    at phi0 (1 + start_offset) (the start phi0 is an equilibrium).
+    """
+
+    N: int = field(Spec("1", "radial cells of the sphere", 2, None, False, kind="int", default=100))
+    t_obs: float = _positive("s", "particle time followed after the front", 200e-6)
+    T_cut: float = _positive("K", "ignition temperature cut-off", 1500.0)
+    rtol: float = _positive("1", "relative error tolerance", 1e-4)
+    atol: float = _positive("K", "absolute error tolerance", 1e-3)
+    h0: float = _positive("s", "initial sphere step", 1e-9)
+    h_min: float = _positive("s", "smallest sphere step", 1e-18)
+    h_max: float = _positive("s", "largest sphere step", 5e-6)
+    max_steps: int = _positive("1", "most steps", 2_000_000, kind="int")
+    newton_tol: float = _positive("1", "Newton tolerance", 1e-10)
+    jh: float = _positive("1", "bulk RK4 sub-steps keep |J| h below this", 0.1)
+    start_offset: float = _positive("1", "relative offset of the path's start from phi0", 1.1e-4)
+
+    def check(self) -> list[str]:
+        """One line per option out of its range."""
+        return [m for name, sp in specs_of(SteadyOptions).items()
+                if (m := sp.check(name, getattr(self, name)))]
+
+
+def _options(N, opts) -> SteadyOptions:
+    specs = specs_of(SteadyOptions)
+    unknown = [k for k in opts if k not in specs]
+    if unknown:
+        raise ParameterError([unknown_name(k, specs, "solver option") for k in unknown])
+    o = replace(SteadyOptions(), N=N, **opts)
+    errs = o.check()
+    if errs:
+        raise ParameterError(errs)
+    return o
+
+
+@dataclass(frozen=True)
+class PathProblem:
+    """Everything the kernels need for one particle path (arrays and floats)."""
+
+    params: Params
+    es: EndState
+    grid: object
+    bc: np.ndarray
+    model: Model
+    phi_start: float
+    phi_mid: float
+
+
+def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProblem:
+    errs = loc.check_geometry(params)
+    if errs:
+        raise ParameterError(errs)
+    es = end_state(u_p, params)
+    model = model_for(params)
+    if model.compressible:
+        c_s0 = float(model.c_s(params.rho_s0))
+        if es.D >= 0.95 * c_s0:
+            raise ParameterError([
+                f"u_p = {u_p!r} m/s gives D = {es.D:.1f} m/s: the steady compaction wave "
+                f"needs D < 0.95 c_s0 = {0.95 * c_s0:.1f} m/s ({params.solid} solid)"])
+    r_o = loc.r_o(params)
+    grid = make_grid(N, r_o, params.alpha)
+    sig0 = (loc.r_c0(params) / r_o) ** 3
+    bc = np.array([es.D, params.rho_s0 * params.phi0, params.mu_c, params.P_Y, params.rho_s0, sig0,
+                   es.phi_f, params.phi0])
+    return PathProblem(params, es, grid, bc, model, params.phi0 * (1.0 + start_offset),
+                       0.5 * (params.phi0 + es.phi_f))
+
+
+def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
+                  rb, rT, rL, method: str) -> xr.Dataset:
+    """Assemble the steady Dataset from the kernel's records (columns of
+    :func:`meso_ddt.steady.path.march`)."""
+    p, es, g = prob.params, prob.es, prob.grid
+    cl = prob.model
+    t, xi, phi, E, sig, rho_s, P_s, dEdt = (rb[:, j] for j in range(8))
+    r_o = g.r_o
+    r_c = r_o * np.cbrt(np.minimum(sig, 1.0))
+    rho = rho_s * phi
+    v = -prob.bc[1] * es.D / rho
+    phi_tilde = cl.f(phi)
+    data = {
+        "t": ("xi", t), "phi": ("xi", phi), "phi_tilde": ("xi", phi_tilde),
+        "rho": ("xi", rho), "rho_s": ("xi", rho_s), "u": ("xi", v + es.D),
+        "P": ("xi", phi * P_s), "P_s": ("xi", P_s), "beta": ("xi", cl.beta_eq(phi, rho_s)),
+        "e_diss": ("xi", E), "r_c": ("xi", r_c),
+        "S_hat": ("xi", p.rho_s0 * dEdt / np.minimum(sig, 1.0)),
+        "n": ("xi", loc.grain_density(phi, p)), "n_c": ("xi", loc.site_density(phi, p)),
+        "T": ("xi", rb[:, 11]), "lam": ("xi", rb[:, 10]),
+        "T_hat_centre": ("xi", rb[:, 8]), "T_hat_max": ("xi", rb[:, 9]),
+    }
+    if rT.shape[1] == g.N:
+        data["T_hat"] = (("xi", "r"), rT)
+        data["lam_hat"] = (("xi", "r"), rL)
+    data = {k: (dims, val, var_attrs(k)) for k, (dims, val) in data.items()}
+    ds = xr.Dataset(data, coords={"xi": ("xi", xi, var_attrs("xi")), "r": ("r", g.r, var_attrs("r"))})
+    ignited = info["status"] in (path.ST_IGNITED_LAM, path.ST_IGNITED_TCUT)
+    attrs = global_attrs("meso_ddt steady compaction wave", params_toml(p))
+    attrs.update(u_p=es.u_p, D=es.D, phi_f=es.phi_f, P_s_f=es.P_s_f, rho_s_f=es.rho_s_f,
+                 solid=p.solid, inert=int(inert), ignited=int(ignited), method=method,
+                 message=STATUS_MESSAGES[info["status"]], N=g.N, r_o=r_o,
+                 r_c0=loc.r_c0(p), t_obs=o.t_obs, T_cut=o.T_cut, rtol=o.rtol, atol=o.atol)
+    attrs.update({k: v for k, v in info.items()})
+    ds.attrs = attrs
+    return ds

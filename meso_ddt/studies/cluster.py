@@ -1,0 +1,59 @@
+"""Where the work runs: a Dask client on a scheduler address (tcp:// or
+tls://) or on a LocalCluster listening on 127.0.0.1 only."""
+from __future__ import annotations
+
+import os
+
+from ..spec import ParameterError
+
+# the scheduler serves /health etc. over HTTP even with the dashboard off: keep
+# it on 127.0.0.1 on a free port (not 8787, which another cluster may hold)
+LOCAL_SCHEDULER_KWARGS = {"dashboard_address": "127.0.0.1:0"}
+
+
+def make_security(tls_ca=None, tls_cert=None, tls_key=None):
+    """``dask.distributed.Security`` for a ``tls://`` scheduler from
+    certificate files (PEM), or None when none are given. Missing files are
+    reported at once, one line each."""
+    files = {"tls_ca": tls_ca, "tls_cert": tls_cert, "tls_key": tls_key}
+    if not any(files.values()):
+        return None
+    errors = [f"{k} = {v!r}: no such file" for k, v in files.items() if v and not os.path.isfile(v)]
+    if not (tls_ca and tls_cert):
+        errors.append("TLS needs at least --tls-ca and --tls-cert (and --tls-key unless the "
+                      "certificate file holds the key)")
+    if errors:
+        raise ParameterError(errors)
+    from dask.distributed import Security
+    return Security(tls_ca_file=tls_ca, tls_client_cert=tls_cert, tls_client_key=tls_key,
+                    require_encryption=True)
+
+
+def connect(scheduler, n_workers, security=None):
+    """A Client, plus the LocalCluster we started (None for an existing one).
+
+    ``scheduler`` may be ``tcp://`` or ``tls://`` (with ``security``, see
+    :func:`make_security`). The default LocalCluster listens on 127.0.0.1
+    only."""
+    from dask.distributed import Client, LocalCluster
+    if security is not None and not (scheduler or "").startswith("tls://"):
+        raise ParameterError([f"scheduler = {scheduler!r}: TLS certificates need a tls:// address"])
+    if (scheduler or "").startswith("tls://") and security is None:
+        raise ParameterError([f"scheduler = {scheduler!r}: a tls:// address needs --tls-ca and --tls-cert"])
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s", security=security)
+        except Exception as e:  # noqa: BLE001
+            raise ParameterError([f"scheduler = {scheduler!r}: cannot connect: "
+                                  f"{' '.join(str(e).split())}"]) from None
+        try:
+            client.wait_for_workers(1, timeout=60)
+        except Exception:  # noqa: BLE001
+            client.close()
+            raise ParameterError([f"scheduler = {scheduler!r} has no workers"]) from None
+        return client, None
+    n = n_workers or os.cpu_count() or 2
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None,
+                           scheduler_kwargs=LOCAL_SCHEDULER_KWARGS)
+    return Client(cluster), cluster

@@ -1,0 +1,151 @@
+"""The sweep run loop: submit the points not done, gather results as they
+complete, write the file every ``checkpoint_interval`` seconds and when
+the run ends, fails or is interrupted."""
+from __future__ import annotations
+
+import itertools
+import os
+import time
+import uuid
+
+import numpy as np
+import xarray as xr
+
+from .. import tomlio
+from ..output import check_writable, global_attrs
+from ..progress import Progress
+from ..spec import ParameterError
+from .cluster import connect
+from .config import load_config
+from .store import (FLOAT_VARS, KIND, empty_dataset, is_sweep_file, merge_old, open_sweeps,
+                    point_done, write_sweeps)
+from .worker import compute_point, warm_worker
+
+
+def _progress(done: int, failed: int, total: int) -> tuple:
+    """(fraction, text) of the progress bar."""
+    fail = f", {failed} failed" if failed else ""
+    return (done / total if total else 1.0), f"{done}/{total} points{fail}"
+
+
+def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
+               progress: bool = True, n_workers: int | None = None, on_result=None,
+               security=None):
+    """Run every sweep of ``config`` (a :class:`SweepConfig` or a path) and
+    write ``output`` (netCDF4, one group per sweep); returns the results as
+    an ``xarray.DataTree`` (root: global attributes and the run summary
+    ``n_points``, ``n_done``, ``n_failed``, ``n_computed`` = points computed
+    by this call; one child Dataset per sweep).
+
+    The work runs on ``client`` if given, else on the dask scheduler at
+    ``scheduler``, else on a LocalCluster of ``n_workers`` processes
+    (default one per core) on 127.0.0.1. ``on_result(name, index, result)``
+    is called on the client for every finished point."""
+    cfg = load_config(config) if isinstance(config, (str, os.PathLike)) else config
+    output = os.fspath(output)
+    msg = check_writable(output)
+    if msg:
+        raise ParameterError([msg])
+    sweeps, kept = {}, {}
+    if os.path.exists(output):
+        if not is_sweep_file(output):
+            raise ParameterError([f"output = {output!r} exists and is not a meso_ddt sweep file: "
+                                  f"remove it or choose another -o"])
+        old = open_sweeps(output)
+        kept = {k: v for k, v in old.items() if k != "/"}
+    for spec in cfg.sweeps:
+        ds = empty_dataset(spec, cfg.solver)
+        if spec.name in kept:
+            prev = kept.pop(spec.name)
+            if prev.attrs.get("settings") != ds.attrs["settings"]:
+                raise ParameterError([
+                    f"output = {output!r}: sweep {spec.name!r} there was computed with other "
+                    f"settings (baseline, solver or parameters): remove the file or choose another -o"])
+            merge_old(ds, prev, spec)
+        sweeps[spec.name] = ds
+    sweeps.update(kept)  # groups the config no longer names are kept as they are
+
+    todo = [(spec, idx) for spec in cfg.sweeps
+            for idx in itertools.product(*(range(n) for n in spec.shape))
+            if not point_done(sweeps[spec.name], idx, cfg.retry_failed)]
+    for spec, idx in todo:  # a retried failure starts clean
+        for v in FLOAT_VARS:
+            sweeps[spec.name][v].values[idx] = np.nan
+        sweeps[spec.name]["error"].values[idx] = ""
+    toml_text = tomlio.dumps(cfg.resolved)
+    n_total = sum(s.size for s in cfg.sweeps)
+    state = {"computed": 0}
+
+    def counts():
+        done = failed = 0
+        for spec in cfg.sweeps:
+            ds = sweeps[spec.name]
+            for idx in itertools.product(*(range(n) for n in spec.shape)):
+                if point_done(ds, idx):
+                    done += 1
+                    failed += bool(str(ds["error"].values[idx]))
+        return done, failed
+
+    def root_attrs():
+        done, failed = counts()
+        a = global_attrs(cfg.title, toml_text)
+        a.update(meso_ddt_kind=KIND, sweeps=" ".join(sweeps), n_points=n_total, n_done=done,
+                 n_failed=failed, n_computed=state["computed"])
+        return a
+
+    done0, failed0 = counts()
+    bar = Progress("sweep", progress)
+    bar.update(*_progress(done0, failed0, n_total), force=True)
+    own_client = own_cluster = None
+    futures = []
+    try:
+        if todo:
+            if client is None:
+                own_client, own_cluster = connect(scheduler, n_workers, security)
+                client = own_client
+            client.run(warm_worker)
+            token = uuid.uuid4().hex[:12]
+            keys = {}
+            for spec, idx in todo:
+                key = f"meso_ddt-point-{spec.name}-{'-'.join(map(str, idx))}-{token}"
+                fut = client.submit(compute_point, spec.point(idx), cfg.solver, key=key, pure=False)
+                futures.append(fut)
+                keys[fut.key] = (spec, idx)
+            from dask.distributed import as_completed
+            done, failed = done0, failed0
+            last_write = time.perf_counter()
+            for fut in as_completed(futures):
+                spec, idx = keys[fut.key]
+                res = fut.result()
+                ds = sweeps[spec.name]
+                for v in FLOAT_VARS:
+                    ds[v].values[idx] = res[v]
+                ds["error"].values[idx] = res["error"]
+                state["computed"] += 1
+                done += 1
+                failed += bool(res["error"])
+                fut.release()
+                bar.update(*_progress(done, failed, n_total))
+                if on_result is not None:
+                    on_result(spec.name, idx, res)
+                now = time.perf_counter()
+                if now - last_write >= cfg.checkpoint_interval:
+                    write_sweeps(output, root_attrs(), sweeps)
+                    last_write = time.perf_counter()
+    finally:
+        if futures and client is not None:
+            try:
+                client.cancel([f for f in futures if not f.done()])
+            except Exception:  # noqa: BLE001
+                pass
+        write_sweeps(output, root_attrs(), sweeps)
+        d, f = counts()
+        bar.update(*_progress(d, f, n_total), force=True)
+        bar.close()
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+    tree = xr.DataTree.from_dict({"/": xr.Dataset(attrs=root_attrs()),
+                                  **{f"/{k}": v for k, v in sweeps.items()}})
+    return tree

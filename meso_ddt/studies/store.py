@@ -1,0 +1,167 @@
+"""Sweep results: the Dataset of a sweep, resume bookkeeping, the sweep
+file (netCDF4, one group per sweep) and its text summary."""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+from typing import TYPE_CHECKING
+
+import numpy as np
+import xarray as xr
+
+from ..output import atomic, nc_attr
+from ..params import param_spec
+
+if TYPE_CHECKING:
+    from .config import SweepSpec
+
+KIND = "sweep"
+FLOAT_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_solves", "D", "phi_f", "P_s_f",
+              "T_hat_peak", "T_hat_peak_threshold")
+RESULT_ATTRS = {
+    "u_p_threshold": ("m s-1", "ignition threshold piston speed (bisection midpoint)"),
+    "u_p_lo": ("m s-1", "highest piston speed found not to ignite"),
+    "u_p_hi": ("m s-1", "lowest piston speed found to ignite"),
+    "n_solves": ("1", "steady solves used by the bisection"),
+    "D": ("m s-1", "compaction wave speed at the threshold"),
+    "phi_f": ("1", "compacted solid volume fraction at the threshold"),
+    "P_s_f": ("Pa", "compacted solid pressure at the threshold"),
+    "T_hat_peak": ("K", "peak centre hot-spot temperature, inert, at u_p_ref"),
+    "T_hat_peak_threshold": ("K", "peak centre hot-spot temperature, inert, at the threshold"),
+    "error": ("", "error message of a failed point (empty if it succeeded)"),
+}
+
+
+def empty_dataset(spec: SweepSpec, solver: dict) -> xr.Dataset:
+    dims = tuple(spec.axes)
+    coords = {}
+    for name, vals in spec.axes.items():
+        sp = param_spec(name)
+        coords[name] = (name, np.asarray(vals, float), {"units": sp.units or "1", "long_name": sp.long_name})
+    data = {}
+    for v in FLOAT_VARS:
+        units, ln = RESULT_ATTRS[v]
+        data[v] = (dims, np.full(spec.shape, np.nan), {"units": units, "long_name": ln})
+    data["error"] = (dims, np.full(spec.shape, "", dtype=object),
+                     {"long_name": RESULT_ATTRS["error"][1]})
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs = {"sweep_name": spec.name, "label": spec.label, "parameters": " ".join(dims),
+                "settings": spec.settings(solver), "N": solver["N"], "tol": solver["tol"],
+                "u_p_ref": solver.get("u_p_ref") or math.nan,
+                "baseline": json.dumps(spec.params, sort_keys=True)}
+    return ds
+
+
+def point_done(ds: xr.Dataset, index, retry_failed: bool = False) -> bool:
+    err = str(ds["error"].values[index])
+    if err:
+        return not retry_failed
+    return bool(np.isfinite(ds["u_p_threshold"].values[index]))
+
+
+def merge_old(new: xr.Dataset, old: xr.Dataset, spec: SweepSpec) -> None:
+    """Copy the old results of points with the same parameter values."""
+    lookup = []
+    for name, vals in spec.axes.items():
+        if name not in old.dims:
+            return
+        oldv = {float(x): j for j, x in enumerate(old[name].values)}
+        lookup.append([oldv.get(float(x)) for x in vals])
+    for idx in itertools.product(*(range(n) for n in spec.shape)):
+        jdx = tuple(lookup[a][i] for a, i in enumerate(idx))
+        if any(j is None for j in jdx):
+            continue
+        for v in FLOAT_VARS:
+            if v in old:
+                new[v].values[idx] = old[v].values[jdx]
+        if "error" in old:
+            new["error"].values[idx] = str(old["error"].values[jdx])
+
+
+def open_sweeps(path: str) -> dict:
+    """The sweeps of a sweep file as ``{name: Dataset}`` (loaded, file closed),
+    with the root attributes under the key ``"/"`` as a Dataset."""
+    tree = xr.open_datatree(path, engine="netcdf4")
+    try:
+        tree.load()
+        out = {"/": tree.to_dataset().copy()}
+        for name, node in tree.children.items():
+            ds = node.to_dataset().copy()
+            if "error" in ds:
+                ds["error"] = ds["error"].astype(object)
+            out[name] = ds
+    finally:
+        tree.close()
+    return out
+
+
+def is_sweep_file(path: str) -> bool:
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            return ds.attrs.get("meso_ddt_kind") == KIND
+    except Exception:  # noqa: BLE001
+        return False
+
+
+def write_sweeps(path: str, root_attrs: dict, sweeps: dict) -> None:
+    """Atomic write of all sweeps as netCDF4 groups (tmp file + rename).
+
+    Written with netCDF4 directly: xarray's writer takes a cluster-wide
+    lock through the dask scheduler while a distributed Client is active
+    (about 0.2-1 s per write), and this file has a single writer."""
+    import netCDF4
+    with atomic(path) as tmp:
+        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
+            for k, v in root_attrs.items():
+                nc.setncattr(k, nc_attr(v))
+            for name, ds in sweeps.items():
+                g = nc.createGroup(name)
+                for k, v in ds.attrs.items():
+                    g.setncattr(k, nc_attr(v))
+                for d in ds.dims:
+                    g.createDimension(d, ds.sizes[d])
+                for c in ds.coords:
+                    var = g.createVariable(c, "f8", ds[c].dims)       # no _FillValue (CF)
+                    var[:] = ds[c].values
+                    var.setncatts({k: nc_attr(v) for k, v in ds[c].attrs.items()})
+                for vname, da in ds.data_vars.items():
+                    if vname == "error" or da.dtype.kind in "OUS":
+                        var = g.createVariable(vname, str, da.dims)
+                        vals = np.array([str(x) for x in da.values.ravel()], dtype=object)
+                        var[...] = vals.reshape(da.shape)
+                    else:
+                        var = g.createVariable(vname, "f8", da.dims, fill_value=False)
+                        var[...] = da.values
+                    var.setncatts({k: nc_attr(v) for k, v in da.attrs.items()
+                                   if k != "_FillValue"})
+
+
+def summary_table(tree_or_path) -> str:
+    """A plain-text table of every point: sweep, parameters, threshold,
+    bracket, D, phi_f, T_hat_peak, error."""
+    sweeps = open_sweeps(tree_or_path) if isinstance(tree_or_path, (str, os.PathLike)) else \
+        {k: v.to_dataset() for k, v in tree_or_path.children.items()}
+    lines = [f"{'sweep':<8} {'point':<28} {'u_p_thr':>9} {'u_p_lo':>9} {'u_p_hi':>9} "
+             f"{'D':>8} {'phi_f':>7} {'T_pk_ref':>8} {'T_pk_thr':>8}  error"]
+    for name, ds in sweeps.items():
+        if name == "/":
+            continue
+        dims = [d for d in ds["u_p_threshold"].dims]
+        shape = ds["u_p_threshold"].shape
+        for idx in itertools.product(*(range(n) for n in shape)):
+            pt = ", ".join(f"{d}={_fmt_param(d, ds[d].values[i])}" for d, i in zip(dims, idx))
+            v = {k: float(ds[k].values[idx]) for k in FLOAT_VARS}
+            lines.append(f"{name:<8} {pt:<28} {v['u_p_threshold']:9.3f} {v['u_p_lo']:9.3f} "
+                         f"{v['u_p_hi']:9.3f} {v['D']:8.2f} {v['phi_f']:7.4f} "
+                         f"{v['T_hat_peak']:8.1f} {v['T_hat_peak_threshold']:8.1f}  "
+                         f"{str(ds['error'].values[idx])}")
+    return "\n".join(lines)
+
+
+def _fmt_param(name, v):
+    sp = param_spec(name)
+    if sp is not None and sp.units == "m":
+        return f"{v * 1e6:g}um"
+    return f"{v:g}"
