@@ -10,22 +10,29 @@ from meso_ddt.transient.config import config_from_dict
 from helpers import simulate
 from meso_ddt.transient.spheres import D_ENUM, S_IGNITED, thermal_energy
 from meso_ddt.transient.tuberun import initial_bulk, make_spheres
+from helpers import CLOSURES, COMPRESSIBLE_SOLIDS
 
 
 def _cfg(drive="impulsive", N=24, k=5, skip=True, inert=False, length=2e-3, dx=20e-6, t_end=None,
-         **kw):
-    return config_from_dict({"piston": {"u_p": 85.6, "drive": drive},
+         params=None, **kw):
+    return config_from_dict({"params": params or {}, "piston": {"u_p": 85.6, "drive": drive},
                              "grid": {"length": length, "dx": dx},
                              "run": {} if t_end is None else {"t_end": t_end},
                              "spheres": {"N": N, "substeps": k, "skip": skip, "inert": inert, **kw},
                              "output": {"frame_every": 1e-6}})
 
 
-@pytest.mark.parametrize("k,skip,inert", [(1, False, False), (7, True, False), (5, True, True)])
-def test_sphere_energy_equals_bulk_thermal_energy(k, skip, inert):
+CASES = [("A", "murnaghan", 1, False, False), ("A", "murnaghan", 7, True, False),
+         ("A", "murnaghan", 5, True, True)] + \
+    [(c, so, 7, True, False) for c in CLOSURES for so in COMPRESSIBLE_SOLIDS if (c, so) != ("A", "murnaghan")]
+
+
+@pytest.mark.parametrize("closure,solid,k,skip,inert", CASES)
+def test_sphere_energy_equals_bulk_thermal_energy(closure, solid, k, skip, inert):
     """Checked after every sphere step of an impulsive start (the face
-    cells ignite and are frozen, the wave heats the spheres behind it)."""
-    cfg = _cfg(k=k, skip=skip, inert=inert)
+    cells ignite and are frozen, the wave heats the spheres behind it);
+    every registered closure and compressible solid."""
+    cfg = _cfg(k=k, skip=skip, inert=inert, params={"closure": closure, "solid": solid})
     b = initial_bulk(cfg)
     s = make_spheres(cfg)
     e_th = np.zeros(cfg.n_cells)

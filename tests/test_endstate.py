@@ -5,14 +5,16 @@ import pytest
 from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.steady import end_state
+from helpers import CLOSURES, SOLIDS
 
 SPEEDS = [5.0, 40.0, 85.6, 200.0, 400.0]
 
 
-@pytest.mark.parametrize("solid", ["incompressible", "murnaghan"])
+@pytest.mark.parametrize("closure", CLOSURES)
+@pytest.mark.parametrize("solid", SOLIDS)
 @pytest.mark.parametrize("u_p", SPEEDS)
-def test_jump_conditions_exact(solid, u_p):
-    p = Params(solid=solid)
+def test_jump_conditions_exact(closure, solid, u_p):
+    p = Params(closure=closure, solid=solid)
     es = end_state(u_p, p)
     rho0 = p.rho_s0 * p.phi0
     rho = es.rho_s_f * es.phi_f
@@ -22,7 +24,7 @@ def test_jump_conditions_exact(solid, u_p):
     assert es.phi_f * es.P_s_f == pytest.approx(rho0 * es.D * u_p, rel=1e-10)
     # compaction equilibrium: P_s = beta_eq(phi_f, rho_s)
     assert es.P_s_f == pytest.approx(Model(p).beta_eq(es.phi_f, es.rho_s_f), rel=1e-10)
-    if solid == "murnaghan":
+    if Model(p).compressible:
         assert es.P_s_f == pytest.approx(float(Model(p).P_s(es.rho_s_f)), rel=1e-10)
     else:
         assert es.rho_s_f == p.rho_s0

@@ -10,6 +10,9 @@ from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.relaxation import eval_eq, relax_cell
 from meso_ddt.transient.stepper import make_settings
 from meso_ddt.transient.tuberun import initial_bulk
+from helpers import CLOSURES, COMPRESSIBLE_SOLIDS
+
+REGISTRY = [(c, so) for c in CLOSURES for so in COMPRESSIBLE_SOLIDS]
 
 P = Params(solid="murnaghan")
 MODEL = Model(P)
@@ -61,11 +64,15 @@ def test_numerical_dissipation_small_in_second_order():
     assert res[1] > 10 * res[2]
 
 
-def test_source_rate_is_eq2_and_its_derivative():
+@pytest.mark.parametrize("closure,solid", REGISTRY)
+def test_source_rate_is_eq2_and_its_derivative(closure, solid):
     """The source step's rate at fixed V is Eq. 2 with phi_tilde =
     max(phi_tilde_n, f(phi)) (Eq. 3's equilibrium limit), from the closure
     and solid as the orchestration code sees them, and its derivative
     matches a finite difference."""
+    P = Params(closure=closure, solid=solid)
+    MODEL = Model(P)
+    M = MODEL.m
     rng = np.random.default_rng(1)
     for _ in range(200):
         phi = rng.uniform(0.66, 0.95)
@@ -83,11 +90,15 @@ def test_source_rate_is_eq2_and_its_derivative():
         assert np.isclose(dG, fd, rtol=1e-4)
 
 
+@pytest.mark.parametrize("closure,solid", REGISTRY)
 @pytest.mark.parametrize("equilibrium", [True, False])
-def test_source_step_energy_and_order(equilibrium):
+def test_source_step_energy_and_order(closure, solid, equilibrium):
     """At fixed V and e the source step's dissipation is -(d e_cold + d B),
     equal to the quadrature of Eq. 5 along a fine path; SDIRK2 is second
     order; a cell at rest is left unchanged."""
+    P = Params(closure=closure, solid=solid)
+    MODEL = Model(P)
+    M = MODEL.m
     phi, V = 0.75, 1.0 / (0.75 * P.rho_s0 * 1.004)
     pt = float(MODEL.f(phi))
     # cell at rest (bracket inclusive): nothing happens, no iterations

@@ -11,27 +11,33 @@ from meso_ddt.params import Params
 from meso_ddt.steady.endstate import end_state
 from helpers import simulate
 from meso_ddt.transient.drives import steady_history
+from helpers import CLOSURES
 
 P = Params(solid="murnaghan")
 U_P = 85.6
 ES = end_state(U_P, P)
-PHI_MID = 0.5 * (P.phi0 + ES.phi_f)
 
 
-@pytest.fixture(scope="module")
-def steady():
+@pytest.fixture(scope="module", params=CLOSURES)
+def steady(request):
+    """The steady solution at U_P for every registered closure (Murnaghan
+    solid), aligned at its phi mid-level; its steady-history drive table."""
     from meso_ddt.steady import solve
-    ds = solve(U_P, params=P, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
+    p = Params(closure=request.param, solid="murnaghan")
+    es = end_state(U_P, p)
+    phi_mid = 0.5 * (p.phi0 + es.phi_f)
+    ds = solve(U_P, params=p, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
     xi, phi = ds.xi.values[::-1], ds.phi.values[::-1]       # increasing xi
     cs = CubicSpline(xi, phi)
-    i = np.argmin(np.abs(phi - PHI_MID))
-    xi_mid = brentq(lambda z: cs(z) - PHI_MID, xi[max(i - 3, 0)], xi[min(i + 3, xi.size - 1)])
-    return {"ds": ds, "cs": cs, "xi_mid": xi_mid, "xi_max": xi[-1],
-            "table": steady_history(U_P, P)}
+    i = np.argmin(np.abs(phi - phi_mid))
+    xi_mid = brentq(lambda z: cs(z) - phi_mid, xi[max(i - 3, 0)], xi[min(i + 3, xi.size - 1)])
+    return {"closure": request.param, "P": p, "es": es, "ds": ds, "cs": cs, "xi_mid": xi_mid,
+            "xi_max": xi[-1], "table": steady_history(U_P, p)}
 
 
-def _cfg(drive, dx, length, ff, **run):
-    return {"piston": {"u_p": U_P, "drive": drive}, "grid": {"length": length, "dx": dx},
+def _cfg(drive, dx, length, ff, closure="A", **run):
+    return {"params": {"closure": closure},
+            "piston": {"u_p": U_P, "drive": drive}, "grid": {"length": length, "dx": dx},
             "run": {"front_fraction": ff, **run}, "output": {"frame_every": 1.0},
             "spheres": {"enabled": False}}     # bulk only (the spheres: test_coupled_*)
 
@@ -52,7 +58,7 @@ def history_runs(steady):
     wall), dx = 20 and 10 um."""
     out = {}
     for dx in (20e-6, 10e-6):
-        _, s, b = simulate(_cfg("steady-history", dx, 12e-3, 0.5), keep_frames=False,
+        _, s, b = simulate(_cfg("steady-history", dx, 12e-3, 0.5, steady["closure"]), keep_frames=False,
                            drive_table=steady["table"])
         out[dx] = (s, b)
     return out
@@ -65,7 +71,7 @@ def test_steady_history_wave_speed_and_profile(history_runs, steady):
         ht, hx = s["front_history"]
         sel = (hx >= 1.7e-3) & (hx <= s["x_front"])
         D = np.polyfit(ht[sel], hx[sel], 1)[0]
-        assert abs(D / ES.D - 1) <= 1e-4, (dx, D)
+        assert abs(D / steady["es"].D - 1) <= 1e-4, (dx, D)
         errs[dx] = _profile_error(b, s, steady)
     assert errs[10e-6] <= 1e-4, errs
     order = np.log2(errs[20e-6] / errs[10e-6])
@@ -76,8 +82,9 @@ def test_steady_history_wave_speed_and_profile(history_runs, steady):
 def test_steady_history_end_state(steady):
     """Behind the wave (cells next to the piston, which have followed the
     whole steady history for > 40 us) phi_f and P_s are the steady end state."""
-    _, s, b = simulate(_cfg("steady-history", 20e-6, 14e-3, 0.65), keep_frames=False,
+    _, s, b = simulate(_cfg("steady-history", 20e-6, 14e-3, 0.65, steady["closure"]), keep_frames=False,
                        drive_table=steady["table"])
+    P, ES = steady["P"], steady["es"]
     assert b.t > 40e-6
     sel = slice(3, 15)
     assert abs(b.phi[sel].mean() / ES.phi_f - 1) <= 1e-4
@@ -88,7 +95,8 @@ def test_steady_history_end_state(steady):
     far = (x0 > 1.5e-3) & (x0 < 3e-3)
     assert np.all(b.x[far] < s["x_front"] - 4e-3)
     e_total = float(steady["ds"].e_diss.values[-1])
-    assert abs(e_total / 3513.8 - 1) < 2e-5
+    if steady["closure"] == "A":
+        assert abs(e_total / 3513.8 - 1) < 2e-5          # DESIGN 5
     assert np.allclose(b.e_diss[far], e_total, rtol=2e-3)
 
 
