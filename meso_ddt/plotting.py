@@ -6,6 +6,8 @@
 * :func:`fig5` - reactive: T_hat(xi, r), lam_hat(xi, r), mass fraction (Fig. 5)
 * :func:`fig6` - reactive: bulk T and lam (Fig. 6)
 * :func:`fig7` - thresholds of a sweep file, one panel per sweep (Fig. 7)
+* :func:`fig7_closures` - Fig. 7 of several sweep files (e.g. closures A
+  and B) overlaid, one curve per file in each panel
 * :func:`fig_steady` - overview of any steady file (what ``plot_file`` draws)
 * :func:`fig_transient` - x-t diagrams and hot-spot history of a transient file
 * :func:`plot_file` - ``meso-ddt plot FILE.nc -o FIG.png``: picks the figure
@@ -306,6 +308,74 @@ def fig7(sweeps: dict) -> Figure:
     return fig
 
 
+def fig7_closures(sweeps_by_label: dict) -> Figure:
+    """Fig. 7 of several sweep files overlaid: ``sweeps_by_label`` maps a
+    curve label (e.g. ``"closure A"``) to the sweeps of one file
+    (:func:`meso_ddt.studies.open_sweeps`). One panel per sweep name found
+    in any file (in first-seen order), one threshold curve u_p(x) (m/s) per
+    file in each panel (a grid sweep: one curve per file and value of its
+    second parameter); failed points are crosses on the axis in the curve's
+    colour. The swept parameter must be the same in every file."""
+    if not sweeps_by_label:
+        raise ParameterError(["fig7_closures needs at least one sweep file"])
+    names = []
+    for sweeps in sweeps_by_label.values():
+        names += [k for k in sweeps if k != "/" and k not in names]
+    if not names:
+        raise ParameterError(["the sweep files hold no sweeps"])
+    ncols = 2 if len(names) > 1 else 1
+    nrows = int(np.ceil(len(names) / ncols))
+    fig, ax = _fig(nrows, ncols)
+    for a in ax[len(names):]:
+        a.set_axis_off()
+    colours = ["k", "tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple"]
+    styles = ["o-", "s--", "^-.", "v:"]
+    for a, name, letter in zip(ax, names, "abcdefghijklmnopqrstuvwxyz"):
+        dim0 = label = None
+        for i, (curve, sweeps) in enumerate(sweeps_by_label.items()):
+            if name not in sweeps:
+                continue
+            ds = sweeps[name]
+            thr = ds["u_p_threshold"]
+            dims = list(thr.dims)
+            if dim0 is None:
+                dim0 = dims[0]
+                label = ds.attrs.get("label", "") or name
+            elif dims[0] != dim0:
+                raise ParameterError([f"sweep {name!r} of {curve!r} varies {dims[0]!r}, "
+                                      f"the other files vary {dim0!r}"])
+            _, s0 = _param_label(dim0)
+            x = ds[dim0].values * s0
+            c, st = colours[i % len(colours)], styles[i % len(styles)]
+            if len(dims) == 1:
+                a.plot(x, thr.values, st, color=c, ms=3.5, lw=1.2, label=str(curve))
+            else:
+                rest = thr.stack(_other=dims[1:]) if len(dims) > 2 else thr
+                other = dims[1] if len(dims) == 2 else "_other"
+                for j in range(rest.sizes[other]):
+                    v = rest[other].values[j]
+                    if len(dims) == 2:
+                        v = f"{dims[1]} = {float(v) * _param_label(dims[1])[1]:g}"
+                    a.plot(x, rest.isel({other: j}).values, st, color=c, ms=3.5, lw=1.2,
+                           alpha=1.0 - 0.6 * j / max(rest.sizes[other], 1), label=f"{curve}, {v}")
+            err = np.array([bool(str(e)) for e in ds["error"].values.ravel()]).reshape(ds["error"].shape)
+            if err.any():
+                bad = err.any(axis=tuple(range(1, err.ndim))) if err.ndim > 1 else err
+                a.plot(x[bad], np.zeros(bad.sum()), "x", color=c, ms=7, clip_on=False,
+                       label=f"{curve}: failed")
+        a.set_xlabel(_param_label(dim0)[0])
+        a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
+        if dim0 == "R":
+            a.set_xlim(0, None)
+        a.set_ylim(0, None)
+        a.legend(fontsize="small")
+        a.set_title(label if label.startswith("(") else f"({letter}) {label}", loc="left",
+                    fontsize="medium")
+    fig.suptitle("Sensitivity of the ignition threshold: " + " vs ".join(map(str, sweeps_by_label)),
+                 fontsize="medium")
+    return fig
+
+
 # ----------------------------------------------------------------------
 # transient
 def fig_transient(ds, cells=None) -> Figure:
@@ -429,5 +499,5 @@ def _attr(path, name):
         return ds.attrs.get(name)
 
 
-__all__ = ["fig2", "fig4", "fig5", "fig6", "fig7", "fig_steady", "fig_transient",
+__all__ = ["fig2", "fig4", "fig5", "fig6", "fig7", "fig7_closures", "fig_steady", "fig_transient",
            "hot_spot_mass_fraction", "plot_file", "file_kind", "save"]

@@ -171,3 +171,24 @@ def test_fig7_panels_follow_the_sweeps(tmp_path):
     assert r"($\mu$m)" in visible[1].get_xlabel()          # R drawn in micrometres
     assert len(visible[1].get_lines()) == 2                   # one line per PY_over_Y
     assert any(l.get_marker() == "x" for l in visible[0].get_lines())   # the failed point
+
+
+def test_fig7_closures_draws_one_curve_per_file(tmp_path):
+    from meso_ddt.studies import open_sweeps
+    A = open_sweeps(synthetic_sweep(tmp_path / "A.nc"))
+    B = open_sweeps(synthetic_sweep(tmp_path / "B.nc"))
+    for name in ("a", "grid"):
+        B[name]["u_p_threshold"] = 1.1 * B[name]["u_p_threshold"]
+    fig = P.fig7_closures({"closure A": A, "closure B": B})
+    visible = [a for a in fig.axes if a.get_visible() and a.axison]
+    assert len(visible) == 2
+    curves = [l for l in visible[0].get_lines() if l.get_linestyle() != "None"]
+    assert len(curves) == 2                                   # one per file
+    for line, sweeps in zip(curves, (A, B)):
+        np.testing.assert_array_equal(line.get_ydata(), sweeps["a"]["u_p_threshold"].values)
+    assert [l.get_label() for l in curves] == ["closure A", "closure B"]
+    assert curves[0].get_color() != curves[1].get_color()
+    assert sum(l.get_marker() == "x" for l in visible[0].get_lines()) == 2   # each file's failed point
+    assert len(visible[1].get_lines()) == 4                   # 2 files x 2 values of PY_over_Y
+    assert r"($\mu$m)" in visible[1].get_xlabel()
+    assert is_png(P.save(fig, str(tmp_path / "f7c.png")))
