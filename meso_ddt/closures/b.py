@@ -44,9 +44,21 @@ Three numbers fix the three constants:
 3. ``a``: the paper's peak heating rate of the localization centre,
    ``S_hat = 0.52 GW/cm3`` (closure A gives 0.529).
 
-``python scripts/calibrate_closure_b.py`` solves 1-3 together (Newton on
-``a``, each step solving 1-2 in closed form) and prints the targets it
-reaches; the defaults below are its result.
+Steps 1-2 are closed form for a given ``a``; step 3 is Newton on ``a``
+(``python scripts/calibrate_closure_b.py``). The defaults below are
+DESIGN 1.2's candidate "E": ``K`` and ``psi_star`` are steps 1-2 at
+``a = 2.5387`` exactly, and that ``a`` gives a peak ``S_hat`` of
+0.5208 GW/cm3, the paper's 0.52 to its two digits. The peak moves only
+0.0145 GW/cm3 per unit of ``a``, so the paper's digits fix ``a`` to about
++-0.35: the exact root for 0.52000 (``a = 2.4811``, ``psi_star =
+0.032795``, ``K = 3.4537e7 Pa``) gives the same end state, a peak
+``T_hat`` of 731.2 K (defaults 731.8 K) and a threshold of 85.65 m/s
+(defaults 85.59 m/s, the same as closure A), both inside the paper's
+bracket of 85.6-85.7 m/s. The script prints both sets.
+
+Result: with every anchor met, closure B's Fig. 7 thresholds lie within
+1.6 % of closure A's everywhere (``scripts/fig7_closures.py``): the
+steady problem sees a closure almost only through ``beta_eq``.
 """
 from __future__ import annotations
 
