@@ -66,13 +66,27 @@ VAR_ATTRS = {
     "D": ("m s-1", "compaction wave speed"),
     "phi_f": ("1", "compacted solid volume fraction"),
     "P_s_f": ("Pa", "compacted solid pressure"),
+    # a sweep point (meso_ddt.studies): keyed (file kind, name) where the
+    # meaning is narrower than the name's own
+    ("sweep", "u_p_threshold"): ("m s-1", "ignition threshold piston speed (bisection midpoint)"),
+    "u_p_lo": ("m s-1", "highest piston speed found not to ignite"),
+    "u_p_hi": ("m s-1", "lowest piston speed found to ignite"),
+    "n_solves": ("1", "steady solves used by the bisection"),
+    ("sweep", "D"): ("m s-1", "compaction wave speed at the threshold"),
+    ("sweep", "phi_f"): ("1", "compacted solid volume fraction at the threshold"),
+    ("sweep", "P_s_f"): ("Pa", "compacted solid pressure at the threshold"),
+    ("sweep", "T_hat_peak"): ("K", "peak centre hot-spot temperature, inert, at u_p_ref"),
+    "T_hat_peak_threshold": ("K", "peak centre hot-spot temperature, inert, at the threshold"),
+    "error": ("", "error message of a failed point (empty if it succeeded)"),
 }
 
 
-def var_attrs(name: str) -> dict:
-    """CF ``units`` and ``long_name`` of an output variable."""
-    units, long_name = VAR_ATTRS.get(name, ("1", name))
-    return {"units": units, "long_name": long_name}
+def var_attrs(name: str, kind: str | None = None) -> dict:
+    """CF ``units`` and ``long_name`` of an output variable (of a file of
+    ``kind``, where the table says more for that kind); a string variable
+    (no units) has a long name only."""
+    units, long_name = VAR_ATTRS.get((kind, name)) or VAR_ATTRS.get(name, ("1", name))
+    return {"units": units, "long_name": long_name} if units else {"long_name": long_name}
 
 
 attrs_for = var_attrs

@@ -266,46 +266,7 @@ def fig7(sweeps: dict) -> Figure:
     """Paper Fig. 7: ignition threshold over each sweep (one panel per
     sweep; a 2-D grid is drawn as one line per value of its second
     parameter). Failed points are marked with red crosses on the axis."""
-    names = [k for k in sweeps if k != "/"]
-    if not names:
-        raise ParameterError(["the sweep file holds no sweeps"])
-    ncols = 2 if len(names) > 1 else 1
-    nrows = int(np.ceil(len(names) / ncols))
-    fig, ax = _fig(nrows, ncols)
-    for a in ax[len(names):]:
-        a.set_axis_off()
-    for a, name, letter in zip(ax, names, "abcdefghijklmnopqrstuvwxyz"):
-        ds = sweeps[name]
-        thr = ds["u_p_threshold"]
-        dims = list(thr.dims)
-        p0, s0 = _param_label(dims[0])
-        x = ds[dims[0]].values * s0
-        if len(dims) == 1:
-            a.plot(x, thr.values, "ko-", ms=3.5, lw=1.2)
-        else:
-            rest = thr.stack(_other=dims[1:]) if len(dims) > 2 else thr
-            other = dims[1] if len(dims) == 2 else "_other"
-            for j in range(rest.sizes[other]):
-                lab = rest[other].values[j]
-                if len(dims) == 2:
-                    p1, s1 = _param_label(dims[1])
-                    lab = f"{dims[1]} = {float(lab) * s1:g}"
-                a.plot(x, rest.isel({other: j}).values, "o-", ms=3.5, lw=1.2, label=str(lab))
-            a.legend(fontsize="small")
-        err = np.array([bool(str(e)) for e in ds["error"].values.ravel()]).reshape(ds["error"].shape)
-        if err.any():
-            bad = err.any(axis=tuple(range(1, err.ndim))) if err.ndim > 1 else err
-            a.plot(x[bad], np.zeros(bad.sum()), "rx", ms=7, clip_on=False, label="failed")
-        a.set_xlabel(p0)
-        a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
-        if dims[0] == "R":
-            a.set_xlim(0, None)
-        a.set_ylim(0, None)
-        label = ds.attrs.get("label", "") or name
-        a.set_title(label if label.startswith("(") else f"({letter}) {label}", loc="left",
-                    fontsize="medium")
-    fig.suptitle("Sensitivity of the ignition threshold", fontsize="medium")
-    return fig
+    return _fig7({"": sweeps}, "Sensitivity of the ignition threshold")
 
 
 def fig7_closures(sweeps_by_label: dict) -> Figure:
@@ -318,62 +279,77 @@ def fig7_closures(sweeps_by_label: dict) -> Figure:
     colour. The swept parameter must be the same in every file."""
     if not sweeps_by_label:
         raise ParameterError(["fig7_closures needs at least one sweep file"])
+    return _fig7(sweeps_by_label, "Sensitivity of the ignition threshold: "
+                 + " vs ".join(map(str, sweeps_by_label)))
+
+
+_COLOURS = ["k", "tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple"]
+_STYLES = ["o-", "s--", "^-.", "v:"]
+
+
+def _fig7(sweeps_by_label: dict, title: str) -> Figure:
+    """The Fig. 7 panels of one or more sweep files (see :func:`fig7_closures`)."""
     names = []
     for sweeps in sweeps_by_label.values():
         names += [k for k in sweeps if k != "/" and k not in names]
     if not names:
-        raise ParameterError(["the sweep files hold no sweeps"])
+        raise ParameterError(["the sweep file holds no sweeps"])
     ncols = 2 if len(names) > 1 else 1
     nrows = int(np.ceil(len(names) / ncols))
     fig, ax = _fig(nrows, ncols)
     for a in ax[len(names):]:
         a.set_axis_off()
-    colours = ["k", "tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple"]
-    styles = ["o-", "s--", "^-.", "v:"]
     for a, name, letter in zip(ax, names, "abcdefghijklmnopqrstuvwxyz"):
         dim0 = label = None
         for i, (curve, sweeps) in enumerate(sweeps_by_label.items()):
             if name not in sweeps:
                 continue
             ds = sweeps[name]
-            thr = ds["u_p_threshold"]
-            dims = list(thr.dims)
+            dims = list(ds["u_p_threshold"].dims)
             if dim0 is None:
-                dim0 = dims[0]
-                label = ds.attrs.get("label", "") or name
+                dim0, label = dims[0], ds.attrs.get("label", "") or name
             elif dims[0] != dim0:
                 raise ParameterError([f"sweep {name!r} of {curve!r} varies {dims[0]!r}, "
                                       f"the other files vary {dim0!r}"])
-            _, s0 = _param_label(dim0)
-            x = ds[dim0].values * s0
-            c, st = colours[i % len(colours)], styles[i % len(styles)]
-            if len(dims) == 1:
-                a.plot(x, thr.values, st, color=c, ms=3.5, lw=1.2, label=str(curve))
-            else:
-                rest = thr.stack(_other=dims[1:]) if len(dims) > 2 else thr
-                other = dims[1] if len(dims) == 2 else "_other"
-                for j in range(rest.sizes[other]):
-                    v = rest[other].values[j]
-                    if len(dims) == 2:
-                        v = f"{dims[1]} = {float(v) * _param_label(dims[1])[1]:g}"
-                    a.plot(x, rest.isel({other: j}).values, st, color=c, ms=3.5, lw=1.2,
-                           alpha=1.0 - 0.6 * j / max(rest.sizes[other], 1), label=f"{curve}, {v}")
-            err = np.array([bool(str(e)) for e in ds["error"].values.ravel()]).reshape(ds["error"].shape)
-            if err.any():
-                bad = err.any(axis=tuple(range(1, err.ndim))) if err.ndim > 1 else err
-                a.plot(x[bad], np.zeros(bad.sum()), "x", color=c, ms=7, clip_on=False,
-                       label=f"{curve}: failed")
+            _threshold_curves(a, ds, curve, _COLOURS[i % len(_COLOURS)], _STYLES[i % len(_STYLES)],
+                              many=len(sweeps_by_label) > 1)
         a.set_xlabel(_param_label(dim0)[0])
         a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
         if dim0 == "R":
             a.set_xlim(0, None)
         a.set_ylim(0, None)
-        a.legend(fontsize="small")
+        if a.get_legend_handles_labels()[1]:
+            a.legend(fontsize="small")
         a.set_title(label if label.startswith("(") else f"({letter}) {label}", loc="left",
                     fontsize="medium")
-    fig.suptitle("Sensitivity of the ignition threshold: " + " vs ".join(map(str, sweeps_by_label)),
-                 fontsize="medium")
+    fig.suptitle(title, fontsize="medium")
     return fig
+
+
+def _threshold_curves(a, ds, curve, colour, style, many):
+    """One sweep's threshold curve(s) u_p(x) (m/s) on axes ``a``, and its
+    failed points as crosses on the axis (red for a single file)."""
+    thr = ds["u_p_threshold"]
+    dims = list(thr.dims)
+    x = ds[dims[0]].values * _param_label(dims[0])[1]
+    if len(dims) == 1:
+        a.plot(x, thr.values, style, color=colour, ms=3.5, lw=1.2, label=str(curve) or None)
+    else:
+        rest = thr.stack(_other=dims[1:]) if len(dims) > 2 else thr
+        other = dims[1] if len(dims) == 2 else "_other"
+        n = rest.sizes[other]
+        for j in range(n):
+            v = rest[other].values[j]
+            if len(dims) == 2:
+                v = f"{dims[1]} = {float(v) * _param_label(dims[1])[1]:g}"
+            kw = dict(color=colour, alpha=1.0 - 0.6 * j / max(n, 1)) if many else {}
+            a.plot(x, rest.isel({other: j}).values, style, ms=3.5, lw=1.2,
+                   label=f"{curve}, {v}" if curve else str(v), **kw)
+    err = np.array([bool(str(e)) for e in ds["error"].values.ravel()]).reshape(ds["error"].shape)
+    if err.any():
+        bad = err.any(axis=tuple(range(1, err.ndim))) if err.ndim > 1 else err
+        a.plot(x[bad], np.zeros(bad.sum()), "x", color=colour if many else "r", ms=7, clip_on=False,
+               label=f"{curve}: failed" if curve else "failed")
 
 
 # ----------------------------------------------------------------------

@@ -16,7 +16,8 @@ built-in closures by the paper's compacted end state,
 import math
 
 from meso_ddt._numba import njit
-from meso_ddt.closures.lockup import CP_PSI_STAR, B, dB, psi_max  # noqa: F401
+from meso_ddt.closures import lockup
+from meso_ddt.closures.lockup import CP_PSI_STAR, B, dB, crush_x, psi_max  # noqa: F401
 from meso_ddt.spec import Spec
 
 NAME = "tanh-test"
@@ -37,6 +38,9 @@ def vector(p):
 
 
 def check(p):
+    errors = lockup.check(p)
+    if errors:
+        return errors
     if p.psi_star * p.b_tanh / (math.tanh(p.b_tanh) * (1.0 - p.phi0)) >= 1.0:
         return [f"b_tanh = {p.b_tanh!r} is out of range with psi_star = {p.psi_star!r}: f(phi) must rise"]
     return []
@@ -46,7 +50,7 @@ def check(p):
 def psi_eq(phi, cp):
     """(phi - f(phi), 1 - f'(phi))."""
     phi0 = cp[CP_PHI0]
-    x = max(phi - phi0, 0.0) / (1.0 - phi0)
+    x = crush_x(phi, phi0)
     if x <= 0.0:
         return 0.0, 0.0
     b = cp[CP_B]

@@ -8,9 +8,8 @@ import pytest
 
 from meso_ddt.transient.config import config_from_dict
 from helpers import simulate
-from meso_ddt.transient.spheres import D_ENUM, S_IGNITED, thermal_energy
-from meso_ddt.transient.tuberun import initial_bulk, make_spheres
-from helpers import CLOSURES, COMPRESSIBLE_SOLIDS
+from meso_ddt.transient.spheres import D_ENUM, S_IGNITED
+from helpers import CLOSURES, COMPRESSIBLE_SOLIDS, sphere_energy_error
 
 
 def _cfg(drive="impulsive", N=24, k=5, skip=True, inert=False, length=2e-3, dx=20e-6, t_end=None,
@@ -33,14 +32,7 @@ def test_sphere_energy_equals_bulk_thermal_energy(closure, solid, k, skip, inert
     cells ignite and are frozen, the wave heats the spheres behind it);
     every registered closure and compressible solid."""
     cfg = _cfg(k=k, skip=skip, inert=inert, params={"closure": closure, "solid": solid})
-    b = initial_bulk(cfg)
-    s = make_spheres(cfg)
-    e_th = np.zeros(cfg.n_cells)
-    worst = 0.0
-    while b.t < 4e-6:
-        s.advance_chunk(b, 4e-6)
-        thermal_energy(b.q, b.model.m, e_th)
-        worst = max(worst, np.max(np.abs(s.sphere_energy() - e_th)))
+    worst, b, s, e_th = sphere_energy_error(cfg, 4e-6)
     assert worst <= 1e-6, worst
     assert np.max(e_th) > 1000.0                    # the wave has heated the bed
     if not inert:

@@ -10,8 +10,7 @@ from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.steady import end_state, ignites, threshold
 from meso_ddt.transient.config import config_from_dict
-from meso_ddt.transient.spheres import thermal_energy
-from meso_ddt.transient.tuberun import initial_bulk, make_spheres
+from helpers import sphere_energy_error
 
 
 @pytest.fixture(scope="module")
@@ -50,15 +49,8 @@ def test_short_coupled_transient(name):
                             "grid": {"length": 2e-3, "dx": 20e-6},
                             "spheres": {"N": 16, "substeps": 5, "stop": "never"},
                             "output": {"frame_every": 1e-6}})
-    b = initial_bulk(cfg)
-    s = make_spheres(cfg)
+    worst, b, s, e_th = sphere_energy_error(cfg, 3e-6)
     assert b.model.params.closure == name
-    e_th = np.zeros(cfg.n_cells)
-    worst = 0.0
-    while b.t < 3e-6:
-        s.advance_chunk(b, 3e-6)
-        thermal_energy(b.q, b.model.m, e_th)
-        worst = max(worst, np.max(np.abs(s.sphere_energy() - e_th)))
     assert worst <= 1e-6, worst
     assert np.max(e_th) > 1000.0
     f = Model(Params(closure=name, solid="murnaghan")).f(b.phi)

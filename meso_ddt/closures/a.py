@@ -22,7 +22,8 @@ from __future__ import annotations
 from .._numba import njit
 from ..powers import split_exponent, xpow
 from ..spec import Spec
-from .lockup import CP_PSI_STAR, B, dB, psi_max  # noqa: F401  (the protocol's energy functions)
+from . import lockup
+from .lockup import CP_PSI_STAR, B, dB, crush_x, psi_max  # noqa: F401  (the protocol's energy functions)
 
 NAME = "A"
 DESCRIPTION = "power-law crush curve f = phi - psi_star x**q, logarithmic lock-up energy"
@@ -42,8 +43,9 @@ def vector(p) -> tuple:
 
 def check(p) -> list:
     """Conditions on the parameters beyond their ranges."""
-    if p.psi_star >= 1.0 - p.phi0:
-        return [f"psi_star = {p.psi_star!r} is out of range: must be < 1 - phi0 = {1 - p.phi0:g}"]
+    errors = lockup.check(p)
+    if errors:
+        return errors
     if 1.0 - p.psi_star * p.q_beta / (1.0 - p.phi0) <= 0.0:
         return [f"psi_star = {p.psi_star!r} is out of range: closure A needs "
                 f"psi_star * q_beta / (1 - phi0) < 1 so that f(phi) increases"]
@@ -54,7 +56,7 @@ def check(p) -> list:
 def psi_eq(phi, cp):
     """(phi - f(phi), 1 - f'(phi)) = (psi_star x**q, psi_star q x**(q-1)/(1 - phi0))."""
     phi0 = cp[CP_PHI0]
-    x = max(phi - phi0, 0.0) / (1.0 - phi0)
+    x = crush_x(phi, phi0)
     if x <= 0.0:
         return 0.0, 0.0
     xq = xpow(x, cp[CP_Q], cp[CP_KQ], cp[CP_HQ])

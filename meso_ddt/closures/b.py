@@ -66,7 +66,8 @@ import math
 
 from .._numba import njit
 from ..spec import Spec
-from .lockup import CP_PSI_STAR, B, dB, psi_max  # noqa: F401  (the protocol's energy functions)
+from . import lockup
+from .lockup import CP_PSI_STAR, B, dB, crush_x, psi_max  # noqa: F401  (the protocol's energy functions)
 
 NAME = "B"
 DESCRIPTION = "exponential crush curve f = phi - psi_star (e^(a x) - 1)/(e^a - 1), logarithmic lock-up energy"
@@ -93,8 +94,9 @@ def fprime_min(p) -> float:
 
 def check(p) -> list:
     """Conditions on the parameters beyond their ranges."""
-    if p.psi_star >= 1.0 - p.phi0:
-        return [f"psi_star = {p.psi_star!r} is out of range: must be < 1 - phi0 = {1 - p.phi0:g}"]
+    errors = lockup.check(p)
+    if errors:
+        return errors
     if fprime_min(p) < 0.0:
         return [f"a_crush = {p.a_crush!r} is out of range with psi_star = {p.psi_star!r}: closure B "
                 f"needs psi_star a e^a/((e^a - 1)(1 - phi0)) <= 1 so that f(phi) increases"]
@@ -105,7 +107,7 @@ def check(p) -> list:
 def psi_eq(phi, cp):
     """(phi - f(phi), 1 - f'(phi)) = psi_star (g(x), g'(x)/(1 - phi0))."""
     phi0 = cp[CP_PHI0]
-    x = max(phi - phi0, 0.0) / (1.0 - phi0)
+    x = crush_x(phi, phi0)
     if x <= 0.0:
         return 0.0, 0.0
     a = cp[CP_A]

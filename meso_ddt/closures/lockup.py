@@ -19,6 +19,21 @@ from .._numba import njit
 CP_PSI_STAR, CP_K, CP_RHO_S0 = range(3)
 
 
+def check(p) -> list:
+    """The lock-up bound must leave room above the initial packing:
+    ``psi_star < 1 - phi0``."""
+    if p.psi_star >= 1.0 - p.phi0:
+        return [f"psi_star = {p.psi_star!r} is out of range: must be < 1 - phi0 = {1 - p.phi0:g}"]
+    return []
+
+
+@njit(cache=True, inline="always")
+def crush_x(phi, phi0):
+    """Compaction crush_x ``x = max(phi - phi0, 0)/(1 - phi0)`` of the
+    crush curves (0 at the initial packing, 1 at full density)."""
+    return max(phi - phi0, 0.0) / (1.0 - phi0)
+
+
 @njit(cache=True, error_model="numpy")
 def B(psi, cp):
     """Recoverable compaction energy (J/kg), zero for psi <= 0."""

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
-from ..output import atomic, nc_attr
+from ..output import atomic, nc_attr, var_attrs
 from ..params import param_spec
 
 if TYPE_CHECKING:
@@ -20,18 +20,6 @@ if TYPE_CHECKING:
 KIND = "sweep"
 FLOAT_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_solves", "D", "phi_f", "P_s_f",
               "T_hat_peak", "T_hat_peak_threshold")
-RESULT_ATTRS = {
-    "u_p_threshold": ("m s-1", "ignition threshold piston speed (bisection midpoint)"),
-    "u_p_lo": ("m s-1", "highest piston speed found not to ignite"),
-    "u_p_hi": ("m s-1", "lowest piston speed found to ignite"),
-    "n_solves": ("1", "steady solves used by the bisection"),
-    "D": ("m s-1", "compaction wave speed at the threshold"),
-    "phi_f": ("1", "compacted solid volume fraction at the threshold"),
-    "P_s_f": ("Pa", "compacted solid pressure at the threshold"),
-    "T_hat_peak": ("K", "peak centre hot-spot temperature, inert, at u_p_ref"),
-    "T_hat_peak_threshold": ("K", "peak centre hot-spot temperature, inert, at the threshold"),
-    "error": ("", "error message of a failed point (empty if it succeeded)"),
-}
 
 
 def empty_dataset(spec: SweepSpec, solver: dict) -> xr.Dataset:
@@ -42,10 +30,9 @@ def empty_dataset(spec: SweepSpec, solver: dict) -> xr.Dataset:
         coords[name] = (name, np.asarray(vals, float), {"units": sp.units or "1", "long_name": sp.long_name})
     data = {}
     for v in FLOAT_VARS:
-        units, ln = RESULT_ATTRS[v]
-        data[v] = (dims, np.full(spec.shape, np.nan), {"units": units, "long_name": ln})
+        data[v] = (dims, np.full(spec.shape, np.nan), var_attrs(v, KIND))
     data["error"] = (dims, np.full(spec.shape, "", dtype=object),
-                     {"long_name": RESULT_ATTRS["error"][1]})
+                     var_attrs("error", KIND))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs = {"sweep_name": spec.name, "label": spec.label, "parameters": " ".join(dims),
                 "settings": spec.settings(solver), "N": solver["N"], "tol": solver["tol"],
