@@ -145,15 +145,17 @@ def stage_values(rec, k, prev, stage):
 
 
 @njit(cache=True, fastmath=FAST)
-def _bookkeeping(c0, c1, T, cells, stage, h, t0, sp, w_sum, d_num, active):
+def _bookkeeping(c0, c1, T, cells, stage, stp, sp, w_sum, d_num, active):
     """Cells ``c0..c1-1``: the energy accounts of the chunk (see
     :func:`sphere_chunk`) and activation of skipped cells. Skipped and
     ignited (frozen) cells take their whole deposit uniformly (a uniform
     shift moves the max and the average by the same amount; a skipped
     sphere is uniform, lam = 0); the cells to step are listed in
     ``active[:m]`` (returned ``m``), their uniform deposit (J/kg) in
-    ``d_num``."""
+    ``d_num``. The chunk's ``h`` and ``t0`` are ``stp[STP_H]``,
+    ``stp[STP_T0]``."""
     c_v, qc, T0, skip_e = sp[SP_CV], sp[SP_QC], sp[SP_T0], sp[SP_SKIP_E]
+    h, t0 = stp[STP_H], stp[STP_T0]
     N = T.shape[1]
     m = 0
     for c in range(c0, c1):
@@ -191,15 +193,18 @@ def _bookkeeping(c0, c1, T, cells, stage, h, t0, sp, w_sum, d_num, active):
 
 
 @njit(cache=True, fastmath=FAST)
-def _active_cell(c, T, lam, cells, stage, h, t0, d_num, grid, F, sp, w_sum, wk, bufs, stp, res):
+def _active_cell(c, T, lam, cells, stage, d_num, ctx, ws, w_sum):
     """The sphere step of an active cell ``c`` over the chunk (see
-    :func:`sphere_chunk`)."""
+    :func:`sphere_chunk`): ``ctx = (grid, F, sp)``, the chunk's constants;
+    ``ws = (wk, bufs, stp, res)``, the thread's workspace, with the chunk's
+    ``h`` and ``t0`` in ``stp``."""
+    grid, F, sp = ctx
+    wk, bufs, stp, res = ws
+    h, t0 = stp[STP_H], stp[STP_T0]
     N = T.shape[1]
     d = cells[c]
     Tc = T[c]
     d_loc = stage[ST_DE, c]
-    stp[STP_H] = h
-    stp[STP_T0] = t0
     stp[STP_SHIFT] = d_num[c] / sp[SP_CV]
     stp[STP_DE1] = stage[ST_DE1, c]
     stp[STP_DE] = d_loc
@@ -254,14 +259,16 @@ def sphere_chunk(T, lam, cells, stage, grid, sp, h, t0, n_threads):
         wk = np.empty((N_WORK, N))
         bufs = np.empty((N_BUF, N))
         stp = np.empty(N_STP)
+        stp[STP_H] = h
+        stp[STP_T0] = t0
         res = np.empty(N_RES)
         active = np.empty(BLOCK, dtype=np.int64)
+        ws = (wk, bufs, stp, res)
         for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
             c0 = blk * BLOCK
-            k = _bookkeeping(c0, min(n, c0 + BLOCK), T, cells, stage, h, t0, sp, w_sum, d_num, active)
+            k = _bookkeeping(c0, min(n, c0 + BLOCK), T, cells, stage, stp, sp, w_sum, d_num, active)
             for j in range(k):
-                _active_cell(active[j], T, lam, cells, stage, h, t0, d_num, grid, F, sp, w_sum, wk, bufs,
-                             stp, res)
+                _active_cell(active[j], T, lam, cells, stage, d_num, (grid, F, sp), ws, w_sum)
 
 
 # ----------------------------------------------------------------------
