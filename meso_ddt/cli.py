@@ -144,6 +144,21 @@ def cmd_sweep(a):
     return 0
 
 
+def cmd_tube_threshold(a):
+    from .studies import make_security
+    from .studies.tube import summary_text, tube_threshold
+    _check_output(a.output)
+    if a.workers is not None and a.scheduler:
+        raise ParameterError(["--workers and --scheduler exclude each other: the scheduler's "
+                              "workers are used"])
+    security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
+    ds = tube_threshold(a.config, a.set or [], lo=a.lo, hi=a.hi, tol=a.tol, x_min=a.x_min, workers=a.workers,
+                        scheduler=a.scheduler, output=a.output, progress=not a.quiet, security=security)
+    print(summary_text(ds))
+    print(f"written {a.output}")
+    return 0
+
+
 def cmd_plot(a):
     from .plotting import plot_file
     out = plot_file(a.file, a.output)
@@ -249,6 +264,24 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("-o", "--output", required=True)
     w.add_argument("-q", "--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)
+
+    tt = sub.add_parser("tube-threshold", help="the tube's ignition threshold (k-section on Dask)")
+    tt.add_argument("config")
+    tt.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    tt.add_argument("--lo", type=_speed, default=None, help="lower bracket (m/s; default 0.8x the steady threshold)")
+    tt.add_argument("--hi", type=_speed, default=None, help="upper bracket (m/s; default 1.2x the steady threshold)")
+    tt.add_argument("--tol", type=float, default=0.05, help="bracket width to reach (m/s), default 0.05")
+    tt.add_argument("--x-min", type=float, default=None, dest="x_min",
+                    help="count ignition of cells initially beyond this (m; default spheres.x_face)")
+    tt.add_argument("--workers", type=int, default=None,
+                    help="LocalCluster processes = runs per round (default: one per core)")
+    tt.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    tt.add_argument("--tls-ca", default=None)
+    tt.add_argument("--tls-cert", default=None)
+    tt.add_argument("--tls-key", default=None)
+    tt.add_argument("-o", "--output", required=True)
+    tt.add_argument("-q", "--quiet", action="store_true")
+    tt.set_defaults(func=cmd_tube_threshold)
 
     pl = sub.add_parser("plot", help="figure of a steady, transient or sweep file")
     pl.add_argument("file")

@@ -66,6 +66,20 @@ VAR_ATTRS = {
     "D": ("m s-1", "compaction wave speed"),
     "phi_f": ("1", "compacted solid volume fraction"),
     "P_s_f": ("Pa", "compacted solid pressure"),
+    # a tube run's ignition record (DESIGN 8) and a tube threshold
+    "run": ("1", "index of the run, in the order run"),
+    "round": ("1", "k-section round of the run (0: the bracket check)"),
+    "u_p": ("m s-1", "piston speed"),
+    "ignited": ("1", "a sphere beyond x_min (x_face) ignited before the run ended"),
+    "ignition_time": ("s", "time of the first ignition beyond x_face, from the piston start"),
+    "ignition_distance": ("m", "distance of the first igniting cell from the piston then"),
+    "ignition_x0": ("m", "initial distance of the first igniting cell from the piston"),
+    "ignition_zone": ("", "zone of the first ignition: face, start-up or steady-wave"),
+    "u_piston_at_ignition": ("m s-1", "piston speed at the first ignition"),
+    "D_local_over_D_steady": ("1", "local wave speed at the igniting cell over the steady D"),
+    "wall_time": ("s", "wall-clock time of the run"),
+    "tol": ("m s-1", "tolerance of the threshold bracket"),
+    ("tube_threshold", "u_p_threshold"): ("m s-1", "tube ignition threshold piston speed (bracket midpoint)"),
     # a sweep point (meso_ddt.studies): keyed (file kind, name) where the
     # meaning is narrower than the name's own
     ("sweep", "u_p_threshold"): ("m s-1", "ignition threshold piston speed (bisection midpoint)"),

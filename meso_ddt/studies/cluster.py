@@ -9,6 +9,17 @@ from ..spec import ParameterError
 # the scheduler serves /health etc. over HTTP even with the dashboard off: keep
 # it on 127.0.0.1 on a free port (not 8787, which another cluster may hold)
 LOCAL_SCHEDULER_KWARGS = {"dashboard_address": "127.0.0.1:0"}
+# one run at a time per worker process, single-threaded: set before Numba
+# is imported in the worker (DESIGN 8); a LocalCluster has a process per core
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1"}
+
+
+def single_thread() -> None:
+    """On a worker of a cluster we did not start: run Numba's parallel
+    kernels on one thread (the worker runs one task per core)."""
+    import numba
+    if numba.get_num_threads() != 1:
+        numba.set_num_threads(1)
 
 
 def make_security(tls_ca=None, tls_cert=None, tls_key=None):
@@ -55,5 +66,5 @@ def connect(scheduler, n_workers, security=None):
     n = n_workers or os.cpu_count() or 2
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            host="127.0.0.1", dashboard_address=None,
-                           scheduler_kwargs=LOCAL_SCHEDULER_KWARGS)
+                           scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)
     return Client(cluster), cluster

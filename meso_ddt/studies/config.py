@@ -38,6 +38,13 @@ class SweepSpec:
     axes: dict
     params: dict
     label: str = ""
+    kind: str = "steady"
+    dims: tuple = ()              # dimension names (default: the axes' names)
+    axis_attrs: dict = field(default_factory=dict)   # {axis: CF attributes of its coordinate}
+
+    @property
+    def dim_names(self) -> tuple:
+        return tuple(self.dims) or tuple(self.axes)
 
     @property
     def shape(self):
@@ -54,10 +61,13 @@ class SweepSpec:
             ch[name] = float(vals[i])
         return ch
 
-    def settings(self, solver: dict) -> str:
-        """Everything the results depend on besides the swept values (JSON)."""
-        return json.dumps({"params": self.params, "solver": solver,
-                           "parameters": list(self.axes)}, sort_keys=True)
+    def settings(self, solver: dict, base: dict | None = None) -> str:
+        """Everything the results depend on besides the swept values (JSON;
+        with the base run configuration of a transient sweep)."""
+        doc = {"params": self.params, "solver": solver, "parameters": list(self.axes)}
+        if base is not None:
+            doc["base"] = base
+        return json.dumps(doc, sort_keys=True)
 
 
 @dataclass(frozen=True)
@@ -69,13 +79,15 @@ class SweepConfig:
     checkpoint_interval: float = 2.0
     path: str = ""
     resolved: dict = field(default_factory=dict, repr=False)
+    kind: str = "steady"          # "steady" (threshold of the steady wave) or "transient" (tube runs)
+    base: dict | None = None      # transient: the validated base run configuration (TOML layout)
 
     @property
     def n_points(self):
         return sum(s.size for s in self.sweeps)
 
 
-def _axis_values(where: str, name: str, spec, errors: list):
+def axis_values(where: str, name: str, spec, errors: list):
     if isinstance(spec, list):
         if not spec:
             errors.append(f"{where}.values.{name} is empty: give at least one value")
@@ -157,7 +169,11 @@ def _solver_table(table, errors: list) -> dict:
 
 def parse_config(doc: dict, path: str = "") -> SweepConfig:
     """Validate a parsed sweep config; raise :class:`ParameterError` with
-    one line per problem."""
+    one line per problem. A config with a ``base`` run configuration is a
+    sweep of transient tube runs (:mod:`meso_ddt.studies.tubeconfig`)."""
+    if "base" in doc:
+        from .tubeconfig import parse_transient
+        return parse_transient(doc, path)
     errors: list[str] = []
     for k in doc:
         if k not in TOP_KEYS:
@@ -211,7 +227,7 @@ def parse_config(doc: dict, path: str = "") -> SweepConfig:
             if pname in own:
                 errors.append(f"{where}: parameter {pname!r} is both swept and set in its params")
                 continue
-            vals = _axis_values(where, pname, spec, errors)
+            vals = axis_values(where, pname, spec, errors)
             if vals is not None:
                 axes[pname] = vals
         if len(axes) != len(values):

@@ -17,9 +17,9 @@ from ..progress import Progress
 from ..spec import ParameterError
 from .cluster import connect
 from .config import load_config
-from .store import (FLOAT_VARS, KIND, empty_dataset, is_sweep_file, merge_old, open_sweeps,
-                    point_done, write_sweeps)
-from .worker import compute_point, warm_worker
+from .store import (KIND, empty_dataset, is_sweep_file, merge_old, open_sweeps, point_done, result_vars,
+                    write_sweeps)
+from .worker import compute, warm_worker
 
 
 def _progress(done: int, failed: int, total: int) -> tuple:
@@ -54,7 +54,7 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
         old = open_sweeps(output)
         kept = {k: v for k, v in old.items() if k != "/"}
     for spec in cfg.sweeps:
-        ds = empty_dataset(spec, cfg.solver)
+        ds = empty_dataset(spec, cfg.solver, cfg.base)
         if spec.name in kept:
             prev = kept.pop(spec.name)
             if prev.attrs.get("settings") != ds.attrs["settings"]:
@@ -69,9 +69,11 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
             for idx in itertools.product(*(range(n) for n in spec.shape))
             if not point_done(sweeps[spec.name], idx, cfg.retry_failed)]
     for spec, idx in todo:  # a retried failure starts clean
-        for v in FLOAT_VARS:
+        floats, strings = result_vars(sweeps[spec.name])
+        for v in floats:
             sweeps[spec.name][v].values[idx] = np.nan
-        sweeps[spec.name]["error"].values[idx] = ""
+        for v in strings:
+            sweeps[spec.name][v].values[idx] = ""
     toml_text = tomlio.dumps(cfg.resolved)
     n_total = sum(s.size for s in cfg.sweeps)
     state = {"computed": 0}
@@ -108,7 +110,8 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
             keys = {}
             for spec, idx in todo:
                 key = f"meso_ddt-point-{spec.name}-{'-'.join(map(str, idx))}-{token}"
-                fut = client.submit(compute_point, spec.point(idx), cfg.solver, key=key, pure=False)
+                fut = client.submit(compute, cfg.kind, cfg.base, spec.point(idx), cfg.solver, key=key,
+                                    pure=False)
                 futures.append(fut)
                 keys[fut.key] = (spec, idx)
             from dask.distributed import as_completed
@@ -118,9 +121,11 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                 spec, idx = keys[fut.key]
                 res = fut.result()
                 ds = sweeps[spec.name]
-                for v in FLOAT_VARS:
+                floats, strings = result_vars(ds)
+                for v in floats:
                     ds[v].values[idx] = res[v]
-                ds["error"].values[idx] = res["error"]
+                for v in strings:
+                    ds[v].values[idx] = res[v]
                 state["computed"] += 1
                 done += 1
                 failed += bool(res["error"])

@@ -20,9 +20,28 @@ if TYPE_CHECKING:
 KIND = "sweep"
 FLOAT_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_solves", "D", "phi_f", "P_s_f",
               "T_hat_peak", "T_hat_peak_threshold")
+# a point of a transient sweep (meso_ddt.studies.tubeconfig)
+TUBE_VARS = ("ignited", "ignition_time", "ignition_distance", "ignition_x0", "u_piston_at_ignition",
+             "D_local_over_D_steady", "t_steady", "T_hat_peak_face", "T_hat_peak_startup",
+             "T_hat_peak_steady", "wall_time")
+TUBE_THRESHOLD_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_runs")
 
 
-def empty_dataset(spec: SweepSpec, solver: dict) -> xr.Dataset:
+def result_vars(ds_or_kind, threshold: bool = False) -> tuple[tuple, tuple]:
+    """(number variables, string variables) of a sweep's points: of a
+    Dataset (its ``study`` attribute) or of a kind and threshold flag."""
+    if isinstance(ds_or_kind, xr.Dataset):
+        threshold = bool(ds_or_kind.attrs.get("threshold", 0))
+        ds_or_kind = ds_or_kind.attrs.get("study", "steady")
+    if ds_or_kind == "transient":
+        return TUBE_VARS + (TUBE_THRESHOLD_VARS if threshold else ()), ("ignition_zone", "error")
+    return FLOAT_VARS, ("error",)
+
+
+def empty_dataset(spec: SweepSpec, solver: dict, base: dict | None = None) -> xr.Dataset:
+    """The Dataset of a sweep before any point is done (NaN, empty strings)."""
+    if spec.kind == "transient":
+        return _empty_transient(spec, solver, base)
     dims = tuple(spec.axes)
     coords = {}
     for name, vals in spec.axes.items():
@@ -41,30 +60,50 @@ def empty_dataset(spec: SweepSpec, solver: dict) -> xr.Dataset:
     return ds
 
 
+def _empty_transient(spec, solver, base) -> xr.Dataset:
+    dims = spec.dim_names
+    coords = {d: (d, np.asarray(vals, float), spec.axis_attrs.get(key, {}))
+              for d, (key, vals) in zip(dims, spec.axes.items())}
+    floats, strings = result_vars("transient", solver.get("threshold", False))
+    data = {v: (dims, np.full(spec.shape, np.nan), var_attrs(v)) for v in floats}
+    data.update({v: (dims, np.full(spec.shape, "", dtype=object), var_attrs(v, KIND)) for v in strings})
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs = {"sweep_name": spec.name, "label": spec.label, "parameters": " ".join(spec.axes),
+                "settings": spec.settings(solver, base), "study": "transient",
+                "threshold": int(bool(solver.get("threshold"))),
+                "baseline": json.dumps(spec.params, sort_keys=True)}
+    return ds
+
+
 def point_done(ds: xr.Dataset, index, retry_failed: bool = False) -> bool:
+    """A point is done when it has its result (or a recorded failure,
+    unless ``retry_failed``)."""
     err = str(ds["error"].values[index])
     if err:
         return not retry_failed
-    return bool(np.isfinite(ds["u_p_threshold"].values[index]))
+    done = "wall_time" if ds.attrs.get("study") == "transient" else "u_p_threshold"
+    return bool(np.isfinite(ds[done].values[index]))
 
 
 def merge_old(new: xr.Dataset, old: xr.Dataset, spec: SweepSpec) -> None:
     """Copy the old results of points with the same parameter values."""
     lookup = []
-    for name, vals in spec.axes.items():
+    for name, vals in zip(spec.dim_names, spec.axes.values()):
         if name not in old.dims:
             return
         oldv = {float(x): j for j, x in enumerate(old[name].values)}
         lookup.append([oldv.get(float(x)) for x in vals])
+    floats, strings = result_vars(new)
     for idx in itertools.product(*(range(n) for n in spec.shape)):
         jdx = tuple(lookup[a][i] for a, i in enumerate(idx))
         if any(j is None for j in jdx):
             continue
-        for v in FLOAT_VARS:
+        for v in floats:
             if v in old:
                 new[v].values[idx] = old[v].values[jdx]
-        if "error" in old:
-            new["error"].values[idx] = str(old["error"].values[jdx])
+        for v in strings:
+            if v in old:
+                new[v].values[idx] = str(old[v].values[jdx])
 
 
 def open_sweeps(path: str) -> dict:
@@ -76,8 +115,9 @@ def open_sweeps(path: str) -> dict:
         out = {"/": tree.to_dataset().copy()}
         for name, node in tree.children.items():
             ds = node.to_dataset().copy()
-            if "error" in ds:
-                ds["error"] = ds["error"].astype(object)
+            for v in ("error", "ignition_zone"):
+                if v in ds:
+                    ds[v] = ds[v].astype(object)
             out[name] = ds
     finally:
         tree.close()
@@ -114,7 +154,7 @@ def write_sweeps(path: str, root_attrs: dict, sweeps: dict) -> None:
                     var[:] = ds[c].values
                     var.setncatts({k: nc_attr(v) for k, v in ds[c].attrs.items()})
                 for vname, da in ds.data_vars.items():
-                    if vname == "error" or da.dtype.kind in "OUS":
+                    if vname in ("error", "ignition_zone") or da.dtype.kind in "OUS":
                         var = g.createVariable(vname, str, da.dims)
                         vals = np.array([str(x) for x in da.values.ravel()], dtype=object)
                         var[...] = vals.reshape(da.shape)
@@ -130,6 +170,8 @@ def summary_table(tree_or_path) -> str:
     bracket, D, phi_f, T_hat_peak, error."""
     sweeps = open_sweeps(tree_or_path) if isinstance(tree_or_path, (str, os.PathLike)) else \
         {k: v.to_dataset() for k, v in tree_or_path.children.items()}
+    if any(ds.attrs.get("study") == "transient" for k, ds in sweeps.items() if k != "/"):
+        return _transient_table(sweeps)
     lines = [f"{'sweep':<8} {'point':<28} {'u_p_thr':>9} {'u_p_lo':>9} {'u_p_hi':>9} "
              f"{'D':>8} {'phi_f':>7} {'T_pk_ref':>8} {'T_pk_thr':>8}  error"]
     for name, ds in sweeps.items():
@@ -143,6 +185,28 @@ def summary_table(tree_or_path) -> str:
             lines.append(f"{name:<8} {pt:<28} {v['u_p_threshold']:9.3f} {v['u_p_lo']:9.3f} "
                          f"{v['u_p_hi']:9.3f} {v['D']:8.2f} {v['phi_f']:7.4f} "
                          f"{v['T_hat_peak']:8.1f} {v['T_hat_peak_threshold']:8.1f}  "
+                         f"{str(ds['error'].values[idx])}")
+    return "\n".join(lines)
+
+
+def _transient_table(sweeps: dict) -> str:
+    """The table of a transient sweep: per point the first ignition beyond
+    x_face (time us, initial position mm, zone, piston speed then, local
+    D/D_steady), or the tube threshold; the wall time."""
+    lines = [f"{'sweep':<8} {'point':<24} {'ignited':>7} {'t_ign_us':>9} {'x0_mm':>8} {'zone':<12} "
+             f"{'u_pist':>7} {'D/D_st':>7} {'u_p_thr':>8} {'wall_s':>7}  error"]
+    for name, ds in sweeps.items():
+        if name == "/":
+            continue
+        dims = list(ds["wall_time"].dims)
+        for idx in itertools.product(*(range(n) for n in ds["wall_time"].shape)):
+            pt = ", ".join(f"{d}={float(ds[d].values[i]):g}" for d, i in zip(dims, idx))
+            g = lambda v: float(ds[v].values[idx]) if v in ds else math.nan  # noqa: E731
+            ig = g("ignited")
+            lines.append(f"{name:<8} {pt:<24} {('yes' if ig == 1 else 'no' if ig == 0 else '?'):>7} "
+                         f"{g('ignition_time') * 1e6:9.3f} {g('ignition_x0') * 1e3:8.3f} "
+                         f"{str(ds['ignition_zone'].values[idx]):<12} {g('u_piston_at_ignition'):7.2f} "
+                         f"{g('D_local_over_D_steady'):7.4f} {g('u_p_threshold'):8.3f} {g('wall_time'):7.1f}  "
                          f"{str(ds['error'].values[idx])}")
     return "\n".join(lines)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 
 from ..params import DEFAULT
 from .config import SOLVER_DEFAULTS
@@ -44,3 +45,54 @@ def warm_worker() -> int:
     threshold(DEFAULT, N=8, tol=50.0)
     solve(85.6, DEFAULT, inert=True, N=8, record=False)
     return os.getpid()
+
+
+def compute_tube_point(base: dict, changes: dict, solver: dict) -> dict:
+    """One point of a transient sweep (see :mod:`meso_ddt.studies.tubeconfig`):
+    the run's ignition record, or with ``solver["threshold"]`` the tube
+    threshold (serial bisection). Single-threaded; never raises."""
+    import copy
+
+    from ..transient.config import config_from_dict
+    from ..transient.threshold import run_record, threshold
+    from .cluster import single_thread
+    from .store import TUBE_THRESHOLD_VARS, TUBE_VARS
+    from .tubeconfig import set_key
+    out = {v: math.nan for v in TUBE_VARS + TUBE_THRESHOLD_VARS}
+    out.update(error="", ignition_zone="")
+    t0 = time.perf_counter()
+    try:
+        single_thread()
+        data = copy.deepcopy(base)
+        for k, v in changes.items():
+            set_key(data, k, v)
+        cfg = config_from_dict(data)
+        data = cfg.data
+        x_min = solver.get("x_min")
+        if x_min is None:
+            x_min = cfg.spheres.get("x_face")
+            x_min = 4.0 * cfg.params.R if x_min is None else x_min
+        if solver.get("threshold"):
+            lo, hi = solver.get("lo"), solver.get("hi")
+            if lo is None or hi is None:
+                from .tube import default_bracket
+                dlo, dhi = default_bracket(cfg)
+                lo, hi = (dlo if lo is None else lo), (dhi if hi is None else hi)
+            r = threshold(data, lo, hi, tol=solver["tol"], x_min=x_min)
+            out.update(u_p_threshold=r.u_p_threshold, u_p_lo=r.u_p_lo, u_p_hi=r.u_p_hi, n_runs=float(r.n_runs))
+        else:
+            rec = run_record(data, cfg.u_p, x_min)
+            out.update({k: rec[k] for k in rec if k in out})
+            out["ignited"] = float(rec["ignited"])
+    except Exception as e:  # noqa: BLE001 - a failed point is data, not a crash
+        msg = " ".join(str(e).split()) or repr(e)
+        out["error"] = f"{type(e).__name__}: {msg}"
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def compute(kind: str, base, changes: dict, solver: dict) -> dict:
+    """The work of one point of a sweep of ``kind``."""
+    if kind == "transient":
+        return compute_tube_point(base, changes, solver)
+    return compute_point(changes, solver)
