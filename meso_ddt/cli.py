@@ -169,18 +169,46 @@ def cmd_plot(a):
 
 
 def transient_summary(s: dict) -> str:
-    """The summary of a tube run (``meso-ddt run``), SI values shown in us and mm."""
+    """The summary of a tube run (``meso-ddt run``), SI values shown in us and mm.
+    A run that stopped before its wave formed (``wave_formed`` 0) prints no
+    wave speed; it gives the local wave speed at the igniting cell instead."""
     lines = []
     if "ignited" in s and "sphere_N" in s:
         lines += _ignition_lines(s)
+    if s.get("wave_formed", 1):
+        lines.append(f"wave speed D = {s['D_measured']:.4f} m/s (steady {s['D_steady']:.4f}, "
+                     f"rel. diff {s['D_rel_error']:+.2e})")
+    else:
+        text = (f"the wave had not formed when the run stopped (no wave speed measured; "
+                f"steady D {s['D_steady']:.4f} m/s)")
+        pre = ("ignition" if s.get("ignition_zone", "none") != "none" else
+               "first_ignition" if s.get("first_ignition_zone", "none") != "none" else None)
+        if pre is not None:
+            ratio = s["D_local_over_D_steady" if pre == "ignition" else "first_ignition_D_local_over_D_steady"]
+            text += (f"; at the igniting cell {s[f'{pre}_cell']}: local wave speed "
+                     f"{s[f'{pre}_D_local']:.1f} m/s ({_LEVEL.get(s.get(f'{pre}_D_local_level'), '')}"
+                     f"D/D_steady = {ratio:.4f})")
+        lines.append(text)
+    if np.isfinite(s["phi_f"]):
+        lines.append(f"end state phi_f = {s['phi_f']:.6f} (steady {s['phi_f_steady']:.6f}), "
+                     f"P_s = {s['P_s_f'] / 1e6:.4f} MPa (steady {s['P_s_f_steady'] / 1e6:.4f})")
+    else:
+        lines.append(f"no compacted end state behind the front yet (steady phi_f {s['phi_f_steady']:.6f}, "
+                     f"P_s {s['P_s_f_steady'] / 1e6:.4f} MPa)")
     return "\n".join(lines + [
-        f"wave speed D = {s['D_measured']:.4f} m/s (steady {s['D_steady']:.4f}, rel. diff {s['D_rel_error']:+.2e})",
-        f"end state phi_f = {s['phi_f']:.6f} (steady {s['phi_f_steady']:.6f}), "
-        f"P_s = {s['P_s_f'] / 1e6:.4f} MPa (steady {s['P_s_f_steady'] / 1e6:.4f})",
         f"front at {s['x_front'] * 1e3:.3f} mm, t = {s['t_end'] * 1e6:.3f} us; {s['cells']} cells, "
         f"{s['steps']} steps, wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
         f"output: {s['output']}" + (f" (restart file {s['restart_file']})" if s.get("restart_file") else ""),
     ])
+
+
+def _ignition_at(s: dict, pre: str, u_key: str, ratio_key: str) -> str:
+    """Piston speed and local wave speed at an ignition (keys of TubeRun.summary)."""
+    return (f"; piston at {s[u_key]:.3f} m/s, local wave speed {s[f'{pre}_D_local']:.1f} m/s "
+            f"({_LEVEL.get(s.get(f'{pre}_D_local_level'), '')}D/D_steady = {s[ratio_key]:.4f})")
+
+
+_LEVEL = {"mid-level": "mid-level front, ", "foot": "front's foot at the cell, "}
 
 
 def _ignition_lines(s: dict) -> list:
@@ -194,15 +222,22 @@ def _ignition_lines(s: dict) -> list:
     else:
         out.append(f"first ignition: cell {s['first_ignition_cell']} at t = {s['first_ignition_time'] * us:.3f} us, "
                    f"{s['first_ignition_distance'] * mm:.3f} mm from the piston "
-                   f"(initially {s['first_ignition_x0'] * mm:.3f} mm): {s['first_ignition_zone']} ignition")
+                   f"(initially {s['first_ignition_x0'] * mm:.3f} mm): {s['first_ignition_zone']} ignition"
+                   + _ignition_at(s, "first_ignition", "u_piston_at_first_ignition",
+                                  "first_ignition_D_local_over_D_steady"))
         if s["ignition_zone"] == "none":
             out.append(f"face ignition only (within x_face = {s['x_face'] * mm:.3f} mm of the piston): "
                        f"ignited = 0")
         elif s["ignition_cell"] != s["first_ignition_cell"]:
             out.append(f"ignition beyond the face: cell {s['ignition_cell']} at t = {s['ignition_time'] * us:.3f} us, "
-                       f"{s['ignition_distance'] * mm:.3f} mm from the piston: {s['ignition_zone']} ignition")
-    out.append(f"peak centre T_hat: {s['T_hat_peak_face']:.1f} K at the face, {s['T_hat_peak_startup']:.1f} K "
-               f"in the start-up zone, {s['T_hat_peak_steady']:.1f} K in the steady wave")
+                       f"{s['ignition_distance'] * mm:.3f} mm from the piston "
+                       f"(initially {s['ignition_x0'] * mm:.3f} mm): {s['ignition_zone']} ignition"
+                       + _ignition_at(s, "ignition", "u_piston_at_ignition", "D_local_over_D_steady"))
+        out.append(f"ignited spheres: {s['n_ignited_cells']} ({s['n_ignited_face']} at the face, "
+                   f"{s['n_ignited_startup']} in the start-up zone, {s['n_ignited_steady']} in the steady wave)")
+    out.append(f"peak centre T_hat of the spheres that did not ignite: {s['T_hat_peak_face']:.1f} K at the face, "
+               f"{s['T_hat_peak_startup']:.1f} K in the start-up zone, {s['T_hat_peak_steady']:.1f} K in the "
+               f"steady wave")
     tol = s["steady_tol"]
     if "x_startup" in s:
         out.append(f"zones by distance: start-up to x_startup = {s['x_startup'] * mm:.3f} mm")

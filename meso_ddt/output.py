@@ -51,10 +51,14 @@ VAR_ATTRS = {
     "lam_hat": ("1", "hot-spot sphere reaction progress"),
     "T_hat_max": ("K", "maximum sphere temperature"),
     "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
-    "T_hat_peak": ("K", "peak centre hot-spot temperature so far"),
+    "T_hat_peak": ("K", "peak centre hot-spot temperature so far (an ignited sphere, sphere_state 2, "
+                        "holds the value of the step that crossed T_cut, the burnt state: no peak)"),
     "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
                             "dissipation of the hydro step)"),
     "sphere_state": ("1", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
+    # per-cell results of a tube run
+    "t_arr": ("s", "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
+                   "the wave's foot (NaN: not arrived)"),
     # per-frame scalars of a tube run
     "x_front": ("m", "compaction front position (phi at the mid-level between phi0 and phi_f)"),
     "x_piston": ("m", "piston face position"),

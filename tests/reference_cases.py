@@ -6,7 +6,8 @@ steady sweep on Dask, transient bulk runs (equilibrium and finite
 ``mu_tilde``, first order, steady-history drive) and coupled runs (reactive
 with ignition and sub-stepping, inert with skipping, a restarted run).
 
-``python tests/reference_cases.py`` writes the files to ``tests/data/``;
+``python tests/reference_cases.py [NAME ...]`` writes the files (all, or
+the named cases only) to ``tests/data/``;
 :mod:`tests.test_reference_outputs` recomputes every case and compares it
 with the stored file, every variable exactly. Regenerate the files only
 for a deliberate change of the numbers, and say why in the commit.
@@ -115,17 +116,29 @@ def restart_case(tmp):
     return out
 
 
-def all_cases(tmp):
-    """{name: path of a netCDF file} of every case, written under ``tmp``."""
+NAMES = ("steady_inert", "steady_murnaghan_reactive", "threshold", "sweep", *TRANSIENT, "restart")
+
+
+def all_cases(tmp, names=NAMES):
+    """{name: path of a netCDF file} of every case in ``names``, written under ``tmp``."""
     from meso_ddt.output import write_netcdf
+    unknown = sorted(set(names) - set(NAMES))
+    if unknown:
+        raise SystemExit(f"unknown reference case(s) {unknown}: the cases are {list(NAMES)}")
     out = {}
-    for name, ds in steady_cases():
-        out[name] = write_netcdf(ds, os.path.join(tmp, f"{name}.nc"))
-    out["threshold"] = write_netcdf(threshold_case(), os.path.join(tmp, "threshold.nc"))
-    out["sweep"] = sweep_case(tmp)
+    if any(n.startswith("steady_") for n in names):
+        for name, ds in steady_cases():
+            if name in names:
+                out[name] = write_netcdf(ds, os.path.join(tmp, f"{name}.nc"))
+    if "threshold" in names:
+        out["threshold"] = write_netcdf(threshold_case(), os.path.join(tmp, "threshold.nc"))
+    if "sweep" in names:
+        out["sweep"] = sweep_case(tmp)
     for name in TRANSIENT:
-        out[name] = transient_case(name, tmp)
-    out["restart"] = restart_case(tmp)
+        if name in names:
+            out[name] = transient_case(name, tmp)
+    if "restart" in names:
+        out["restart"] = restart_case(tmp)
     return out
 
 
@@ -144,6 +157,6 @@ if __name__ == "__main__":
     import tempfile
     os.makedirs(DATA, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        for name, path in all_cases(tmp).items():
+        for name, path in all_cases(tmp, sys.argv[1:] or NAMES).items():
             shutil.copy(path, os.path.join(DATA, f"ref_{name}.nc"))
             print(f"{name}: {os.path.getsize(path) / 1024:.0f} KiB", file=sys.stderr)

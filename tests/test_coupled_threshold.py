@@ -117,5 +117,6 @@ def test_steady_history_ignition_is_the_steady_waves(steady_threshold):
     cfg["output"] = {"frame_every": 1.0, "profiles": False}
     _, s, b = simulate(cfg, keep_frames=False)
     assert s["x_front_steady"] < 2e-3, s["x_front_steady"]
-    assert s["T_hat_peak_steady"] > 1500.0          # a steady-wave hot spot ignited
+    assert s["n_ignited_steady"] > 0                # a steady-wave hot spot ignited
+    assert s["T_hat_peak_steady"] < 1500.0          # peaks: spheres that did not ignite
     assert s["ignition_zone"] in ("start-up", "steady-wave")

@@ -28,7 +28,7 @@ def _compute(name, tmp):
     return rc.transient_case(name, tmp)
 
 
-CASES = ["steady_inert", "steady_murnaghan_reactive", "threshold", "sweep", *rc.TRANSIENT, "restart"]
+CASES = list(rc.NAMES)
 
 
 def _same_attrs(a: dict, b: dict, where: str):

@@ -56,8 +56,8 @@ def test_restart_is_bit_for_bit(tmp_path):
         assert a.sizes == b.sizes and a.sizes["time"] == 9
         for name in list(a.variables):
             np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
-        for k in ("ignited", "steps", "D_measured", "sphere_steps"):
-            assert a.attrs[k] == b.attrs[k], k
+        for k in ("ignited", "steps", "D_measured", "wave_formed", "sphere_steps"):
+            np.testing.assert_equal(a.attrs[k], b.attrs[k], err_msg=k)     # nan == nan
 
 
 def test_restart_of_another_config_is_refused(tmp_path, capsys):

@@ -20,10 +20,11 @@ Sections (SI units)::
                "beyond-face" (default) | "never": stop the run at the first
                ignition, at the first beyond x_face, or never), x_face (m,
                default 4 R: ignition this close to the piston is face
-               ignition), steady_tol (1e-3: beyond x_face, a hot spot is
-               the steady wave's if the local wave speed stayed within this
-               relative tolerance of the steady D from the front's arrival
-               to its peak, else start-up, meso_ddt.transient.zones),
+               ignition; 0: no face layer), steady_tol (1e-3: beyond
+               x_face, a hot spot is the steady wave's if the local wave
+               speed stayed within this relative tolerance of the steady D
+               from the front's arrival (its foot) to its peak or
+               ignition, else start-up, meso_ddt.transient.zones),
                x_startup (m, none by default: if set, zones by initial
                distance instead), newton_tol (1e-10)
     [output]   frame_every (s, default 1e-6), cell_stride (default 1; also the

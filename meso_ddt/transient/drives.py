@@ -28,6 +28,14 @@ def steady_history(u_p, params, n_max=20000):
     return np.ascontiguousarray(t), np.ascontiguousarray(u)
 
 
+def full_speed_time(drive, t_ramp) -> float:
+    """Time (s) from which the piston drives the bed at its full speed
+    ``u_p``: ``t_ramp`` for the ramp, 0 for the impulsive start and for the
+    steady-history drive (its history is the steady wave's own, so the wave
+    is the steady one from the start, DESIGN 3)."""
+    return float(t_ramp) if drive == "ramp" else 0.0
+
+
 def drive_table(cfg) -> np.ndarray:
     """The (2, n) table (times s, speeds m/s) of a run's drive: the steady
     wave's particle-velocity history for ``steady-history``, an unused

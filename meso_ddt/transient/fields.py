@@ -15,6 +15,7 @@ SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak
                  "sphere_state")
 PROFILE_FIELDS = ("T_hat", "lam_hat")
 FRAME_SCALARS = ("x_front", "x_piston", "u_piston", "P_piston")
+CELL_VARS = ("t_arr",)      # per cell, not per frame: the latest frame's values (front arrival times)
 
 
 def cell_fields(b, params) -> dict:
@@ -46,7 +47,8 @@ def sphere_fields(s, b, params) -> dict:
 
 def frames_dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FIELDS, r=None) -> xr.Dataset:
     """The frames kept in memory, ``[(t, fields, scalars), ...]``, as a
-    Dataset on ``time``, ``cell`` (and ``r``)."""
+    Dataset on ``time``, ``cell`` (and ``r``); the :data:`CELL_VARS` on
+    ``cell`` from the last frame."""
     t = np.array([f[0] for f in frames])
     data = {}
     for name in fields:
@@ -60,6 +62,8 @@ def frames_dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FI
         coords_r = {"r": ("r", np.asarray(r), attrs_for("r"))}
     for name in FRAME_SCALARS:
         data[name] = (("time",), np.array([f[2][name] for f in frames]), attrs_for(name))
+    for name in CELL_VARS:
+        data[name] = (("cell",), np.asarray(frames[-1][1][name]), attrs_for(name))
     ds = xr.Dataset(data, coords={"time": ("time", t, attrs_for("time")),
                                   "cell": ("cell", cells, attrs_for("cell")),
                                   "x": (("time", "cell"), np.array([f[1]["x"] for f in frames]),

@@ -37,7 +37,7 @@ def ignites(base: dict, u_p: float, x_min: float, drive_table=None):
     cfg = copy.deepcopy(base)
     cfg.setdefault("piston", {})["u_p"] = float(u_p)
     sp = cfg.setdefault("spheres", {})
-    sp.update(enabled=True, inert=False, stop="beyond-face", x_face=float(x_min) if x_min > 0 else 1e-30)
+    sp.update(enabled=True, inert=False, stop="beyond-face", x_face=float(x_min))
     cfg.setdefault("output", {}).update(frame_every=1.0, profiles=False)
     run = TubeRun(cfg, keep_frames=False, drive_table=drive_table)
     run.run()

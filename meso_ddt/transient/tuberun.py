@@ -35,14 +35,14 @@ from ..steady.endstate import end_state
 from . import state as st
 from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
-from .drives import DRIVES, drive_table
+from .drives import DRIVES, drive_table, full_speed_time
 from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, frames_dataset, sphere_fields
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
 from .stepper import Bulk, front_position
 from .writer import FrameWriter
-from .zones import IgnitionLog
+from .zones import IgnitionLog, foot_level
 
 CHUNK_STEPS = Bulk.CHUNK     # bulk-only: steps between front samples / progress updates
 CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
@@ -102,6 +102,19 @@ def wave_speed(t, x_front, x_lo, x_hi):
     if sel.sum() < 3:
         return float("nan")
     return float(np.polyfit(t[sel], x[sel], 1)[0])
+
+
+def wave_formed(t, x_front, x_now, t_full, phi_f) -> bool:
+    """Whether a compaction wave has formed whose speed can be measured
+    (DESIGN 8: a run that stops before says so and prints no speed): a
+    compacted region behind the front (``phi_f``, :func:`end_state_behind`,
+    finite), and at least 3 front samples ``(t, x_front)`` in the fit window
+    of :func:`wave_speed`, ``[x_now / 2, x_now]`` (m), all taken with the
+    piston at full speed (``t >= t_full``, s,
+    :func:`~meso_ddt.transient.drives.full_speed_time`)."""
+    t, x = np.asarray(t), np.asarray(x_front)
+    sel = (x >= 0.5 * x_now) & (x <= x_now)
+    return bool(np.isfinite(phi_f) and sel.sum() >= 3 and t[sel].min() >= t_full)
 
 
 def end_state_behind(b: Bulk, x_front):
@@ -194,9 +207,11 @@ class TubeRun:
         dx = cfg.length / cfg.n_cells
         x0 = (np.arange(cfg.n_cells) + 0.5) * dx           # initial distance from the piston
         sp = cfg.spheres
-        x_face = sp.get("x_face") or 4.0 * p.R
+        x_face = 4.0 * p.R if sp.get("x_face") is None else float(sp["x_face"])   # 0 means none
+        self.phi_foot = foot_level(p.phi0, self.es.phi_f)
         self.log = IgnitionLog(x0, x_face, sp.get("x_startup"), self.es.D, float(sp.get("steady_tol", 1e-3)),
-                               sp.get("stop", "beyond-face"))
+                               sp.get("stop", "beyond-face"), p.phi0, self.phi_foot, self.phi_mid,
+                               self.u_piston)
         self.fields = CELL_FIELDS + (SPHERE_FIELDS if self.spheres is not None else ())
         self.with_profiles = self.spheres is not None and cfg.profiles
         self.x_stop = cfg.front_fraction * cfg.length
@@ -214,6 +229,11 @@ class TubeRun:
         self.wall = 0.0
 
     # set-up -----------------------------------------------------------
+    def u_piston(self, t) -> float:
+        """Piston speed (m/s) of the run's drive at time ``t`` (s)."""
+        b = self.bulk
+        return float(piston_velocity(float(t), b.s, b.tab))
+
     def _info_attrs(self) -> dict:
         cfg, es, sph = self.cfg, self.es, self.spheres
         info = {"u_p": cfg.u_p, "ignited": 0, "drive": cfg.drive, "t_ramp": cfg.t_ramp,
@@ -294,7 +314,7 @@ class TubeRun:
         if bad:
             raise HealthError(bad)
         self.x_front = front_position(b.x_f, b.phi, self.phi_mid)
-        self.log.note_front(b.t, self.x_front, b.phi, self.phi_mid)
+        self.log.note_front(b.t, self.x_front, b.phi)
         if sph is None:
             return False
         ig = np.flatnonzero(sph.cells[:, D_STATE] == S_IGNITED)
@@ -304,6 +324,7 @@ class TubeRun:
         """Stream the current state as a frame (and keep it if asked)."""
         b, p, sph = self.bulk, self.params, self.spheres
         f = cell_fields(b, p)
+        f["t_arr"] = self.log.t_arr.copy()
         if sph is not None:
             sf = sphere_fields(sph, b, p)
             if not self.with_profiles:
@@ -362,12 +383,13 @@ class TubeRun:
         b, es, cfg, sph = self.bulk, self.es, self.cfg, self.spheres
         hist_t, hist_x = np.array(self.log.hist_t), np.array(self.log.hist_x)
         x_front = self.x_front
-        D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front)
         phi_f, P_s_f = end_state_behind(b, x_front)
+        formed = wave_formed(hist_t, hist_x, x_front, full_speed_time(cfg.drive, cfg.t_ramp), phi_f)
+        D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front) if formed else float("nan")
         wall = self.wall
         s = {
             "output": None if self.output is None else os.path.abspath(self.output),
-            "u_p": cfg.u_p, "drive": cfg.drive,
+            "u_p": cfg.u_p, "drive": cfg.drive, "wave_formed": int(formed),
             "D_measured": D, "D_steady": es.D, "D_rel_error": (D - es.D) / es.D,
             "phi_f": phi_f, "phi_f_steady": es.phi_f, "P_s_f": P_s_f, "P_s_f_steady": es.P_s_f,
             "x_front": float(x_front), "t_end": b.t, "wall_time": wall, "cells": cfg.n_cells,
@@ -377,7 +399,7 @@ class TubeRun:
             "piston_impulse": float(b.acc[st.ACC_PISTON_IMPULSE]), "piston_work": float(b.acc[st.ACC_PISTON_WORK]),
         }
         if sph is not None:
-            s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME]))
+            s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s": sph.node_updates / wall if wall > 0 else float("nan"),
@@ -410,6 +432,9 @@ def _read_restart(path, cfg, output):
         groups, loop, toml_text = load(path)
     except (OSError, ValueError) as e:
         raise ParameterError([f"restart = {str(path)!r}: {e}"]) from None
+    msg = IgnitionLog.restart_problem(loop)
+    if msg:
+        raise ParameterError([f"restart = {str(path)!r}: {msg}"])
     old, new = tomllib.loads(toml_text), tomllib.loads(cfg.to_toml())
     for s_, k in CONTINUATION_KEYS:
         for d in (old, new):

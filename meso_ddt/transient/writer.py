@@ -5,7 +5,9 @@ fields (``phi``, ``phi_tilde``, ``rho``, ``u``, ``P``, ``P_s``, ``beta``,
 ``T``, ``e_diss``, ``e_num``) on ``(time, cell)``; per-frame scalars
 (``x_front``, ``x_piston``, ``u_piston``, ``P_piston``) on ``time``. Each
 frame is appended and the file is synced, so a run that stops leaves every
-frame written so far readable. Attributes from :mod:`meso_ddt.output`.
+frame written so far readable. The per-cell variables (``t_arr(cell)``,
+the front arrival times) are rewritten with every frame: they are those of
+the last frame written. Attributes from :mod:`meso_ddt.output`.
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import netCDF4
 import numpy as np
 
 from ..output import attrs_for, global_attrs, nc_attr, var_attrs
-from .fields import CELL_FIELDS, FRAME_SCALARS, PROFILE_FIELDS
+from .fields import CELL_FIELDS, CELL_VARS, FRAME_SCALARS, PROFILE_FIELDS
 
 class FrameWriter:
     """Append frames of ``n_cells`` (already strided) cells to ``path``."""
@@ -55,6 +57,9 @@ class FrameWriter:
         for name in FRAME_SCALARS:
             v = nc.createVariable(name, "f8", ("time",))
             v.setncatts(attrs_for(name))
+        for name in CELL_VARS:
+            v = nc.createVariable(name, "f8", ("cell",))
+            v.setncatts(attrs_for(name))
         self.k = 0
         nc.sync()
 
@@ -63,7 +68,7 @@ class FrameWriter:
         (re)written, earlier ones kept."""
         self.nc = netCDF4.Dataset(self.path, "a")
         have = len(self.nc.dimensions["time"])
-        missing = [f for f in self.fields + self.profiles if f not in self.nc.variables]
+        missing = [f for f in self.fields + self.profiles + CELL_VARS if f not in self.nc.variables]
         if have < k or len(self.nc.dimensions["cell"]) != n_cells or missing:
             self.nc.close()
             raise ValueError(f"output = {self.path!r} does not hold the {k} frames of the run being "
@@ -79,6 +84,8 @@ class FrameWriter:
             self.nc[name][k, :, :] = fields[name]
         for name in FRAME_SCALARS:
             self.nc[name][k] = scalars[name]
+        for name in CELL_VARS:
+            self.nc[name][:] = fields[name]
         self.k += 1
         self.nc.sync()
 
