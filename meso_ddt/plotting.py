@@ -22,6 +22,7 @@ cells), drawn as a map over (xi, T_hat) on a log colour scale.
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -311,8 +312,17 @@ def fig7(sweeps: dict) -> Figure:
 def fig_transient(ds, cells=None) -> Figure:
     """x-t diagrams of phi and P, the hot-spot map T_hat_max(x, t) and the
     hot-spot history (max T_hat over the bed, and at a few cells) of a
-    transient file (dims time, cell; x(time, cell))."""
+    transient file (dims time, cell; x(time, cell)). Ignited spheres
+    (``sphere_state`` 2) are left out of the hot-spot map and history:
+    they are frozen at the burnt state of the step that crossed T_cut
+    (4000-4800 K), no peak of the wave's; their ignitions are marked
+    instead (stars: the first frame in which each had ignited; the map is
+    blank where they are)."""
     _need(ds, ["x", "phi"], "the x-t diagram")
+    ignited = None
+    if "sphere_state" in ds and "T_hat_max" in ds:
+        ignited = ds["sphere_state"].values == 2
+        ds = ds.assign(T_hat_max=ds["T_hat_max"].where(~ignited))
     t = ds["time"].values * US
     x = ds["x"].values * MM
     tt = np.broadcast_to(t[:, None], x.shape)
@@ -344,8 +354,18 @@ def fig_transient(ds, cells=None) -> Figure:
     if hot:
         xt(ax[2], hot, 1.0, (r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"$T$") + " (K)",
            "inferno")
+        if ignited is not None and ignited.any():
+            k = np.argmax(ignited, axis=0)                  # first frame in which each cell had ignited
+            c = np.flatnonzero(ignited.any(axis=0))
+            ax[2].plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
+                       label="ignited")
+            ax[2].legend(fontsize="x-small", loc="upper left")
         Tm = ds[hot].values
-        ax[3].plot(t, np.nanmax(Tm, axis=1), "k-", lw=1.5, label="max over the bed")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN frames (all ignited)
+            bed_max = np.nanmax(Tm, axis=1)
+        ax[3].plot(t, bed_max, "k-", lw=1.5,
+                   label="max over the bed" + (" (spheres not ignited)" if ignited is not None else ""))
         n = Tm.shape[1]
         pick = cells if cells is not None else np.unique(np.linspace(0, n - 1, 5).astype(int))
         for c in pick:

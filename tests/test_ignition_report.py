@@ -239,3 +239,20 @@ def test_ignited_spheres_are_no_peaks(early_stop):
     assert "peak centre T_hat of the spheres that did not ignite" in text
     assert f"ignited spheres: {s['n_ignited_cells']}" in text
 
+
+def test_transient_figure_leaves_ignited_spheres_out():
+    """The hot-spot map and history of a transient file leave out the
+    ignited spheres (their burnt state, 4000-4800 K, would dominate) and mark
+    where each ignited."""
+    from meso_ddt.plotting import fig_transient
+    cfg = copy.deepcopy(IMPULSIVE)
+    cfg["output"]["frame_every"] = 0.25e-6
+    ds = TubeRun(cfg).run()
+    ignited = (ds.sphere_state.values == 2).any(axis=0)
+    assert ignited.sum() > 10 and float(ds.T_hat_max.max()) > 3000.0
+    fig = fig_transient(ds)
+    ax_map, ax_hist = fig.axes[2], fig.axes[3]            # panels (c) and (d)
+    bed_max = ax_hist.lines[0].get_ydata()
+    assert np.nanmax(bed_max) < float(ds.attrs["T_cut"])
+    stars = [ln for ln in ax_map.lines if ln.get_label() == "ignited"]
+    assert len(stars) == 1 and len(stars[0].get_xdata()) == ignited.sum()
