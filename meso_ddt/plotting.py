@@ -448,7 +448,7 @@ def save(fig: Figure, output: str) -> str:
 
 
 def file_kind(path: str) -> str:
-    """'sweep', 'steady', 'transient' or 'threshold' (raises ParameterError
+    """'sweep', 'tube_threshold', 'steady', 'transient' or 'threshold' (raises ParameterError
     for anything else)."""
     path = os.fspath(path)
     if not os.path.exists(path):
@@ -459,8 +459,8 @@ def file_kind(path: str) -> str:
         raise ParameterError([f"file = {path!r} is not a readable netCDF file: "
                               f"{' '.join(str(e).split())}"]) from None
     with ds:
-        if ds.attrs.get("meso_ddt_kind") == "sweep":
-            return "sweep"
+        if ds.attrs.get("meso_ddt_kind") in ("sweep", "tube_threshold"):
+            return ds.attrs["meso_ddt_kind"]
         if "xi" in ds.dims:
             return "steady"
         if "time" in ds.dims and "cell" in ds.dims:
@@ -475,12 +475,21 @@ def plot_file(path: str, output: str) -> str:
     """Draw the figure for a steady (overview), transient (x-t diagrams and
     hot-spot history) or sweep (Fig. 7) file into ``output``; returns it."""
     kind = file_kind(path)
+    if kind == "tube_threshold":
+        from .studyplots import fig_tube_threshold
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            return save(fig_tube_threshold(ds.load()), output)
     if kind == "threshold":
         raise ParameterError([f"file = {path!r} is a threshold file: it holds only numbers "
                               f"(u_p_threshold = {_attr(path, 'u_p_threshold')} m/s), nothing to plot"])
     if kind == "sweep":
         from .studies import open_sweeps
-        fig = fig7(open_sweeps(path))
+        sweeps = open_sweeps(path)
+        if any(ds.attrs.get("study") == "transient" for k, ds in sweeps.items() if k != "/"):
+            from .studyplots import pop_plot
+            fig = pop_plot(sweeps)
+        else:
+            fig = fig7(sweeps)
     else:
         with xr.open_dataset(path, engine="netcdf4") as ds:
             if kind == "steady":

@@ -105,6 +105,10 @@ def test_workers_give_the_serial_threshold(workers, client, cfg_path, serial, tm
     assert np.all(np.isnan(f.ignition_time.values[~hot]))
     assert f.attrs["drive"] == "ramp" and f.attrs["dx"] == pytest.approx(2e-5)
     f.close()
+    from meso_ddt.plotting import file_kind, plot_file
+    assert file_kind(str(out)) == "tube_threshold"
+    plot_file(str(out), str(tmp_path / "thr.png"))
+    assert (tmp_path / "thr.png").stat().st_size > 10_000
 
 
 def test_a_bad_bracket_says_so_and_keeps_its_runs(cfg_path, tmp_path, capsys):

@@ -134,7 +134,9 @@ def _sweep(i, s, names, errors):
             errors.append(f"{where}: {key!r} is not numeric and cannot be swept")
             continue
         vals = axis_values(where, key, spec, errors)
-        if vals is not None:
+        bad = [m for v in (vals if vals is not None else ()) if (m := sp.check(key, float(v)))]
+        errors.extend(f"{where}: {m}" for m in bad[:3])
+        if vals is not None and not bad:
             axes[key] = vals
             dims.append(dim if dim not in dims else key.replace(".", "_"))
             attrs[key] = {"units": sp.units or "1", "long_name": sp.long_name or key, "config_key": key}
