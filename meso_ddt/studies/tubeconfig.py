@@ -81,8 +81,10 @@ def set_key(data: dict, key: str, value) -> None:
 
 def _base(doc, path, errors):
     raw = doc.get("base")
+    base_dir = os.path.dirname(os.path.abspath(path)) if path else None   # of a relative piston.table
     if isinstance(raw, str):
         where = os.path.join(os.path.dirname(os.path.abspath(path)) if path else os.getcwd(), raw)
+        base_dir = os.path.dirname(os.path.abspath(where))
         try:
             raw, _ = tomlio.read(where, "base")
         except ParameterError as e:
@@ -93,7 +95,7 @@ def _base(doc, path, errors):
         return None
     from ..transient.config import config_from_dict
     try:
-        return tomlio.loads(config_from_dict(raw).to_toml())
+        return tomlio.loads(config_from_dict(raw, base_dir=base_dir).to_toml())
     except ParameterError as e:
         errors.extend(f"base: {m}" for m in e.errors)
         return None

@@ -10,7 +10,11 @@ velocity prescribed. The acoustic solver's left-running invariant
 * ``steady-history`` (code 2): the particle-velocity history ``u(t)`` of
   the steady wave-frame solution for the same ``u_p``, tabulated
   (``tab``, built at set-up by :mod:`~meso_ddt.transient.drives`) and
-  interpolated, ``u_p`` after the table.
+  interpolated (cubic Hermite), ``u_p`` after the table;
+* ``table`` (code 3): a measured history ``u(t)`` from a file (``tab``,
+  read at set-up by :func:`~meso_ddt.transient.drives.read_table`),
+  interpolated linearly; the first speed before the first time, the last
+  speed (the run's ``u_p``) after the last.
 
 Right: a wall moving at ``u_w`` (a rigid tube end is ``u_w = 0``);
 ``P* = P_L + Z_L (u_L - u_w)``.
@@ -24,7 +28,8 @@ from .state import S_DRIVE, S_T_RAMP, S_U_P
 def piston_velocity(t, s, tab):
     """Piston speed u_p(t) (m/s) at time t (s) for the drive of the run's
     settings ``s`` (``S_DRIVE``, ``S_U_P``, ``S_T_RAMP``); ``tab`` (2, n)
-    holds the table of the ``steady-history`` drive (times, speeds)."""
+    holds the table of the ``steady-history`` and ``table`` drives (times
+    s, speeds m/s)."""
     drive = int(s[S_DRIVE])
     u_p = s[S_U_P]
     if drive == 0:
@@ -41,15 +46,13 @@ def piston_velocity(t, s, tab):
         return u_tab[0]
     if t >= t_tab[n - 1]:
         return u_tab[n - 1]
-    # bisection in the table, then cubic Hermite with finite-difference slopes
-    lo, hi = 0, n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if t_tab[mid] <= t:
-            lo = mid
-        else:
-            hi = mid
+    lo = _tab_interval(t, t_tab)
+    hi = lo + 1
     h = t_tab[hi] - t_tab[lo]
+    if drive == 3:
+        # linear between the rows: exact at the rows and for a linear history
+        return u_tab[lo] + (u_tab[hi] - u_tab[lo]) * ((t - t_tab[lo]) / h)
+    # cubic Hermite with finite-difference slopes
     s = (t - t_tab[lo]) / h
     d0 = _tab_slope(lo, t_tab, u_tab) * h
     d1 = _tab_slope(hi, t_tab, u_tab) * h
@@ -58,6 +61,20 @@ def piston_velocity(t, s, tab):
     h01 = s * s * (3.0 - 2.0 * s)
     h11 = s * s * (s - 1.0)
     return h00 * u_tab[lo] + h10 * d0 + h01 * u_tab[hi] + h11 * d1
+
+
+@njit(cache=True)
+def _tab_interval(t, t_tab):
+    """Index ``lo`` of the table interval [t_tab[lo], t_tab[lo + 1]) holding
+    ``t`` (s), by bisection; needs t_tab[0] < t < t_tab[-1]."""
+    lo, hi = 0, t_tab.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if t_tab[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 @njit(cache=True)

@@ -4,8 +4,17 @@ Sections (SI units)::
 
     [params]   any field of meso_ddt.params.Params (solid must be "murnaghan",
                the default here)
-    [piston]   u_p (m/s, required), drive ("impulsive" | "ramp" |
-               "steady-history", default "ramp"), t_ramp (s, default 2e-6)
+    [piston]   u_p (m/s, required except for the table drive), drive
+               ("impulsive" | "ramp" | "steady-history" | "table", default
+               "ramp"), t_ramp (s, default 2e-6: the ramp's time) or accel
+               (m s-2: the ramp's acceleration, t_ramp = u_p/accel; give
+               one, not both, and only with drive = "ramp"), table (the
+               table drive's file: a two-column CSV of time (s) and speed
+               (m/s), read by meso_ddt.transient.drives.read_table, a path
+               relative to the run file's directory, or to the current
+               directory for a config dict; interpolated linearly; its last
+               speed is the run's u_p, so u_p may be left out and, if
+               given, must equal it; only with drive = "table")
     [grid]     length (m, default 0.02), dx (m, default 1e-5)
     [run]      t_end (s, optional), front_fraction (default 0.75; stop when the
                compaction front reaches this fraction of the bed), cfl (0.8),
@@ -39,13 +48,15 @@ carries one one-line message per violation (parameter, value, allowed range).
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 
 from .. import plugins, tomlio
 from ..params import Params, check_value, param_spec, unknown_message
-from ..spec import REQUIRED, ParameterError, Spec, check_table, field, specs_of
+from ..spec import ParameterError, Spec, check_table, field, specs_of
 from .drives import DRIVES as DRIVE_CODES
+from .drives import read_table, table_path
 from .muscl import LIMITERS as LIMITER_CODES
 
 DRIVES = tuple(DRIVE_CODES)
@@ -60,9 +71,14 @@ def _flag(long_name, default):
 @dataclass(frozen=True)
 class Piston:
     """[piston]: the drive u_p(t) (meso_ddt.transient.boundaries)."""
-    u_p: float = field(Spec("m s-1", "piston speed", 0.0, default=REQUIRED))
+    u_p: float = field(Spec("m s-1", "piston speed", 0.0, optional=True, default=None))   # required
+    # unless drive = "table" (config_from_dict)
     drive: str = field(Spec(long_name="piston drive", kind="choice", choices=DRIVES, default="ramp"))
     t_ramp: float = field(Spec("s", "ramp time of the ramp drive", 0.0, default=2e-6))
+    accel: float = field(Spec("m s-2", "acceleration of the ramp drive (instead of t_ramp)", 0.0,
+                              optional=True, default=None))
+    table: str = field(Spec(long_name="piston-velocity history file of the table drive (CSV: time s, "
+                            "speed m/s)", kind="str", optional=True, default=None))
 
 
 @dataclass(frozen=True)
@@ -142,6 +158,7 @@ class RunConfig:
     spheres: dict = dc_field(default_factory=dict)
     profiles: bool = True
     checkpoint_every: float | None = None
+    table: str | None = None
     data: dict = dc_field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -162,9 +179,11 @@ def parse_override(text: str):
     return section, key, tomlio.value(raw)
 
 
-def config_from_dict(d: dict, overrides=()) -> RunConfig:
+def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
     """Validate a config dict (as read from TOML) plus overrides; raises
-    :class:`ParameterError` listing every violation."""
+    :class:`ParameterError` listing every violation. ``base_dir``: the
+    directory relative ``piston.table`` paths are taken from (default: the
+    current directory); the resolved config holds the absolute path."""
     errors = []
     data = {s: dict(v) if isinstance(v, dict) else v for s, v in (d or {}).items()}
     for text in overrides or ():
@@ -221,11 +240,13 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
         elif ok("output", "cell_stride") and resolved["output"]["cell_stride"] > round(n):
             errors.append(f"output.cell_stride = {resolved['output']['cell_stride']!r} is out of range: "
                           f"must be <= the number of cells, {round(n)}")
+    table = _check_piston(resolved["piston"], data.get("piston", {}), base_dir, errors)
     if errors:
         raise ParameterError(errors)
     resolved = {"params": {k: v for k, v in params.as_dict().items() if v is not None}, **resolved}
     r, pi, o = resolved["run"], resolved["piston"], resolved["output"]
-    return RunConfig(params=params, u_p=float(pi["u_p"]), drive=pi["drive"], t_ramp=float(pi["t_ramp"]),
+    t_ramp = pi["u_p"] / pi["accel"] if pi["accel"] is not None else pi["t_ramp"]
+    return RunConfig(params=params, u_p=float(pi["u_p"]), drive=pi["drive"], t_ramp=float(t_ramp),
                      length=float(g["length"]), dx=float(g["dx"]),
                      t_end=None if r["t_end"] is None else float(r["t_end"]),
                      front_fraction=float(r["front_fraction"]), cfl=float(r["cfl"]), order=int(r["order"]),
@@ -234,10 +255,63 @@ def config_from_dict(d: dict, overrides=()) -> RunConfig:
                      cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
                      profiles=bool(o["profiles"]),
                      checkpoint_every=None if o["checkpoint_every"] is None else float(o["checkpoint_every"]),
-                     data=resolved)
+                     table=table, data=resolved)
+
+
+def _check_piston(pi: dict, given, base_dir, errors: list):
+    """Cross checks of [piston] (``pi`` resolved, ``given`` as written):
+    u_p required unless drive = "table"; ``accel`` only with the ramp and
+    not with ``t_ramp``; ``table`` only with, and required by, the table
+    drive, whose file is read here (its errors go to ``errors``) and whose
+    last speed is u_p. Fills ``pi``: the table's absolute path and u_p, and
+    drops t_ramp where accel sets it. Returns the table's path (or None)."""
+    given = given if isinstance(given, dict) else {}
+    drive, u_sp = pi["drive"], SCHEMA["piston"]["u_p"]
+    if pi["u_p"] is None and drive != "table":
+        errors.append(f"piston.u_p is missing: must be {u_sp.range_text()}")
+    if given.get("accel") is not None:
+        if drive != "ramp":
+            errors.append(f"piston.accel = {given['accel']!r} is not allowed with drive = {drive!r}: "
+                          f"accel (m s-2) sets the ramp drive's t_ramp = u_p/accel; drop it or use "
+                          f"drive = 'ramp'")
+        elif given.get("t_ramp") is not None:
+            errors.append(f"piston.accel = {given['accel']!r} and piston.t_ramp = {given['t_ramp']!r} "
+                          f"are both given: the ramp takes one; drop t_ramp (to fix the acceleration) "
+                          f"or accel (to fix the ramp time)")
+        else:
+            pi.pop("t_ramp", None)
+    if drive != "table":
+        if given.get("table") is not None:
+            errors.append(f"piston.table = {given['table']!r} is not allowed with drive = {drive!r}: "
+                          f"it is the table drive's file; drop it or use drive = 'table'")
+        return None
+    if pi["table"] is None or not isinstance(pi["table"], str):
+        if pi["table"] is None:
+            errors.append("piston.table is missing: drive = 'table' needs table = 'FILE.csv' "
+                          "(two columns: time s, speed m/s)")
+        return None
+    path = table_path(pi["table"], base_dir)
+    pi["table"] = path
+    try:
+        _, u = read_table(path)
+    except ParameterError as e:
+        errors.extend(e.errors)
+        return path
+    u_last = float(u[-1])
+    if not u_last > 0.0:
+        errors.append(f"table = {path!r}: the last speed, {u_last!r} m/s, is the run's u_p and must "
+                      f"be > 0 m/s")
+    elif pi["u_p"] is None:
+        pi["u_p"] = u_last
+    elif u_sp.check("piston.u_p", pi["u_p"]) is None and pi["u_p"] != u_last:
+        errors.append(f"piston.u_p = {pi['u_p']!r} is not allowed with drive = 'table': must equal the "
+                      f"table's last speed, {u_last!r} m/s (or be left out), table = {path!r}")
+    return path
 
 
 def load_config(path, overrides=()) -> RunConfig:
     """Read a TOML run file and validate it (with ``--set`` overrides);
-    errors name their line of the file."""
-    return tomlio.load_checked(path, lambda d: config_from_dict(d, overrides))
+    errors name their line of the file. A relative ``piston.table`` is
+    taken from the file's directory."""
+    base = os.path.dirname(os.path.abspath(str(path)))
+    return tomlio.load_checked(path, lambda d: config_from_dict(d, overrides, base_dir=base))

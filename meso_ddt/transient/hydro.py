@@ -81,7 +81,8 @@ def hydro_step(q, xf, t, dt, s, tab, m, w, acc):
     """One hydro step of length dt (s) from time t (s), phi frozen (Eq. 1),
     of the bulk state ``q`` and faces ``xf`` (rows and settings of
     :mod:`~meso_ddt.transient.state`; ``w`` scratch, ``acc`` the boundary
-    accounts, ``tab`` the drive table).
+    accounts, ``tab`` the drive table of
+    :func:`~meso_ddt.transient.boundaries.piston_velocity`, drive codes 0-3).
 
     The loops are written so that LLVM vectorizes them (end cells apart,
     few arrays per loop, no data-dependent branches); every value is

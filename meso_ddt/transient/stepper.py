@@ -53,7 +53,9 @@ def strang_step(q, xf, t, dt, s, tab, m, w, acc):
 @njit(cache=True, parallel=True)
 def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
     """Up to ``rec.shape[1] - 1`` Strang steps from ``t`` (s), stopping at
-    ``t_stop`` (the last step cut to land on it) or after a Newton failure.
+    ``t_stop`` (the last step cut to land on it) or after a Newton failure;
+    ``tab``: the piston drive's table (drive codes 0-3 of
+    :func:`~meso_ddt.transient.boundaries.piston_velocity`).
 
     When ``rec`` has room for every cell (the spheres' chunks), after step
     ``j`` (1-based) ``rec[REC_T, j, 0]`` is the time, ``rec[REC_E, j, i]`` the dissipation since the chunk start

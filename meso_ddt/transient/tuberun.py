@@ -8,7 +8,7 @@ floats only.
     run.summary               # wave speed, end state, ignition report, costs
 
 Set-up builds the bed at rest, the drive (and the steady wave's history
-for the ``steady-history`` drive), the spheres and the ignition log
+for the ``steady-history`` drive, the file's for ``table``), the spheres and the ignition log
 (:class:`~meso_ddt.transient.zones.IgnitionLog`). Each :meth:`step_chunk`
 advances the bulk (and the spheres) to the next frame time or by one
 chunk, checks the state's health and logs the front and the ignitions;
@@ -180,7 +180,8 @@ class TubeRun:
     ``config``: a RunConfig, a config dict (TOML layout) or a TOML path.
     ``output``: netCDF path to stream frames to (optional). ``keep_frames``:
     also keep them in memory for :meth:`run`'s Dataset. ``drive_table``:
-    the (2, n) table of the ``steady-history`` drive, if already computed.
+    the (2, n) table of the ``steady-history`` drive, if already computed
+    (the ``table`` drive reads its file, :func:`~.drives.drive_table`).
     ``restart``: a restart file written by an earlier run of the same
     config (only ``run.t_end`` and ``run.front_fraction`` may differ); the
     run continues from it bit for bit, appending to ``output`` (which must
@@ -240,6 +241,8 @@ class TubeRun:
                 "dx": cfg.length / cfg.n_cells, "length": cfg.length, "order": cfg.order,
                 "limiter": cfg.limiter, "cfl": cfg.cfl, "equilibrium_phi_tilde": int(cfg.equilibrium_phi_tilde),
                 "D_steady": es.D, "phi_f_steady": es.phi_f, "P_s_f_steady": es.P_s_f}
+        if cfg.table is not None:
+            info["table"] = cfg.table
         if sph is not None:
             lg = self.log
             info.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.k,
@@ -384,7 +387,7 @@ class TubeRun:
         hist_t, hist_x = np.array(self.log.hist_t), np.array(self.log.hist_x)
         x_front = self.x_front
         phi_f, P_s_f = end_state_behind(b, x_front)
-        formed = wave_formed(hist_t, hist_x, x_front, full_speed_time(cfg.drive, cfg.t_ramp), phi_f)
+        formed = wave_formed(hist_t, hist_x, x_front, full_speed_time(cfg.drive, cfg.t_ramp, b.tab), phi_f)
         D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front) if formed else float("nan")
         wall = self.wall
         s = {
