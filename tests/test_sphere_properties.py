@@ -44,7 +44,13 @@ def test_no_source_no_reaction_conserves_and_stays_in_bounds(N, seed, log_h, ste
     lo, hi = T.min(axis=1), T.max(axis=1)
     for _ in range(steps):
         assert np.all(_step(g, T, lam, 10.0 ** log_h, 0.0, 0.0, 0.01, 0.01, 0.01, 0.0) >= 0)
-    np.testing.assert_allclose(T @ g.w, e0, rtol=1e-13)
+    # conservation to round-off: the solves are backward stable, (A + dA) T = b
+    # with |dA| ~ eps |A|, and w^T A^-1 = w^T, so each step moves the energy by
+    # ~eps (1 + h max(L + U)) of it (the stiffness of the step); the sum over N
+    # cells adds N eps (measured: 1.7e-13 at N = 54, h = 1 ms, 3 steps; ~1e-15
+    # for non-stiff steps)
+    eps = np.finfo(float).eps
+    np.testing.assert_allclose(T @ g.w, e0, rtol=4 * eps * (N + steps * (1.0 + 10.0 ** log_h * np.max(g.L + g.U))))
     assert np.all(T.min(axis=1) >= lo - 1e-9 * hi) and np.all(T.max(axis=1) <= hi * (1 + 1e-12))
 
 
