@@ -8,12 +8,14 @@ code 2, and no traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
 
 import numpy as np
 
+from .output import OutputError
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
 
 EXIT_USAGE = 2
@@ -84,8 +86,10 @@ def cmd_steady(a):
     if not a.inert:
         if at["ignited"]:
             lines.append(f"  IGNITED               {at['message']}; "
-                         f"{at['t_ignition'] - at['t_front']:+.3e} s after the front, "
-                         f"xi = {at['xi_ignition'] * 1e3:.3f} mm")
+                         f"t = {at['t_ignition'] * 1e6:.3f} us after compaction starts"
+                         + (f" (the front, phi's mid-level, passes at {at['t_front'] * 1e6:.3f} us)"
+                            if math.isfinite(at['t_front']) else " (before the front, phi's mid-level, passes)")
+                         + f", xi = {at['xi_ignition'] * 1e3:.3f} mm")
         else:
             lines.append(f"  not ignited           ({at['message']})")
     lines.append(f"  wall time             {wall:.3f} s")
@@ -115,17 +119,33 @@ def cmd_threshold(a):
 
 
 def cmd_validate(a):
+    """A run configuration, or a sweep configuration (one with [[sweep]]
+    tables), checked whole."""
+    from . import tomlio
+    doc, _ = tomlio.read(a.config)
+    if "sweep" in doc:
+        from .studies import load_config as load_sweep
+        if a.set:
+            raise ParameterError(["--set applies to run configurations; edit the sweep file instead"])
+        cfg = load_sweep(a.config)
+        kind = "transient tube runs" if cfg.kind == "transient" else "steady ignition thresholds"
+        print(f"{a.config}: valid sweep of {kind} ({cfg.n_points} points in {len(cfg.sweeps)} sweeps: "
+              f"{', '.join(s.name for s in cfg.sweeps)})")
+        return 0
     from .transient import load_config
     cfg = load_config(a.config, a.set or [])
-    print(f"{a.config}: valid ({cfg.n_cells} cells, u_p = {cfg.u_p:g} m/s, drive {cfg.drive})")
+    print(f"{a.config}: valid ({cfg.n_cells} cells, u_p = {cfg.u_p:g} m/s, drive {cfg.drive}, "
+          f"solid {cfg.params.solid}, closure {cfg.params.closure})")
     return 0
 
 
 def cmd_run(a):
-    from .transient import run_from_toml
+    from .transient import load_config, run_from_toml
     if a.output:
         _check_output(a.output)
+    p = load_config(a.config, a.set or []).params
     summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet, restart=a.restart)
+    print(f"model: {p.solid} solid, closure {p.closure} (steady values below are for this pair)")
     print(transient_summary(summary))
     return 0
 
@@ -154,6 +174,9 @@ def cmd_tube_threshold(a):
     security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
     ds = tube_threshold(a.config, a.set or [], lo=a.lo, hi=a.hi, tol=a.tol, x_min=a.x_min, workers=a.workers,
                         scheduler=a.scheduler, output=a.output, progress=not a.quiet, security=security)
+    from .transient import load_config
+    p = load_config(a.config, a.set or []).params
+    print(f"model: {p.solid} solid, closure {p.closure}")
     print(summary_text(ds))
     print(f"written {a.output}")
     return 0
@@ -335,6 +358,9 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     except FileNotFoundError as e:
         print(f"meso-ddt: error: {e.filename}: no such file", file=sys.stderr)
+        return EXIT_USAGE
+    except OutputError as e:
+        print(f"meso-ddt: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as e:               # a solver that could not go on: say why, in one line
         if os.environ.get("MESO_DDT_TRACEBACK"):

@@ -135,6 +135,10 @@ def nc_attr(v):
     return v
 
 
+class OutputError(OSError):
+    """An output file could not be written (an I/O error, exit 2, naming the path)."""
+
+
 @contextlib.contextmanager
 def atomic(path: str):
     """The one atomic writer: yields a temporary name beside ``path``; when
@@ -161,8 +165,11 @@ def write_netcdf(ds: xr.Dataset, path: str) -> str:
             encoding[name] = {"_FillValue": None}
         for k, v in list(ds[name].attrs.items()):
             ds[name].attrs[k] = nc_attr(v)
-    with atomic(path) as tmp:
-        ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=encoding)
+    try:
+        with atomic(path) as tmp:
+            ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=encoding)
+    except (OSError, RuntimeError) as e:      # netCDF reports I/O failures as RuntimeError
+        raise OutputError(f"output = {path!r} could not be written: {' '.join(str(e).split())}") from None
     return path
 
 
@@ -175,6 +182,8 @@ def check_writable(path: str) -> str | None:
         return f"output = {path!r}: directory {d!r} does not exist"
     if not os.access(d, os.W_OK):
         return f"output = {path!r}: directory {d!r} is not writable"
+    if os.path.exists(path) and not os.path.isfile(path):
+        return f"output = {path!r} exists and is not a regular file: must be a file path ending in .nc"
     if os.path.exists(path) and not os.access(path, os.W_OK):
         return f"output = {path!r} exists and is not writable"
     return None

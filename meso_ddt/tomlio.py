@@ -21,6 +21,7 @@ _MSG = [
     re.compile(r"^(?:unknown key )?([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\b"),
     re.compile(r"^\[([A-Za-z_][A-Za-z0-9_]*)\] unknown parameter '([^']+)'"),
     re.compile(r"^unknown section \[([A-Za-z_][A-Za-z0-9_]*)\]()"),
+    re.compile(r"^()([A-Za-z_][A-Za-z0-9_]*) = .* is a key outside any \[section\]"),
 ]
 
 
@@ -45,12 +46,13 @@ def read(path, what: str = "config") -> tuple[dict, str]:
 
 def load_checked(path, check, what: str = "config"):
     """``check(document)`` of the file ``path``; its :class:`ParameterError`
-    comes back with every message pointed at its line of the file."""
+    comes back with every message as ``FILE:LINE: message`` where the key
+    is found in the file (``FILE: message`` otherwise)."""
     doc, text = read(path, what)
     try:
         return check(doc)
     except ParameterError as e:
-        raise ParameterError(annotate(e.errors, text)) from None
+        raise ParameterError(annotate(e.errors, text, str(path))) from None
 
 
 def value(raw: str):
@@ -107,8 +109,10 @@ def key_lines(text: str) -> dict:
     return out
 
 
-def annotate(messages, text: str) -> list[str]:
-    """Messages with `` (line N)`` appended where the key is found in ``text``."""
+def annotate(messages, text: str, path: str | None = None) -> list[str]:
+    """Messages pointed at the line of ``text`` that holds their key:
+    ``PATH:LINE: message`` (``PATH: message`` where no line is found); without
+    ``path``, `` (line N)`` appended."""
     lines = key_lines(text)
     out = []
     for msg in messages:
@@ -118,5 +122,8 @@ def annotate(messages, text: str) -> list[str]:
             if m:
                 where = lines.get((m.group(1), m.group(2))) or lines.get((m.group(1), ""))
                 break
-        out.append(f"{msg} (line {where})" if where else msg)
+        if path is None:
+            out.append(f"{msg} (line {where})" if where else msg)
+        else:
+            out.append(f"{path}:{where}: {msg}" if where else f"{path}: {msg}")
     return out

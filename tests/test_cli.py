@@ -1,4 +1,6 @@
 """The meso-ddt command line: summaries, netCDF files, one-line errors."""
+import os
+import stat
 import subprocess
 import sys
 
@@ -63,3 +65,28 @@ def test_every_bad_setting_is_reported():
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 3
     assert any("phi0" in l for l in lines) and any("gamma" in l for l in lines) and any("bogus" in l for l in lines)
+
+
+def test_an_output_that_is_not_a_regular_file_is_refused_and_left_alone(tmp_path, capsys):
+    """-o /dev/null (or any device, FIFO, ...) is an I/O error naming the
+    path, exit 2; the atomic writer's rename must never replace it."""
+    fifo = tmp_path / "pipe.nc"
+    os.mkfifo(fifo)
+    assert main(["steady", "--up", "85.6", "--inert", "-N", "8", "-o", str(fifo)]) == 2
+    assert "is not a regular file" in capsys.readouterr().err
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+
+
+def test_validate_recognises_sweep_configurations(capsys):
+    assert main(["validate", "runs/fig7.toml"]) == 0
+    assert "valid sweep of steady ignition thresholds (83 points in 4 sweeps" in capsys.readouterr().out
+    assert main(["validate", "runs/pop_plot.toml"]) == 0
+    assert "valid sweep of transient tube runs (13 points" in capsys.readouterr().out
+    assert main(["validate", "runs/hmx_piston_85p6.toml"]) == 0
+    assert "solid murnaghan, closure A" in capsys.readouterr().out
+
+
+def test_steady_ignition_time_is_from_the_start_of_compaction(capsys):
+    assert main(["steady", "--up", "86", "-N", "50"]) == 0
+    line = [ln for ln in capsys.readouterr().out.splitlines() if "IGNITED" in ln][0]
+    assert "us after compaction starts" in line and "the front, phi's mid-level, passes at" in line

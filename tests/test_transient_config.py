@@ -44,7 +44,7 @@ def test_every_violation_reported_at_once(tmp_path):
         load_config(p)
     errs = ei.value.errors
     for key in ("params.phi0", "piston.u_p", "piston.drive", "grid.dx", "run.cfl", "run.order"):
-        assert sum(e.startswith(key) for e in errs) == 1, (key, errs)
+        assert sum(e.split(": ", 1)[1].startswith(key) and e.startswith(f"{p}:") for e in errs) == 1, (key, errs)
     for e in errs:
         assert "\n" not in e and " = " in e and "must be" in e
 

@@ -41,7 +41,15 @@ def test_every_violation_with_its_line(tmp_path, capsys):
     assert len(err) == len(expect)
     for needle, line in expect.items():
         hit = [e for e in err if needle in e]
-        assert len(hit) == 1 and hit[0].endswith(f"(line {line})"), (needle, err)
+        assert len(hit) == 1 and f"{f}:{line}: " in hit[0], (needle, err)
+
+
+def test_a_top_level_key_is_reported_as_misplaced_with_its_line(tmp_path, capsys):
+    f = tmp_path / "top.toml"
+    f.write_text('phi0 = "loose"\n[piston]\nu_p = 80.0\n')
+    assert main(["validate", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}:1: phi0 = 'loose' is a key outside any [section]: put it under [params]" in err
 
 
 def test_valid_reference_config(capsys):

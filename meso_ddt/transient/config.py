@@ -198,7 +198,14 @@ def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
     allowed = ("params",) + tuple(SCHEMA)
     for s in data:
         if s not in allowed:
-            errors.append(f"unknown section [{s}]: allowed sections are {', '.join(allowed)}")
+            if isinstance(data[s], dict):
+                errors.append(f"unknown section [{s}]: allowed sections are {', '.join(allowed)}")
+            else:
+                home = "params" if param_spec(s) is not None else \
+                    next((sec for sec, sp in SCHEMA.items() if s in sp), None)
+                errors.append(f"{s} = {data[s]!r} is a key outside any [section]: "
+                              + (f"put it under [{home}]" if home else
+                                 f"keys belong in one of the sections {', '.join(allowed)}"))
         elif not isinstance(data[s], dict):
             errors.append(f"[{s}] must be a table of key = value")
     resolved = {}
