@@ -63,6 +63,23 @@ def _speed(text):
     return v
 
 
+def _solver_options(items) -> dict:
+    """``--solver NAME=VALUE`` options of the steady solver (the names of
+    a sweep's [solver] table: T_cut, t_obs, rtol, ...); checked by the
+    solver, every problem at once."""
+    from . import tomlio
+    out, errors = {}, []
+    for text in items or ():
+        name, sep, raw = text.partition("=")
+        if not sep or not name.strip():
+            errors.append(f"--solver {text!r} is not of the form NAME=VALUE")
+            continue
+        out[name.strip()] = tomlio.value(raw.strip())
+    if errors:
+        raise ParameterError(errors)
+    return out
+
+
 def cmd_steady(a):
     from .output import write_netcdf
     from .steady import solve
@@ -70,7 +87,7 @@ def cmd_steady(a):
     if a.output:
         _check_output(a.output)
     t0 = time.perf_counter()
-    ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method)
+    ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method, **_solver_options(a.solver))
     wall = time.perf_counter() - t0
     at = ds.attrs
     lines = [
@@ -107,7 +124,7 @@ def cmd_threshold(a):
     if a.output:
         _check_output(a.output)
     t0 = time.perf_counter()
-    r = threshold(params, N=a.N, tol=a.tol, lo=a.lo, hi=a.hi, method=a.method)
+    r = threshold(params, N=a.N, tol=a.tol, lo=a.lo, hi=a.hi, method=a.method, **_solver_options(a.solver))
     wall = time.perf_counter() - t0
     print(f"ignition threshold: u_p = {r.u_p_threshold:.3f} m/s "
           f"(no ignition at {r.u_p_lo:.4f}, ignition at {r.u_p_hi:.4f}; "
@@ -284,6 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("-N", type=int, default=100, help="radial cells of the sphere (default 100)")
         sp.add_argument("--set", action="append", metavar="NAME=VALUE",
                         help="override a parameter (SI units), e.g. --set R=2.5e-6; repeatable")
+        sp.add_argument("--solver", action="append", metavar="NAME=VALUE",
+                        help="steady solver option (as in a sweep's [solver] table), e.g. --solver T_cut=1800")
         sp.add_argument("-o", "--output", default=None, help="netCDF output file")
 
     s = sub.add_parser("steady", help="steady compaction wave with one hot-spot sphere")

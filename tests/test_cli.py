@@ -90,3 +90,12 @@ def test_steady_ignition_time_is_from_the_start_of_compaction(capsys):
     assert main(["steady", "--up", "86", "-N", "50"]) == 0
     line = [ln for ln in capsys.readouterr().out.splitlines() if "IGNITED" in ln][0]
     assert "us after compaction starts" in line and "the front, phi's mid-level, passes at" in line
+
+
+def test_threshold_takes_the_steady_solver_options(capsys):
+    assert main(["threshold", "-N", "50", "--tol", "0.5", "--lo", "60", "--hi", "120",
+                 "--solver", "T_cut=1800", "--solver", "t_obs=1e-4"]) == 0
+    assert "ignition threshold" in capsys.readouterr().out
+    assert main(["threshold", "--solver", "T_cutt=1", "--solver", "t_obs=-1"]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean 'T_cut'" in err

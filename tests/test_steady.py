@@ -128,3 +128,19 @@ def test_step_failure_raises_instead_of_no_ignition():
         solve(86.0, h_min=1e-7, h0=1e-7, record=False)
     with pytest.raises(SteadySolverError, match="step failure"):
         threshold(h_min=1e-7, h0=1e-7, lo=80.0, hi=90.0)
+
+
+def test_dense_murnaghan_bed_threshold_stays_below_the_highest_admissible_speed():
+    """phi0 = 0.9 with the Murnaghan solid: the default bracket (hi = 1000
+    m/s) lies beyond D = 0.95 c_s0; the bisection caps it at the highest
+    admissible speed instead of failing (issue 12 §3)."""
+    from meso_ddt.model import Model
+    from meso_ddt.steady import end_state, threshold
+    from meso_ddt.steady.problem import max_speed
+    p = Params(solid="murnaghan", phi0=0.9)
+    u_max = max_speed(p)
+    assert end_state(u_max, p).D == pytest.approx(0.95 * float(Model(p).c_s(p.rho_s0)), rel=1e-9)
+    assert u_max < 1000.0
+    r = threshold(p, N=50, tol=0.5)
+    assert r.u_p_hi - r.u_p_lo <= 0.5 and r.u_p_hi < u_max
+    assert max_speed(Params()) == float("inf")          # incompressible: no bound

@@ -96,6 +96,32 @@ class PathProblem:
     phi_mid: float
 
 
+D_OVER_C_MAX = 0.95        # the steady compaction wave must stay subsonic: D < 0.95 c_s0
+
+
+def max_speed(params: Params) -> float:
+    """The highest piston speed (m/s) the steady solver admits for
+    ``params``: inf for an incompressible solid, else the u_p at which
+    D = 0.95 c_s0 (the bracket is found by doubling, then brentq)."""
+    from scipy.optimize import brentq
+    model = model_for(params)
+    if not model.compressible:
+        return float("inf")
+    limit = D_OVER_C_MAX * float(model.c_s(params.rho_s0))
+
+    def excess(u):
+        try:
+            return end_state(u, params).D - limit
+        except (ParameterError, ValueError, ArithmeticError):
+            return 1.0                  # no end state there: beyond the admissible range
+    lo, hi = 1.0, 2.0
+    while excess(hi) < 0.0:
+        lo, hi = hi, 2.0 * hi
+        if hi > 1e6:
+            return float("inf")
+    return float(brentq(excess, lo, hi, xtol=1e-9, rtol=1e-12))
+
+
 def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProblem:
     errs = loc.check_geometry(params)
     if errs:
@@ -104,10 +130,11 @@ def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProble
     model = model_for(params)
     if model.compressible:
         c_s0 = float(model.c_s(params.rho_s0))
-        if es.D >= 0.95 * c_s0:
+        if es.D >= D_OVER_C_MAX * c_s0:
             raise ParameterError([
                 f"u_p = {u_p!r} m/s gives D = {es.D:.1f} m/s: the steady compaction wave "
-                f"needs D < 0.95 c_s0 = {0.95 * c_s0:.1f} m/s ({params.solid} solid)"])
+                f"needs D < 0.95 c_s0 = {D_OVER_C_MAX * c_s0:.1f} m/s ({params.solid} solid), "
+                f"that is u_p < {max_speed(params):.2f} m/s"])
     r_o = loc.r_o(params)
     grid = make_grid(N, r_o, params.alpha)
     sig0 = (loc.r_c0(params) / r_o) ** 3

@@ -9,6 +9,7 @@ from ..bisection import bisect
 from ..output import global_attrs
 from ..params import DEFAULT, Params, ParameterError
 from ..tomlio import params_toml
+from .problem import max_speed
 from .solver import ignites
 
 
@@ -40,8 +41,11 @@ def threshold(params: Params | None = None, N: int = 100, tol: float = 0.01,
               **opts) -> ThresholdResult:
     """Lowest piston speed (m/s) whose steady wave ignites, by bisection
     until ``u_p_hi - u_p_lo <= tol`` (m/s). ``hi`` is doubled (up to
-    64x) if it does not ignite; ``lo`` must not ignite. A solver failure
-    raises (it is never read as 'no ignition')."""
+    64x) if it does not ignite; ``lo`` must not ignite. With a
+    compressible solid the bracket stays below the highest admissible
+    speed (:func:`~meso_ddt.steady.problem.max_speed`, D < 0.95 c_s0), so
+    a dense bed never fails for that reason. A solver failure raises (it
+    is never read as 'no ignition')."""
     params = DEFAULT if params is None else params
     if not (tol > 0):
         raise ParameterError([f"tol = {tol!r} is out of range: must be > 0 m/s"])
@@ -54,13 +58,21 @@ def threshold(params: Params | None = None, N: int = 100, tol: float = 0.01,
         n += 1
         return ignites(u, params, N=N, method=method, **opts)
 
+    u_max = max_speed(params) * (1.0 - 1e-9)
+    if lo >= u_max:
+        raise ParameterError([f"lo = {lo!r} m/s is out of range: the steady wave needs u_p < {u_max:.2f} m/s "
+                              f"(D < 0.95 c_s0, {params.solid} solid)"])
     if test(lo):
         raise ParameterError([f"lo = {lo!r} m/s already ignites: give a lower bracket"])
+    hi = min(hi, u_max)
     for _ in range(7):
         if test(hi):
             break
-        lo, hi = hi, 2.0 * hi
+        if hi >= u_max:
+            raise ParameterError([f"no ignition up to u_p = {hi:.2f} m/s, the highest speed the steady "
+                                  f"wave admits (D < 0.95 c_s0, {params.solid} solid)"])
+        lo, hi = hi, min(2.0 * hi, u_max)
     else:
-        raise ParameterError([f"no ignition up to u_p = {hi / 2:g} m/s: give a higher bracket"])
+        raise ParameterError([f"no ignition up to u_p = {hi:g} m/s: give a higher bracket"])
     lo, hi = bisect(test, lo, hi, tol)
     return ThresholdResult(0.5 * (lo + hi), lo, hi, tol, n, params, N, method)
