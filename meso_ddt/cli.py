@@ -160,8 +160,9 @@ def cmd_run(a):
     from .transient import load_config, run_from_toml
     if a.output:
         _check_output(a.output)
-    p = load_config(a.config, a.set or []).params
-    summary = run_from_toml(a.config, a.set or [], a.output, progress=not a.quiet, restart=a.restart)
+    cfg = load_config(a.config, a.set or [])
+    p = cfg.params
+    summary = run_from_toml(cfg, (), a.output, progress=not a.quiet, restart=a.restart)
     print(f"model: {p.solid} solid, closure {p.closure} (steady values below are for this pair)")
     print(transient_summary(summary))
     return 0
@@ -188,12 +189,12 @@ def cmd_tube_threshold(a):
     if a.workers is not None and a.scheduler:
         raise ParameterError(["--workers and --scheduler exclude each other: the scheduler's "
                               "workers are used"])
-    security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
-    ds = tube_threshold(a.config, a.set or [], lo=a.lo, hi=a.hi, tol=a.tol, x_min=a.x_min, workers=a.workers,
-                        scheduler=a.scheduler, output=a.output, progress=not a.quiet, security=security)
     from .transient import load_config
-    p = load_config(a.config, a.set or []).params
-    print(f"model: {p.solid} solid, closure {p.closure}")
+    security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
+    cfg = load_config(a.config, a.set or [])
+    ds = tube_threshold(cfg, lo=a.lo, hi=a.hi, tol=a.tol, x_min=a.x_min, workers=a.workers,
+                        scheduler=a.scheduler, output=a.output, progress=not a.quiet, security=security)
+    print(f"model: {cfg.params.solid} solid, closure {cfg.params.closure}")
     print(summary_text(ds))
     print(f"written {a.output}")
     return 0

@@ -36,3 +36,31 @@ def sphere_energy_error(cfg, t_end):
         thermal_energy(b.q, b.model.m, e_th)
         worst = max(worst, float(np.max(np.abs(s.sphere_energy() - e_th))))
     return worst, b, s, e_th
+
+
+# a 3 mm tube of 150 cells with small spheres: each run takes about a second
+TINY_TUBE = """
+[params]
+solid = "murnaghan"
+[piston]
+u_p = 80.0
+drive = "ramp"
+[grid]
+length = 3.0e-3
+dx = 2.0e-5
+[run]
+front_fraction = 0.8
+[spheres]
+N = 24
+substeps = 10
+"""
+
+
+def loopback_cluster(n_workers):
+    """A LocalCluster as the package starts one (meso_ddt.studies.cluster):
+    processes of one single-threaded worker each, on 127.0.0.1 only."""
+    from dask.distributed import LocalCluster
+
+    from meso_ddt.studies.cluster import LOCAL_SCHEDULER_KWARGS, WORKER_ENV
+    return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)

@@ -9,23 +9,9 @@ pytest.importorskip("distributed")
 
 from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies import load_config, open_sweeps, run_sweeps, summary_table  # noqa: E402
+from helpers import TINY_TUBE, loopback_cluster  # noqa: E402
 
-BASE = """
-[params]
-solid = "murnaghan"
-[piston]
-u_p = 80.0
-drive = "ramp"
-[grid]
-length = 3.0e-3
-dx = 2.0e-5
-[run]
-front_fraction = 0.8
-[spheres]
-N = 24
-substeps = 10
-x_face = 5.0e-4
-"""
+BASE = TINY_TUBE + "x_face = 5.0e-4\n"          # [spheres] is its last table
 SWEEP = """
 title = "tiny transient sweep"
 base = "base.toml"
@@ -60,10 +46,7 @@ def files(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def address():
-    from dask.distributed import LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                           env={"NUMBA_NUM_THREADS": "1"})
+    cluster = loopback_cluster(2)
     yield cluster.scheduler_address
     cluster.close()
 

@@ -16,22 +16,9 @@ from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies.tube import tube_threshold  # noqa: E402
 from meso_ddt.transient.config import config_from_dict  # noqa: E402
 from meso_ddt.transient.threshold import threshold  # noqa: E402
+from helpers import TINY_TUBE, loopback_cluster  # noqa: E402
 
-TOML = """
-[params]
-solid = "murnaghan"
-[piston]
-u_p = 80.0
-drive = "ramp"
-[grid]
-length = 3.0e-3
-dx = 2.0e-5
-[run]
-front_fraction = 0.8
-[spheres]
-N = 24
-substeps = 10
-"""
+TOML = TINY_TUBE
 LO, HI, TOL, X_MIN = 40.0, 80.0, 2.0, 5e-4
 
 
@@ -44,10 +31,8 @@ def cfg_path(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def client():
-    from dask.distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=3, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                           env={"NUMBA_NUM_THREADS": "1"})
+    from dask.distributed import Client
+    cluster = loopback_cluster(3)
     c = Client(cluster)
     yield c
     c.close()

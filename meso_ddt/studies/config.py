@@ -167,6 +167,18 @@ def _solver_table(table, errors: list) -> dict:
     return {**SOLVER_DEFAULTS, **checked}
 
 
+def run_options(doc: dict, errors: list) -> tuple[bool, float]:
+    """(retry_failed, checkpoint_interval s) of a sweep file, steady or
+    transient; problems go to ``errors``."""
+    retry = doc.get("retry_failed", False)
+    if not isinstance(retry, bool):
+        errors.append(f"retry_failed = {retry!r} is not allowed: must be true or false")
+    ci = doc.get("checkpoint_interval", 2.0)
+    if not (is_number(ci) and ci >= 0):
+        errors.append(f"checkpoint_interval = {ci!r} is out of range: must be >= 0 s")
+    return retry, ci
+
+
 def parse_config(doc: dict, path: str = "") -> SweepConfig:
     """Validate a parsed sweep config; raise :class:`ParameterError` with
     one line per problem. A config with a ``base`` run configuration is a
@@ -258,12 +270,7 @@ def parse_config(doc: dict, path: str = "") -> SweepConfig:
                     if len(perr) >= 5:
                         break
         errors.extend(perr[:5])
-    retry = doc.get("retry_failed", False)
-    if not isinstance(retry, bool):
-        errors.append(f"retry_failed = {retry!r} is not allowed: must be true or false")
-    ci = doc.get("checkpoint_interval", 2.0)
-    if not (is_number(ci) and ci >= 0):
-        errors.append(f"checkpoint_interval = {ci!r} is out of range: must be >= 0 s")
+    retry, ci = run_options(doc, errors)
     title = doc.get("title", "meso_ddt ignition-threshold sweep")
     if errors:
         raise ParameterError(errors)

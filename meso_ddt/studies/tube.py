@@ -44,12 +44,14 @@ def tube_point(base: dict, u_p: float, x_min: float) -> dict:
     return run_record(base, u_p, x_min)
 
 
-def default_bracket(cfg) -> tuple[float, float]:
-    """(lo, hi) around the steady threshold of the run's parameters:
-    0.8x and 1.2x (m/s)."""
+def default_bracket(cfg, lo=None, hi=None) -> tuple[float, float]:
+    """(lo, hi) with the ends not given (None) set around the steady
+    threshold of the run's parameters: 0.8x and 1.2x (m/s)."""
+    if lo is not None and hi is not None:
+        return lo, hi
     from ..steady import threshold as steady_threshold
     u = steady_threshold(cfg.params, N=int(cfg.spheres["N"]), tol=0.05, lo=1.0, hi=1000.0).u_p_threshold
-    return round(0.8 * u, 2), round(1.2 * u, 2)
+    return (round(0.8 * u, 2) if lo is None else lo), (round(1.2 * u, 2) if hi is None else hi)
 
 
 def to_dataset(cfg, x_min, tol, runs, result=None, message="", workers=1) -> xr.Dataset:
@@ -105,26 +107,20 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
     or a LocalCluster of ``workers`` processes (default one per core) on
     127.0.0.1. Writes ``output`` (after every round) and returns the
     Dataset."""
-    from ..transient import RunConfig, load_config
-    from ..transient.config import config_from_dict
-    cfg = config if isinstance(config, RunConfig) else load_config(config, list(overrides or ()))
-    if isinstance(config, RunConfig) and overrides:
-        cfg = config_from_dict(config.data, overrides)
+    from ..transient.tuberun import as_config
+    cfg = as_config(config, list(overrides or ()))
     errors = []
     if output is not None and (msg := check_writable(output)):
         errors.append(msg)
     if x_min is None:
-        x_min = cfg.spheres.get("x_face")
-        x_min = 4.0 * cfg.params.R if x_min is None else x_min
+        x_min = cfg.x_face
     if not (isinstance(x_min, (int, float)) and 0.0 <= x_min < cfg.length):
         errors.append(f"x_min = {x_min!r} is out of range: must be in [0, {cfg.length:g}) m (the bed)")
     if workers is not None and (int(workers) != workers or workers < 1):
         errors.append(f"workers = {workers!r} is out of range: must be an integer >= 1")
     if errors:
         raise ParameterError(errors)
-    if lo is None or hi is None:
-        dlo, dhi = default_bracket(cfg)
-        lo, hi = (dlo if lo is None else lo), (dhi if hi is None else hi)
+    lo, hi = default_bracket(cfg, lo, hi)
     base = tomlio.loads(cfg.to_toml())
     own_client = own_cluster = None
     bar = Progress("tube threshold", progress)

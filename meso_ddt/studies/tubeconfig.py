@@ -34,7 +34,7 @@ import os
 from .. import tomlio
 from ..params import param_spec
 from ..spec import ParameterError, Spec, check_table, is_number
-from .config import SweepConfig, SweepSpec, axis_values
+from .config import SweepConfig, SweepSpec, axis_values, run_options
 
 TOP_KEYS = ("title", "description", "base", "solver", "sweep", "retry_failed", "checkpoint_interval")
 SWEEP_KEYS = ("name", "label", "values", "set")
@@ -190,12 +190,7 @@ def parse_transient(doc: dict, path: str = "") -> SweepConfig:
     sweeps = [sp for i, s in enumerate(raw) if (sp := _sweep(i, s, names, errors)) is not None]
     if not errors:
         _check_points(base, sweeps, errors)
-    retry = doc.get("retry_failed", False)
-    if not isinstance(retry, bool):
-        errors.append(f"retry_failed = {retry!r} is not allowed: must be true or false")
-    ci = doc.get("checkpoint_interval", 2.0)
-    if not (is_number(ci) and ci >= 0):
-        errors.append(f"checkpoint_interval = {ci!r} is out of range: must be >= 0 s")
+    retry, ci = run_options(doc, errors)
     if errors:
         raise ParameterError(errors)
     title = str(doc.get("title", "meso_ddt transient sweep"))

@@ -68,16 +68,10 @@ def compute_tube_point(base: dict, changes: dict, solver: dict) -> dict:
             set_key(data, k, v)
         cfg = config_from_dict(data)
         data = cfg.data
-        x_min = solver.get("x_min")
-        if x_min is None:
-            x_min = cfg.spheres.get("x_face")
-            x_min = 4.0 * cfg.params.R if x_min is None else x_min
+        x_min = cfg.x_face if solver.get("x_min") is None else solver["x_min"]
         if solver.get("threshold"):
-            lo, hi = solver.get("lo"), solver.get("hi")
-            if lo is None or hi is None:
-                from .tube import default_bracket
-                dlo, dhi = default_bracket(cfg)
-                lo, hi = (dlo if lo is None else lo), (dhi if hi is None else hi)
+            from .tube import default_bracket
+            lo, hi = default_bracket(cfg, solver.get("lo"), solver.get("hi"))
             r = threshold(data, lo, hi, tol=solver["tol"], x_min=x_min)
             out.update(u_p_threshold=r.u_p_threshold, u_p_lo=r.u_p_lo, u_p_hi=r.u_p_hi, n_runs=float(r.n_runs))
         else:

@@ -165,6 +165,12 @@ class RunConfig:
     def n_cells(self) -> int:
         return int(round(self.length / self.dx))
 
+    @property
+    def x_face(self) -> float:
+        """Face-layer thickness (m): ``spheres.x_face``, 4 R if unset (0 means none)."""
+        x = self.spheres.get("x_face")
+        return 4.0 * self.params.R if x is None else float(x)
+
     def to_toml(self) -> str:
         return tomlio.dumps(self.data)
 

@@ -459,14 +459,15 @@ def run(config, output=None, progress=False):
 
 
 def run_from_toml(path, overrides=(), output=None, progress=True, restart=None) -> dict:
-    """``meso-ddt run CONFIG.toml [--set section.key=value ...] -o FILE.nc``.
+    """``meso-ddt run CONFIG.toml [--set section.key=value ...] -o FILE.nc``
+    (``path`` may also be an already validated RunConfig).
 
     Validates everything before the run (a :class:`ParameterError` with one
     one-line message per violation), streams frames to ``output``, shows a
     progress bar on stderr, and returns the summary as a dict
     (``D_measured``, ``D_steady``, ``phi_f``, ``P_s_f``, ``wall_time``,
     ``cells``, ``steps``, ``output``, ...)."""
-    cfg = load_config(path, list(overrides or ()))
+    cfg = as_config(path, list(overrides or ()))
     if output is None:
         raise ParameterError(["output = None: an output file (-o FILE.nc) is required"])
     r = TubeRun(cfg, output=output, progress=progress, keep_frames=False, restart=restart)
