@@ -110,6 +110,15 @@ def var_attrs(name: str, kind: str | None = None) -> dict:
 attrs_for = var_attrs
 
 
+def result(ds: xr.Dataset, name: str, default=None):
+    """A scalar result of a file: its 0-d variable ``name`` (the CF
+    encoding of results), else the global attribute of that name (files
+    written before results were variables), else ``default``."""
+    if name in ds.variables and ds[name].ndim == 0:
+        return ds[name].item()
+    return ds.attrs.get(name, default)
+
+
 def global_attrs(title: str, config_toml: str = "") -> dict:
     """The global attributes every meso_ddt file carries."""
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
