@@ -87,7 +87,6 @@ def _write_certs(tmp_path):
 
 
 def test_sweep_through_a_tls_scheduler(tmp_path):
-    pytest.importorskip("cryptography")
     from dask.distributed import LocalCluster, Security
     cert, key = _write_certs(tmp_path)
     sec = Security(tls_ca_file=cert, tls_client_cert=cert, tls_client_key=key,

@@ -4,8 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-distributed = pytest.importorskip("distributed")
-
 from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies import (FLOAT_VARS, compute_point, load_config, open_sweeps,  # noqa: E402
                               run_sweeps)

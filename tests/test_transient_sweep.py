@@ -5,7 +5,6 @@ missing points."""
 import numpy as np
 import pytest
 
-pytest.importorskip("distributed")
 
 from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies import load_config, open_sweeps, run_sweeps, summary_table  # noqa: E402

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 import xarray as xr
 
-pytest.importorskip("distributed")
 
 from meso_ddt.bisection import ksection, rounds_needed  # noqa: E402
 from meso_ddt.cli import main  # noqa: E402

@@ -14,7 +14,8 @@ BASE = {
     "piston": {"u_p": 85.6, "drive": "ramp", "t_ramp": 2e-6},
     "grid": {"length": 1.0e-3, "dx": 1.0e-4},
     "run": {"t_end": 2e-7, "cfl": 0.8, "order": 2},
-    "output": {"frame_every": 1e-7, "cell_stride": 1},
+    "spheres": {"N": 20, "substeps": 5, "inert": False, "T_cut": 1500.0, "stop": "never"},
+    "output": {"frame_every": 1e-7, "cell_stride": 1, "profiles": True},
 }
 
 BAD = """[params]
@@ -72,6 +73,9 @@ JUNK = st.one_of(st.text(max_size=5), st.booleans(), st.lists(st.integers(), max
 KEYS = [(s, k) for s, tab in BASE.items() for k in tab]
 
 
+UNKNOWN = "zz_unknown"       # no section has a key or a section of this name
+
+
 @st.composite
 def configs(draw):
     doc = {s: dict(t) for s, t in BASE.items()}
@@ -81,6 +85,11 @@ def configs(draw):
             doc[s].pop(k, None)                      # missing value
         else:
             doc[s][k] = draw(JUNK)                   # wrong type or out of range
+    where = draw(st.sampled_from([None, None, "section", *BASE]))
+    if where == "section":
+        doc[UNKNOWN] = {"x": 1.0}                    # an unknown section
+    elif where is not None:
+        doc[where][UNKNOWN] = draw(JUNK)             # an unknown key in a known section
     return doc
 
 
@@ -100,6 +109,8 @@ def test_random_configs_accepted_or_refused_cleanly(tmp_path, capsys, doc):
     rc = main(["validate", str(f)])
     out = capsys.readouterr()
     assert rc in (0, 2)
+    if UNKNOWN in f.read_text():
+        assert rc == 2 and UNKNOWN in out.err, out.err
     if rc == 2:
         lines = out.err.strip().splitlines()
         assert lines and all(l.startswith("meso-ddt: error: ") for l in lines)

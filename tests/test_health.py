@@ -1,0 +1,109 @@
+"""The health check stops a run on each kind of unphysical state, each with
+its own message naming the field, value, cell, time and step, and keeps the
+frames written before it (issue 12 §4; NaN is tested in test_reliability)."""
+import numpy as np
+import pytest
+import xarray as xr
+
+from meso_ddt.cli import main
+from meso_ddt.transient import spheres, stepper, tuberun
+
+CONFIG = """
+[params]
+phi0 = 0.655
+[piston]
+u_p = 85.6
+drive = "ramp"
+t_ramp = 2e-6
+[grid]
+length = 2.0e-3
+dx = 2.0e-5
+[run]
+t_end = 2e-6
+[spheres]
+N = 20
+substeps = 5
+stop = "never"
+[output]
+frame_every = 2.5e-7
+"""
+
+T_POISON = 6e-7          # after the frame at 0.5 us: frames 0, 0.25, 0.5 us are good
+
+
+def _poison_phi(sph, b):
+    b.phi[7] = 1.2                       # compacted beyond full density
+
+
+def _poison_phi_tilde(sph, b):
+    b.phi_tilde[4] = -0.1
+
+
+def _poison_T(sph, b):
+    # bulk thermal energy below -c_v T0: T = T0 + e_th/c_v < 0 in cell 9
+    b.E[9] -= 1e7
+
+
+def _poison_T_hat(sph, b):
+    sph.T[3, 5] = -1.0
+
+
+CASES = {
+    "phi": (_poison_phi, "phi = 1.2 in cell 7", "allowed: finite, > 0, < 1"),
+    "phi_tilde": (_poison_phi_tilde, "phi_tilde = -0.1 in cell 4", "allowed: finite, > 0, < 1"),
+    "T": (_poison_T, "T = -", "allowed: finite, > 0)"),
+    "T_hat": (_poison_T_hat, "T_hat = -1.0 in cell 3", "allowed: finite, > 0)"),
+}
+
+
+# a negative bulk temperature would first fail the sphere step (its thermal
+# energy goes negative), so T is poisoned in a bulk-only run
+BULK_ONLY = {"T"}
+
+
+def _poisoned(monkeypatch, poison, bulk_only):
+    """Poison the state after every chunk past T_POISON (a state that stays
+    bad: the spheres are checked in full at frame times only)."""
+    cls, meth = (stepper.Bulk, "advance") if bulk_only else (spheres.Spheres, "advance_chunk")
+    orig = getattr(cls, meth)
+
+    def advance(self, *args):
+        out = orig(self, *args)
+        b = self if bulk_only else args[0]
+        if b.t > T_POISON:
+            poison(None if bulk_only else self, b)
+        return out
+
+    monkeypatch.setattr(cls, meth, advance)
+
+
+def _config(tmp_path, bulk_only):
+    cfg = tmp_path / "h.toml"
+    cfg.write_text(CONFIG.replace("[spheres]\n", "[spheres]\nenabled = false\n") if bulk_only else CONFIG)
+    return str(cfg)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypatch, name):
+    poison, head, allowed = CASES[name]
+    _poisoned(monkeypatch, poison, name in BULK_ONLY)
+    out = str(tmp_path / "h.nc")
+    with pytest.raises(tuberun.HealthError) as e:
+        tuberun.TubeRun(_config(tmp_path, name in BULK_ONLY), output=out, keep_frames=False).run()
+    msg = str(e.value)
+    assert msg.startswith(head), msg
+    assert allowed in msg and " at t = " in msg and ", step " in msg
+    assert msg.endswith("the run stopped; the last good frame is kept")
+    t_bad = float(msg.split(" at t = ")[1].split(" s,")[0])
+    assert t_bad > T_POISON
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["time"] >= 3 and float(ds.time[-1]) <= t_bad
+        assert np.all(ds.phi.values < 1.0) and np.all(ds.T.values > 0.0)
+        assert "HealthError" in ds.attrs["status"]
+
+
+def test_the_cli_reports_a_health_stop_in_one_line_exit_1(tmp_path, monkeypatch, capsys):
+    _poisoned(monkeypatch, _poison_phi, False)
+    assert main(["run", _config(tmp_path, False), "-q", "-o", str(tmp_path / "h.nc")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "phi = 1.2 in cell 7" in err[0], err
