@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from .output import OutputError
+from .output import OutputError, scalars
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
 
 EXIT_USAGE = 2
@@ -89,7 +89,7 @@ def cmd_steady(a):
     t0 = time.perf_counter()
     ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method, **_solver_options(a.solver))
     wall = time.perf_counter() - t0
-    at = ds.attrs
+    at = scalars(ds)
     lines = [
         f"steady compaction wave: u_p = {at['u_p']:.4g} m/s, solid {at['solid']}, "
         f"{'inert' if a.inert else 'reactive'}, N = {at['N']}, method {at['method']}",

@@ -1,6 +1,32 @@
 """Output schema (DESIGN 6): CF-1.11 variable attributes, global attributes,
 and netCDF writing of finished Datasets.
 
+The rule: **results are variables, settings are attributes.** Every
+number a computation finds about the physics (an end state, a wave
+speed, a peak and where and when, the ignition flag, time and place, a
+threshold and its bracket) is a variable: a 0-d variable for a scalar
+result, named as in :data:`RESULTS`, with ``units`` and ``long_name``
+from the one table :data:`VAR_ATTRS` (flags and counts are integers,
+flags with ``flag_values``/``flag_meanings``). Global attributes hold
+the file's CF globals, the settings the computation was given (``u_p``,
+``dx``, ``drive``, ``N``, tolerances: the same values as the embedded
+``config``, TOML, the one encoding of settings), and the record of the
+computation itself: text (``status``, ``message``, zone names) and costs
+(step counts, ``wall_time``). Readers take a scalar result with
+:func:`result` (the 0-d variable, or the attribute of files written
+before this rule), or all scalars at once with :func:`scalars`.
+
+Coordinates: steady files ``xi`` (m, ``axis = "X"``, strictly
+decreasing: accepted steps only) and ``r``; transient files ``time``
+(float seconds since piston impact, ``axis = "T"``, units ``s``: no
+reference date, so ``xr.open_dataset(path)`` gives float seconds and no
+``decode_times=False`` is needed), ``cell`` and ``r``, with ``x(time,
+cell)`` an auxiliary coordinate (``coordinates`` attribute of every
+field), and the radial profiles on their own, coarser ``profile_time``
+(s). CF asks a T axis for a reference date ("s since ..."), which
+xarray would decode to datetimes; the files keep seconds since impact,
+the one departure the CF checker reports (:data:`TIME_CAVEAT`).
+
 Streaming of transient frames (unlimited ``time``) lives beside the
 transient solver; it takes its attributes from :data:`VAR_ATTRS` and
 :func:`global_attrs` so that every file speaks the same schema.
@@ -25,8 +51,9 @@ REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for 
 VAR_ATTRS = {
     # coordinates
     "xi": ("m", "position in the wave frame (only differences are physical)"),
-    "t": ("s", "particle time since the start of the path"),
+    "t_particle": ("s", "particle time since the start of the path"),
     "time": ("s", "time since piston impact"),
+    "profile_time": ("s", "time since piston impact of the radial profiles"),
     "x": ("m", "position of the cell centre"),
     "r": ("m", "radial position in the localization sphere"),
     "cell": ("1", "Lagrangian cell index from the piston"),
@@ -56,7 +83,7 @@ VAR_ATTRS = {
                         "holds the value of the step that crossed T_cut, the burnt state: no peak)"),
     "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
                             "dissipation of the hydro step)"),
-    "sphere_state": ("1", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
+    "sphere_state": ("", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
     # per-cell results of a tube run
     "t_arr": ("s", "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
                    "the wave's foot (NaN: not arrived)"),
@@ -78,7 +105,8 @@ VAR_ATTRS = {
     "ignition_time": ("s", "time of the first ignition beyond x_face, from the piston start"),
     "ignition_distance": ("m", "distance of the first igniting cell from the piston then"),
     "ignition_x0": ("m", "initial distance of the first igniting cell from the piston"),
-    "ignition_zone": ("", "zone of the first ignition: face, start-up or steady-wave"),
+    "ignition_zone": ("", "zone of the first ignition beyond x_face: face, startup or steady "
+                          "(none or empty: no ignition)"),
     "u_piston_at_ignition": ("m s-1", "piston speed at the first ignition"),
     "D_local_over_D_steady": ("1", "local wave speed at the igniting cell over the steady D"),
     "wall_time": ("s", "wall-clock time of the run"),
@@ -89,25 +117,146 @@ VAR_ATTRS = {
     ("sweep", "u_p_threshold"): ("m s-1", "ignition threshold piston speed (bisection midpoint)"),
     "u_p_lo": ("m s-1", "highest piston speed found not to ignite"),
     "u_p_hi": ("m s-1", "lowest piston speed found to ignite"),
-    "n_solves": ("1", "steady solves used by the bisection"),
+    "n_solves": ("1", "steady solves used by the bisection (-1: none, a failed point)"),
+    "n_runs": ("1", "tube runs used by the bisection (-1: none, a failed point)"),
     ("sweep", "D"): ("m s-1", "compaction wave speed at the threshold"),
     ("sweep", "phi_f"): ("1", "compacted solid volume fraction at the threshold"),
     ("sweep", "P_s_f"): ("Pa", "compacted solid pressure at the threshold"),
     ("sweep", "T_hat_peak"): ("K", "peak centre hot-spot temperature, inert, at u_p_ref"),
     "T_hat_peak_threshold": ("K", "peak centre hot-spot temperature, inert, at the threshold"),
     "error": ("", "error message of a failed point (empty if it succeeded)"),
+    # scalar results of a steady file (0-d variables)
+    ("steady", "ignited"): ("1", "the hot spot ignited (volume-averaged lam reached 0.5 or T_hat passed T_cut)"),
+    "rho_s_f": ("kg m-3", "compacted solid density"),
+    "r_o": ("m", "outer radius of the localization sphere"),
+    "r_c0": ("m", "initial localization centre radius"),
+    ("steady", "t_end"): ("s", "particle time at the end of the path"),
+    "t_front": ("s", "particle time at which phi passes its mid-level between phi0 and phi_f (the front)"),
+    ("steady", "T_hat_peak"): ("K", "peak centre hot-spot temperature along the path"),
+    "t_peak": ("s", "particle time of the peak centre hot-spot temperature"),
+    "xi_peak": ("m", "position of the peak centre hot-spot temperature"),
+    "S_hat_peak": ("W m-3", "peak heating rate in the localization centre"),
+    "phi_at_S_hat_peak": ("1", "solid volume fraction at the peak heating rate"),
+    "t_ignition": ("s", "particle time of ignition (NaN: no ignition)"),
+    "xi_ignition": ("m", "position of ignition (NaN: no ignition)"),
+    # scalar results of a transient file (0-d variables)
+    "D_steady": ("m s-1", "compaction wave speed of the steady wave at u_p"),
+    "phi_f_steady": ("1", "compacted solid volume fraction of the steady wave at u_p"),
+    "P_s_f_steady": ("Pa", "compacted solid pressure of the steady wave at u_p"),
+    "D_measured": ("m s-1", "compaction wave speed measured from the front history (NaN: no formed wave)"),
+    "D_rel_error": ("1", "relative difference of the measured and the steady wave speed"),
+    "wave_formed": ("1", "a compaction wave formed whose speed could be measured (3 front samples at "
+                         "full piston speed in the fit window)"),
+    ("transient", "phi_f"): ("1", "compacted solid volume fraction behind the front at the end"),
+    ("transient", "P_s_f"): ("Pa", "compacted solid pressure behind the front at the end"),
+    ("transient", "t_end"): ("s", "time since piston impact at which the run stopped"),
+    "piston_impulse": ("Pa s", "time integral of the granular pressure on the piston face"),
+    "piston_work": ("J m-2", "work done by the piston per unit face area"),
+    "face_ignited": ("1", "the first ignition was in the face layer (within x_face of the piston)"),
+    "n_ignited_cells": ("1", "cells whose sphere ignited"),
+    "t_steady": ("s", "time from which the wave speed stays within steady_tol of D_steady to the end "
+                      "(NaN: not steady at the end)"),
+    "x_front_steady": ("m", "front position at t_steady"),
+    "ignition_cell": ("1", "cell of the first ignition beyond x_face (-1: no ignition)"),
+    "ignition_D_local": ("m s-1", "local wave speed at the cell of the first ignition beyond x_face"),
+    "first_ignition_cell": ("1", "cell of the first ignition anywhere (-1: no ignition)"),
+    "first_ignition_time": ("s", "time of the first ignition anywhere, from the piston start"),
+    "first_ignition_x0": ("m", "initial distance of the first igniting cell anywhere from the piston"),
+    "first_ignition_distance": ("m", "distance of the first igniting cell anywhere from the piston then"),
+    "first_ignition_D_local": ("m s-1", "local wave speed at the cell of the first ignition anywhere"),
+    "u_piston_at_first_ignition": ("m s-1", "piston speed at the first ignition anywhere"),
+    "first_ignition_D_local_over_D_steady": ("1", "local wave speed at the first ignition anywhere over "
+                                                  "the steady D"),
+    "T_hat_peak_face": ("K", "peak centre hot-spot temperature of the face zone's spheres that did not "
+                             "ignite (NaN: none)"),
+    "T_hat_peak_startup": ("K", "peak centre hot-spot temperature of the start-up zone's spheres that "
+                                "did not ignite (NaN: none)"),
+    "T_hat_peak_steady": ("K", "peak centre hot-spot temperature of the steady zone's spheres that did "
+                               "not ignite (NaN: none)"),
+    "n_ignited_face": ("1", "ignited spheres in the face zone"),
+    "n_ignited_startup": ("1", "ignited spheres in the start-up zone"),
+    "n_ignited_steady": ("1", "ignited spheres in the steady zone"),
 }
+
+# flags: name -> (flag values, flag meanings); integer (int8) variables
+FLAGS = {
+    "sphere_state": ((0, 1, 2), "skipped active ignited"),
+    "ignited": ((0, 1), "not_ignited ignited"),
+    "wave_formed": ((0, 1), "not_formed formed"),
+    "face_ignited": ((0, 1), "not_face_ignition face_ignition"),
+}
+# counts and cell indices: int32 variables (-1 where there is none, the fill value of a sweep)
+COUNTS = ("n_solves", "n_runs", "n_ignited_cells", "ignition_cell", "first_ignition_cell",
+          "n_ignited_face", "n_ignited_startup", "n_ignited_steady", "round", "run", "cell")
+FILL_INT = -1
+# CF axes of the coordinates (cf_xarray's ds.cf.axes finds them)
+AXES = {"xi": "X", "time": "T"}
+
+# the scalar results, by file kind: 0-d variables (the rule above); every
+# other scalar of a computation is a setting or its record (attributes)
+RESULTS = {
+    "steady": ("D", "phi_f", "P_s_f", "rho_s_f", "ignited", "r_o", "r_c0", "t_end", "t_front",
+               "T_hat_peak", "t_peak", "xi_peak", "S_hat_peak", "phi_at_S_hat_peak", "t_ignition",
+               "xi_ignition"),
+    "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "r_o", "ignited", "wave_formed",
+                  "D_measured", "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work",
+                  "face_ignited", "n_ignited_cells", "t_steady", "x_front_steady",
+                  "ignition_cell", "ignition_time", "ignition_x0", "ignition_distance", "ignition_D_local",
+                  "u_piston_at_ignition", "D_local_over_D_steady",
+                  "first_ignition_cell", "first_ignition_time", "first_ignition_x0",
+                  "first_ignition_distance", "first_ignition_D_local", "u_piston_at_first_ignition",
+                  "first_ignition_D_local_over_D_steady",
+                  "T_hat_peak_face", "T_hat_peak_startup", "T_hat_peak_steady",
+                  "n_ignited_face", "n_ignited_startup", "n_ignited_steady"),
+}
+# scalars a transient file does not repeat as a result: its time series holds them
+NOT_RESULTS = ("x_front",)
+
+# what the CF checker (compliance-checker --test=cf:1.11) reports on a
+# transient file, and only there: ``time`` is seconds since impact, not a
+# calendar time with a reference date (see the module docstring)
+TIME_CAVEAT = ("time does not have correct time units",
+               "Coordinate variable 'time' should have standard_name='time'")
 
 
 def var_attrs(name: str, kind: str | None = None) -> dict:
-    """CF ``units`` and ``long_name`` of an output variable (of a file of
-    ``kind``, where the table says more for that kind); a string variable
-    (no units) has a long name only."""
+    """CF attributes of an output variable (of a file of ``kind``, where the
+    table says more for that kind): ``units`` and ``long_name`` (a string
+    or flag variable has no units), and ``flag_values``/``flag_meanings``
+    for a flag."""
     units, long_name = VAR_ATTRS.get((kind, name)) or VAR_ATTRS.get(name, ("1", name))
-    return {"units": units, "long_name": long_name} if units else {"long_name": long_name}
+    out = {"units": units, "long_name": long_name} if units and name not in FLAGS else {"long_name": long_name}
+    if name in FLAGS:
+        values, meanings = FLAGS[name]
+        out.update(flag_values=np.array(values, dtype=np.int8), flag_meanings=meanings)
+    if name in AXES:
+        out["axis"] = AXES[name]
+    return out
 
 
 attrs_for = var_attrs
+
+
+def dtype_of(name: str):
+    """Storage type of an output variable: int8 for a flag, int32 for a
+    count or cell index, float64 otherwise."""
+    return np.int8 if name in FLAGS else np.int32 if name in COUNTS else np.float64
+
+
+def split_results(values: dict, kind: str) -> tuple[dict, dict]:
+    """(results, attributes) of a computation's scalars ``values``: the
+    :data:`RESULTS` of ``kind`` (as the numbers they are) and the rest
+    (settings and the record), less :data:`NOT_RESULTS`."""
+    names = RESULTS[kind]
+    res = {k: v for k, v in values.items() if k in names}
+    rest = {k: v for k, v in values.items() if k not in names and k not in NOT_RESULTS}
+    return res, rest
+
+
+def scalar_vars(results: dict, kind: str) -> dict:
+    """0-d Dataset variables ``{name: ((), value, attrs)}`` of ``results``
+    (values stored as :func:`dtype_of`, attributes from :data:`VAR_ATTRS`)."""
+    return {k: ((), np.asarray(v, dtype=dtype_of(k)), var_attrs(k, kind)) for k, v in results.items()}
 
 
 def result(ds: xr.Dataset, name: str, default=None):
@@ -117,6 +266,14 @@ def result(ds: xr.Dataset, name: str, default=None):
     if name in ds.variables and ds[name].ndim == 0:
         return ds[name].item()
     return ds.attrs.get(name, default)
+
+
+def scalars(ds: xr.Dataset) -> dict:
+    """Every scalar of a file as one dict: the global attributes (settings,
+    the record) and the 0-d variables (results, as Python numbers)."""
+    out = dict(ds.attrs)
+    out.update({k: ds[k].item() for k in ds.variables if ds[k].ndim == 0})
+    return out
 
 
 def global_attrs(title: str, config_toml: str = "") -> dict:

@@ -13,7 +13,7 @@ import xarray as xr
 
 from .. import localization as loc
 from ..model import Model, model_for
-from ..output import global_attrs, var_attrs
+from ..output import global_attrs, scalar_vars, split_results, var_attrs
 from ..params import Params, ParameterError
 from ..spec import Spec, field, specs_of, unknown_name
 from ..sphere import make_grid
@@ -144,12 +144,24 @@ def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProble
                        0.5 * (params.phi0 + es.phi_f))
 
 
+def accepted_rows(t: np.ndarray) -> np.ndarray:
+    """Rows of the kernel's records that are accepted steps: the kernel
+    records its state before every attempt, so a rejected attempt repeats
+    the row before it (same particle time ``t``, s); the first row and every
+    row with a later time are kept."""
+    return np.concatenate([[True], np.diff(t) > 0.0])
+
+
 def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
                   rb, rT, rL, method: str) -> xr.Dataset:
     """Assemble the steady Dataset from the kernel's records (columns of
-    :func:`meso_ddt.steady.path.march`)."""
+    :func:`meso_ddt.steady.path.march`), accepted steps only, so ``xi`` is
+    strictly decreasing; results as 0-d variables, settings as attributes
+    (:mod:`meso_ddt.output`)."""
     p, es, g = prob.params, prob.es, prob.grid
     cl = prob.model
+    keep = accepted_rows(rb[:, 0])
+    rb, rT, rL = rb[keep], rT[keep], rL[keep]
     t, xi, phi, E, sig, rho_s, P_s, dEdt = (rb[:, j] for j in range(8))
     r_o = g.r_o
     r_c = r_o * np.cbrt(np.minimum(sig, 1.0))
@@ -157,7 +169,7 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
     v = -prob.bc[1] * es.D / rho
     phi_tilde = cl.f(phi)
     data = {
-        "t": ("xi", t), "phi": ("xi", phi), "phi_tilde": ("xi", phi_tilde),
+        "t_particle": ("xi", t), "phi": ("xi", phi), "phi_tilde": ("xi", phi_tilde),
         "rho": ("xi", rho), "rho_s": ("xi", rho_s), "u": ("xi", v + es.D),
         "P": ("xi", phi * P_s), "P_s": ("xi", P_s), "beta": ("xi", cl.beta_eq(phi, rho_s)),
         "e_diss": ("xi", E), "r_c": ("xi", r_c),
@@ -169,14 +181,14 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
     if rT.shape[1] == g.N:
         data["T_hat"] = (("xi", "r"), rT)
         data["lam_hat"] = (("xi", "r"), rL)
-    data = {k: (dims, val, var_attrs(k)) for k, (dims, val) in data.items()}
-    ds = xr.Dataset(data, coords={"xi": ("xi", xi, var_attrs("xi")), "r": ("r", g.r, var_attrs("r"))})
+    data = {k: (dims, val, var_attrs(k, "steady")) for k, (dims, val) in data.items()}
     ignited = info["status"] in (path.ST_IGNITED_LAM, path.ST_IGNITED_TCUT)
-    attrs = global_attrs("meso_ddt steady compaction wave", params_toml(p))
-    attrs.update(u_p=es.u_p, D=es.D, phi_f=es.phi_f, P_s_f=es.P_s_f, rho_s_f=es.rho_s_f,
-                 solid=p.solid, inert=int(inert), ignited=int(ignited), method=method,
-                 message=STATUS_MESSAGES[info["status"]], N=g.N, r_o=r_o,
-                 r_c0=loc.r_c0(p), t_obs=o.t_obs, T_cut=o.T_cut, rtol=o.rtol, atol=o.atol)
-    attrs.update({k: v for k, v in info.items()})
-    ds.attrs = attrs
+    values = dict(u_p=es.u_p, D=es.D, phi_f=es.phi_f, P_s_f=es.P_s_f, rho_s_f=es.rho_s_f,
+                  solid=p.solid, inert=int(inert), ignited=int(ignited), method=method,
+                  message=STATUS_MESSAGES[info["status"]], N=g.N, r_o=r_o,
+                  r_c0=loc.r_c0(p), t_obs=o.t_obs, T_cut=o.T_cut, rtol=o.rtol, atol=o.atol, **info)
+    results, settings = split_results(values, "steady")
+    data.update(scalar_vars(results, "steady"))
+    ds = xr.Dataset(data, coords={"xi": ("xi", xi, var_attrs("xi")), "r": ("r", g.r, var_attrs("r"))})
+    ds.attrs = {**global_attrs("meso_ddt steady compaction wave", params_toml(p)), **settings}
     return ds

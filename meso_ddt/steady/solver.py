@@ -67,7 +67,8 @@ def ignites(u_p: float, params: Params, N: int = 100, method: str = "numba", **o
     """True if the steady wave at ``u_p`` ignites its hot spot (DESIGN 1.6)."""
     if method == "scipy":
         ds = solve(u_p, params, inert=False, N=N, method="scipy", record=False, **opts)
-        return bool(ds.attrs["ignited"])
+        from ..output import result
+        return bool(result(ds, "ignited"))
     o = _options(N, opts)
     prob = setup(u_p, params, o.N, o.start_offset)
     status, scal, *_ = run_path(prob, False, o, False)

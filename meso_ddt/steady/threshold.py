@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 import xarray as xr
 
 from ..bisection import bisect
-from ..output import global_attrs
+from ..output import global_attrs, scalar_vars
 from ..params import DEFAULT, Params, ParameterError
 from ..tomlio import params_toml
 from .problem import max_speed
@@ -28,11 +28,19 @@ class ThresholdResult:
     method: str = "numba"
 
     def to_dataset(self) -> xr.Dataset:
-        ds = xr.Dataset()
+        """The threshold file: 0-d variables ``u_p_threshold``, ``u_p_lo``,
+        ``u_p_hi`` (m s-1) and the end state at the threshold ``D``
+        (m s-1), ``phi_f``, ``P_s_f`` (Pa), as a sweep point's (the
+        results); the settings ``tol``, ``N``, ``method``, ``solid`` and the
+        record ``n_solves`` as attributes."""
+        from .endstate import end_state
+        es = end_state(self.u_p_threshold, self.params)
+        results = dict(u_p_threshold=self.u_p_threshold, u_p_lo=self.u_p_lo, u_p_hi=self.u_p_hi,
+                       D=es.D, phi_f=es.phi_f, P_s_f=es.P_s_f)
+        ds = xr.Dataset(scalar_vars(results, "sweep"))       # a threshold file is one sweep point
         ds.attrs = global_attrs("meso_ddt steady ignition threshold", params_toml(self.params))
-        ds.attrs.update(u_p_threshold=self.u_p_threshold, u_p_lo=self.u_p_lo,
-                        u_p_hi=self.u_p_hi, tol=self.tol, n_solves=self.n_solves,
-                        N=self.N, method=self.method, solid=self.params.solid)
+        ds.attrs.update(tol=self.tol, n_solves=self.n_solves, N=self.N, method=self.method,
+                        solid=self.params.solid)
         return ds
 
 

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
-from ..output import atomic, nc_attr, var_attrs
+from ..output import FILL_INT, atomic, dtype_of, nc_attr, var_attrs
 from ..params import param_spec
 
 if TYPE_CHECKING:
@@ -158,6 +158,9 @@ def write_sweeps(path: str, root_attrs: dict, sweeps: dict) -> None:
                         var = g.createVariable(vname, str, da.dims)
                         vals = np.array([str(x) for x in da.values.ravel()], dtype=object)
                         var[...] = vals.reshape(da.shape)
+                    elif dtype_of(vname) != np.float64:      # flags and counts: NaN (not done) is the fill
+                        var = g.createVariable(vname, dtype_of(vname), da.dims, fill_value=FILL_INT)
+                        var[...] = np.where(np.isfinite(da.values), da.values, FILL_INT).astype(dtype_of(vname))
                     else:
                         var = g.createVariable(vname, "f8", da.dims, fill_value=False)
                         var[...] = da.values

@@ -60,9 +60,7 @@ def to_dataset(cfg, x_min, tol, runs, result=None, message="", workers=1) -> xr.
     cols = {k: [r.get(k, nan) for r in runs] for k in RUN_VARS}
     data = {k: ("run", np.asarray(cols[k], dtype=float), var_attrs(k)) for k in RUN_VARS
             if k not in ("ignited", "ignition_zone", "round")}
-    data["ignited"] = ("run", np.asarray(cols["ignited"], dtype=np.int8),
-                       {**var_attrs("ignited"), "flag_values": np.array([0, 1], dtype=np.int8),
-                        "flag_meanings": "not_ignited ignited"})
+    data["ignited"] = ("run", np.asarray(cols["ignited"], dtype=np.int8), var_attrs("ignited"))
     data["round"] = ("run", np.asarray(cols["round"], dtype=np.int32), var_attrs("round"))
     data["ignition_zone"] = ("run", np.asarray([str(z) if isinstance(z, str) else "" for z in
                                                 cols["ignition_zone"]], dtype=object),

@@ -6,6 +6,7 @@ import math
 import os
 import time
 
+from ..output import result
 from ..params import DEFAULT
 from .config import SOLVER_DEFAULTS
 from .store import FLOAT_VARS
@@ -25,14 +26,14 @@ def compute_point(changes: dict, solver: dict) -> dict:
         u_ref = solver.get("u_p_ref")
         if u_ref:
             ds = solve(u_ref, p, inert=True, N=N, record=False, **opts)
-            out["T_hat_peak"] = float(ds.attrs["T_hat_peak"])
+            out["T_hat_peak"] = float(result(ds, "T_hat_peak"))
         r = threshold(p, N=N, tol=solver["tol"], lo=solver["lo"], hi=solver["hi"], **opts)
         out.update(u_p_threshold=float(r.u_p_threshold), u_p_lo=float(r.u_p_lo),
                    u_p_hi=float(r.u_p_hi), n_solves=float(r.n_solves))
         es = end_state(r.u_p_threshold, p)
         out.update(D=float(es.D), phi_f=float(es.phi_f), P_s_f=float(es.P_s_f))
         ds = solve(r.u_p_threshold, p, inert=True, N=N, record=False, **opts)
-        out["T_hat_peak_threshold"] = float(ds.attrs["T_hat_peak"])
+        out["T_hat_peak_threshold"] = float(result(ds, "T_hat_peak"))
     except Exception as e:  # noqa: BLE001 - a failed point is data, not a crash
         msg = " ".join(str(e).split()) or repr(e)
         out["error"] = f"{type(e).__name__}: {msg}"

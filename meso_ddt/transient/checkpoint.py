@@ -9,6 +9,10 @@ attributes into objects built afresh from the same config gives the exact
 state, so a restarted run continues bit for bit. Files are written to a
 temporary name and renamed, so a crash never leaves a half-written
 checkpoint.
+
+A restart file is an internal state dump, read only by ``meso-ddt run
+--restart``: its global ``comment`` says so, and it follows no convention
+(no CF ``Conventions``, no units): analyse the run's output file instead.
 """
 from __future__ import annotations
 
@@ -20,6 +24,8 @@ import numpy as np
 from ..output import atomic
 
 FORMAT_VERSION = 1
+INTERNAL = ("internal state dump of a transient run, for meso-ddt run --restart only: not a CF file "
+            "and not for analysis (the run's output file holds its results)")
 _SCALARS = (bool, int, float, np.bool_, np.integer, np.floating)
 
 
@@ -104,6 +110,7 @@ def save(path: str, objects: dict, loop: dict, config_toml: str) -> str:
     with atomic(path) as tmp:
         with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
             nc.setncattr("title", "meso_ddt transient restart file")
+            nc.setncattr("comment", INTERNAL)
             nc.setncattr("format_version", FORMAT_VERSION)
             nc.setncattr("config", config_toml)
             for gname, obj in objects.items():

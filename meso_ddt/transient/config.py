@@ -36,11 +36,16 @@ Sections (SI units)::
                ignition, else start-up, meso_ddt.transient.zones),
                x_startup (m, none by default: if set, zones by initial
                distance instead), newton_tol (1e-10)
-    [output]   frame_every (s, default 1e-6), cell_stride (default 1; also the
-               stride of the T_hat/lam_hat profiles), profiles (true: write
-               T_hat(time, cell, r) and lam_hat), checkpoint_every (s of
-               simulated time between restart files OUTPUT.restart.nc; none
-               by default)
+    [output]   frame_every (s, default 2e-7: the cadence of the scalar and
+               per-cell fields, on ``time``), profile_every (s, default 1e-6:
+               the cadence of the radial profiles T_hat, lam_hat, on
+               ``profile_time``; they are written with the first frame and the
+               first frame at or after each multiple, so a profile_every
+               below frame_every gives them every frame), cell_stride
+               (default 1; also the stride of the profiles), profiles (true:
+               write T_hat(profile_time, cell, r) and lam_hat),
+               checkpoint_every (s of simulated time between restart files
+               OUTPUT.restart.nc; none by default)
 
 :func:`load_config` reads a file, applies ``--set section.key=value``
 overrides and validates everything at once: a :class:`ParameterError`
@@ -123,7 +128,8 @@ class Spheres:
 @dataclass(frozen=True)
 class Output:
     """[output]: frames and restart files."""
-    frame_every: float = field(Spec("s", "time between frames", 0.0, default=1e-6))
+    frame_every: float = field(Spec("s", "time between frames", 0.0, default=2e-7))
+    profile_every: float = field(Spec("s", "time between frames of the radial profiles", 0.0, default=1e-6))
     cell_stride: int = field(Spec("1", "cells between written cells", 1, None, False, kind="int", default=1))
     profiles: bool = _flag("write T_hat(time, cell, r) and lam_hat", True)
     checkpoint_every: float = field(Spec("s", "simulated time between restart files", 0.0, optional=True,
@@ -157,6 +163,7 @@ class RunConfig:
     cell_stride: int
     spheres: dict = dc_field(default_factory=dict)
     profiles: bool = True
+    profile_every: float = 1e-6
     checkpoint_every: float | None = None
     table: str | None = None
     data: dict = dc_field(default_factory=dict, compare=False, repr=False)
@@ -266,7 +273,7 @@ def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
                      limiter=r["limiter"], equilibrium_phi_tilde=bool(r["equilibrium_phi_tilde"]),
                      compaction=bool(r["compaction"]), frame_every=float(o["frame_every"]),
                      cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
-                     profiles=bool(o["profiles"]),
+                     profiles=bool(o["profiles"]), profile_every=float(o["profile_every"]),
                      checkpoint_every=None if o["checkpoint_every"] is None else float(o["checkpoint_every"]),
                      table=table, data=resolved)
 

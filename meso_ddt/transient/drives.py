@@ -101,7 +101,7 @@ def steady_history(u_p, params, n_max=20000):
     (lab frame), ending at ``u_p``."""
     from ..steady import solve
     ds = solve(u_p, params=params, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
-    t = np.asarray(ds["t"].values, dtype=float)
+    t = np.asarray(ds["t_particle"].values, dtype=float)
     u = np.asarray(ds["u"].values, dtype=float)
     t = t - t[0]
     keep = np.concatenate([[True], np.diff(t) > 0.0])

@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from ..material import EV_B, EV_BETA, EV_E_COLD, EV_P_S
-from ..output import attrs_for, global_attrs
+from ..output import dtype_of, global_attrs, scalar_vars, split_results, var_attrs
 
 CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
 SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
@@ -47,29 +47,37 @@ def sphere_fields(s, b, params) -> dict:
 
 def frames_dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FIELDS, r=None) -> xr.Dataset:
     """The frames kept in memory, ``[(t, fields, scalars), ...]``, as a
-    Dataset on ``time``, ``cell`` (and ``r``); the :data:`CELL_VARS` on
-    ``cell`` from the last frame."""
+    Dataset on ``time``, ``cell`` (and ``profile_time``, ``r``: the frames
+    whose fields hold the profiles), in the schema of the streamed file
+    (:mod:`meso_ddt.transient.writer`): ``x(time, cell)`` a coordinate,
+    the :data:`CELL_VARS` on ``cell`` from the last frame, the scalar
+    results (of ``info_attrs`` and ``summary``) as 0-d variables."""
+    kind = "transient"
+    at = lambda name: var_attrs(name, kind)  # noqa: E731
     t = np.array([f[0] for f in frames])
     data = {}
     for name in fields:
         if name == "x":
             continue
-        data[name] = (("time", "cell"), np.array([f[1][name] for f in frames]), attrs_for(name))
+        data[name] = (("time", "cell"), np.array([f[1][name] for f in frames]).astype(dtype_of(name)), at(name))
     coords_r = {}
     if r is not None:
+        prof = [f for f in frames if PROFILE_FIELDS[0] in f[1]]
         for name in PROFILE_FIELDS:
-            data[name] = (("time", "cell", "r"), np.array([f[1][name] for f in frames]), attrs_for(name))
-        coords_r = {"r": ("r", np.asarray(r), attrs_for("r"))}
+            data[name] = (("profile_time", "cell", "r"), np.array([f[1][name] for f in prof]), at(name))
+        coords_r = {"profile_time": ("profile_time", np.array([f[0] for f in prof]), at("profile_time")),
+                    "r": ("r", np.asarray(r), at("r"))}
     for name in FRAME_SCALARS:
-        data[name] = (("time",), np.array([f[2][name] for f in frames]), attrs_for(name))
+        data[name] = (("time",), np.array([f[2][name] for f in frames]), at(name))
     for name in CELL_VARS:
-        data[name] = (("cell",), np.asarray(frames[-1][1][name]), attrs_for(name))
-    ds = xr.Dataset(data, coords={"time": ("time", t, attrs_for("time")),
-                                  "cell": ("cell", cells, attrs_for("cell")),
-                                  "x": (("time", "cell"), np.array([f[1]["x"] for f in frames]),
-                                        attrs_for("x")), **coords_r})
+        data[name] = (("cell",), np.asarray(frames[-1][1][name]), at(name))
+    scal = {**info_attrs, **{k: v for k, v in summary.items()
+                             if isinstance(v, (int, float, str)) and k not in ("u_p", "output")}}
+    results, settings = split_results(scal, kind)
+    data.update(scalar_vars(results, kind))
+    ds = xr.Dataset(data, coords={"time": ("time", t, at("time")), "cell": ("cell", cells, at("cell")),
+                                  "x": (("time", "cell"), np.array([f[1]["x"] for f in frames]), at("x")),
+                                  **coords_r})
     ds.attrs.update(global_attrs("meso_ddt transient compaction run", toml_text))
-    ds.attrs.update(info_attrs)
-    ds.attrs.update({k: v for k, v in summary.items()
-                     if isinstance(v, (int, float, str)) and k not in ("u_p", "output")})
+    ds.attrs.update(settings)
     return ds

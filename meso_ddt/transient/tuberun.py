@@ -225,6 +225,7 @@ class TubeRun:
         self.bar = Progress(enabled=progress)
         self.x_front = 0.0
         self.next_frame = cfg.frame_every
+        self.next_profile = cfg.profile_every
         self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
         self.summary = None
         self.wall = 0.0
@@ -256,10 +257,12 @@ class TubeRun:
         if self.output is None:
             return None
         try:
+            loop = None if self._restart is None else self._restart[1]
             return FrameWriter(self.output, self.cells, "meso_ddt transient compaction run", self.toml_text,
                                self.info, fields=self.fields,
                                r=self.spheres.grid.r if self.with_profiles else None,
-                               append_at=None if self._restart is None else self._restart[1]["frames_written"])
+                               append_at=None if loop is None else loop["frames_written"],
+                               profile_at=0 if loop is None else loop["profiles_written"])
         except ValueError as e:
             raise ParameterError([str(e)]) from None
 
@@ -323,14 +326,26 @@ class TubeRun:
         ig = np.flatnonzero(sph.cells[:, D_STATE] == S_IGNITED)
         return self.log.note_spheres(ig, sph.cells[:, D_T_IGN], b.x, b.x_f[0])
 
+    def profile_due(self) -> bool:
+        """Whether this frame carries the radial profiles: the first frame
+        and the first at or after each multiple of ``output.profile_every``
+        (so a restarted run writes the profiles of the run it continues);
+        advances the next profile time."""
+        b, pe = self.bulk, self.cfg.profile_every
+        due = self.with_profiles and (b.t == 0.0 or b.t >= self.next_profile)
+        if due and b.t >= self.next_profile:
+            self.next_profile = (np.floor(b.t / pe + 1e-9) + 1.0) * pe
+        return due
+
     def write_frame(self):
-        """Stream the current state as a frame (and keep it if asked)."""
+        """Stream the current state as a frame (and keep it if asked), with
+        the profiles where :meth:`profile_due`."""
         b, p, sph = self.bulk, self.params, self.spheres
         f = cell_fields(b, p)
         f["t_arr"] = self.log.t_arr.copy()
         if sph is not None:
             sf = sphere_fields(sph, b, p)
-            if not self.with_profiles:
+            if not self.profile_due():
                 for k in PROFILE_FIELDS:
                     sf.pop(k)
             f.update(sf)
@@ -350,8 +365,9 @@ class TubeRun:
         """Write the restart file (every array and scalar of the Bulk and the
         Spheres, and the loop's state)."""
         from .checkpoint import save
-        loop = {"next_frame": self.next_frame, "next_ckpt": self.next_ckpt,
-                "frames_written": self.writer.k if self.writer is not None else 0}
+        loop = {"next_frame": self.next_frame, "next_ckpt": self.next_ckpt, "next_profile": self.next_profile,
+                "frames_written": self.writer.k if self.writer is not None else 0,
+                "profiles_written": self.writer.kp if self.writer is not None else 0}
         loop.update(self.log.state())
         save(self.ck_path, {"bulk": self.bulk, "spheres": self.spheres}, loop, self.toml_text)
 
@@ -361,7 +377,7 @@ class TubeRun:
         restore(self.bulk, groups["bulk"])
         if self.spheres is not None:
             restore(self.spheres, groups["spheres"])
-        self.next_frame, self.next_ckpt = loop["next_frame"], loop["next_ckpt"]
+        self.next_frame, self.next_ckpt, self.next_profile = loop["next_frame"], loop["next_ckpt"], loop["next_profile"]
         self.log.restore(loop)
 
     def _health(self, full=True):
@@ -436,6 +452,8 @@ def _read_restart(path, cfg, output):
     except (OSError, ValueError) as e:
         raise ParameterError([f"restart = {str(path)!r}: {e}"]) from None
     msg = IgnitionLog.restart_problem(loop)
+    if msg is None and not {"next_profile", "profiles_written"} <= set(loop):
+        msg = "it has no profile cadence (next_profile, profiles_written): written by an older meso_ddt"
     if msg:
         raise ParameterError([f"restart = {str(path)!r}: {msg}"])
     old, new = tomllib.loads(toml_text), tomllib.loads(cfg.to_toml())

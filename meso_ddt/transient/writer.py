@@ -1,87 +1,115 @@
 """Streaming netCDF4 writer for transient frames (DESIGN 6).
 
-Dimensions ``time`` (unlimited) and ``cell``; ``x(time, cell)`` and the cell
-fields (``phi``, ``phi_tilde``, ``rho``, ``u``, ``P``, ``P_s``, ``beta``,
-``T``, ``e_diss``, ``e_num``) on ``(time, cell)``; per-frame scalars
-(``x_front``, ``x_piston``, ``u_piston``, ``P_piston``) on ``time``. Each
-frame is appended and the file is synced, so a run that stops leaves every
-frame written so far readable. The per-cell variables (``t_arr(cell)``,
-the front arrival times) are rewritten with every frame: they are those of
-the last frame written. Attributes from :mod:`meso_ddt.output`.
+Dimensions ``time`` (unlimited) and ``cell``; ``x(time, cell)``, an
+auxiliary coordinate (every field on ``(time, cell)`` names it in its
+``coordinates``), and the cell fields (``phi``, ``phi_tilde``, ``rho``,
+``u``, ``P``, ``P_s``, ``beta``, ``T``, ``e_diss``, ``e_num`` and the
+spheres' per-cell outputs; ``sphere_state`` an int8 flag) on
+``(time, cell)``; per-frame scalars (``x_front``, ``x_piston``,
+``u_piston``, ``P_piston``) on ``time``. The radial profiles ``T_hat``,
+``lam_hat`` are on ``(profile_time, cell, r)``, ``profile_time``
+(unlimited) a coarser cadence of their own. Each frame is appended and the
+file is synced, so a run that stops leaves every frame written so far
+readable. The per-cell variables (``t_arr(cell)``, the front arrival
+times) are rewritten with every frame: they are those of the last frame
+written. Scalar results are 0-d variables, settings and the run's record
+global attributes (:mod:`meso_ddt.output`, whose schema this follows).
 """
 from __future__ import annotations
 
 import netCDF4
 import numpy as np
 
-from ..output import attrs_for, global_attrs, nc_attr, var_attrs
+from ..output import dtype_of, global_attrs, nc_attr, split_results, var_attrs
 from .fields import CELL_FIELDS, CELL_VARS, FRAME_SCALARS, PROFILE_FIELDS
 
+KIND = "transient"
+
+
 class FrameWriter:
-    """Append frames of ``n_cells`` (already strided) cells to ``path``."""
+    """Append frames of ``n_cells`` (already strided) cells to ``path``;
+    ``r`` (m) the sphere's radial cell centres if profiles are written.
+    ``append_at``/``profile_at``: continue a file (restart) from frame
+    ``append_at`` and profile frame ``profile_at``."""
 
     def __init__(self, path, cell_index, title, config_toml="", attrs=None, fields=CELL_FIELDS,
-                 r=None, append_at=None):
+                 r=None, append_at=None, profile_at=0):
         self.path = str(path)
         self.fields = tuple(fields)
         self.profiles = PROFILE_FIELDS if r is not None else ()
         if append_at is not None:
-            self._reopen(int(append_at), len(cell_index))
+            self._reopen(int(append_at), int(profile_at), len(cell_index))
             return
         self.nc = netCDF4.Dataset(self.path, "w", format="NETCDF4")
         nc = self.nc
-        g = global_attrs(title, config_toml)
-        g.update(attrs or {})
-        for k, v in g.items():
+        results, settings = split_results(attrs or {}, KIND)
+        for k, v in {**global_attrs(title, config_toml), **settings}.items():
             nc.setncattr(k, nc_attr(v))
         n = len(cell_index)
         nc.createDimension("time", None)
         nc.createDimension("cell", n)
-        tv = nc.createVariable("time", "f8", ("time",), fill_value=False)
-        tv.setncatts(var_attrs("time"))
-        cv = nc.createVariable("cell", "i4", ("cell",), fill_value=False)
-        cv.setncatts(var_attrs("cell"))
-        cv[:] = np.asarray(cell_index, dtype=np.int32)
+        self._coord("time", "f8", ("time",))
+        self._coord("cell", "i4", ("cell",))[:] = np.asarray(cell_index, dtype=np.int32)
         if r is not None:
+            nc.createDimension("profile_time", None)
             nc.createDimension("r", len(r))
-            rv = nc.createVariable("r", "f8", ("r",), fill_value=False)
-            rv.setncatts(var_attrs("r"))
-            rv[:] = np.asarray(r)
+            self._coord("profile_time", "f8", ("profile_time",))
+            self._coord("r", "f8", ("r",))[:] = np.asarray(r)
             for name in PROFILE_FIELDS:
-                v = nc.createVariable(name, "f4", ("time", "cell", "r"), chunksizes=(1, n, len(r)),
+                v = nc.createVariable(name, "f4", ("profile_time", "cell", "r"), chunksizes=(1, n, len(r)),
                                       zlib=True, complevel=1)
-                v.setncatts(attrs_for(name))
+                v.setncatts(var_attrs(name, KIND))
         for name in self.fields:
-            v = nc.createVariable(name, "f8", ("time", "cell"), chunksizes=(1, n))
-            v.setncatts(attrs_for(name))
+            v = nc.createVariable(name, dtype_of(name), ("time", "cell"), chunksizes=(1, n))
+            v.setncatts(var_attrs(name, KIND) if name == "x" else {**var_attrs(name, KIND), "coordinates": "x"})
         for name in FRAME_SCALARS:
-            v = nc.createVariable(name, "f8", ("time",))
-            v.setncatts(attrs_for(name))
+            nc.createVariable(name, "f8", ("time",)).setncatts(var_attrs(name, KIND))
         for name in CELL_VARS:
-            v = nc.createVariable(name, "f8", ("cell",))
-            v.setncatts(attrs_for(name))
+            nc.createVariable(name, "f8", ("cell",)).setncatts(var_attrs(name, KIND))
+        self._results(results)
         self.k = 0
+        self.kp = 0
         nc.sync()
 
-    def _reopen(self, k, n_cells):
-        """Continue an existing file (restart): frames from index ``k`` on are
-        (re)written, earlier ones kept."""
+    def _coord(self, name, dtype, dims):
+        """A coordinate variable (no _FillValue: CF)."""
+        v = self.nc.createVariable(name, dtype, dims, fill_value=False)
+        v.setncatts(var_attrs(name, KIND))
+        return v
+
+    def _results(self, results: dict):
+        """Write (or overwrite) scalar results as 0-d variables."""
+        for name, value in results.items():
+            if name not in self.nc.variables:
+                self.nc.createVariable(name, dtype_of(name), ()).setncatts(var_attrs(name, KIND))
+            self.nc[name].assignValue(np.asarray(value, dtype=dtype_of(name)))
+
+    def _reopen(self, k, kp, n_cells):
+        """Continue an existing file (restart): frames from index ``k`` on
+        (profile frames from ``kp`` on) are (re)written, earlier ones kept."""
         self.nc = netCDF4.Dataset(self.path, "a")
         have = len(self.nc.dimensions["time"])
+        have_p = len(self.nc.dimensions["profile_time"]) if "profile_time" in self.nc.dimensions else 0
         missing = [f for f in self.fields + self.profiles + CELL_VARS if f not in self.nc.variables]
-        if have < k or len(self.nc.dimensions["cell"]) != n_cells or missing:
+        if have < k or (self.profiles and have_p < kp) or len(self.nc.dimensions["cell"]) != n_cells or missing:
             self.nc.close()
             raise ValueError(f"output = {self.path!r} does not hold the {k} frames of the run being "
                              f"restarted (it has {have}; cells or variables differ: {missing})")
         self.k = k
+        self.kp = kp
 
     def write(self, t, fields, scalars):
+        """Append the frame at time ``t`` (s): ``fields`` per cell (with the
+        profiles, if this frame writes them), ``scalars`` per frame."""
         k = self.k
         self.nc["time"][k] = t
         for name in self.fields:
             self.nc[name][k, :] = fields[name]
-        for name in self.profiles:
-            self.nc[name][k, :, :] = fields[name]
+        if self.profiles and PROFILE_FIELDS[0] in fields:
+            self.nc["profile_time"][self.kp] = t
+            for name in self.profiles:
+                self.nc[name][self.kp, :, :] = fields[name]
+            self.kp += 1
         for name in FRAME_SCALARS:
             self.nc[name][k] = scalars[name]
         for name in CELL_VARS:
@@ -90,9 +118,13 @@ class FrameWriter:
         self.nc.sync()
 
     def close(self, attrs=None):
+        """Write the run's scalars (results as variables, the rest as
+        attributes) and close the file."""
         if self.nc is None:
             return
-        for k, v in (attrs or {}).items():
+        results, rest = split_results(attrs or {}, KIND)
+        self._results(results)
+        for k, v in rest.items():
             self.nc.setncattr(k, nc_attr(v))
         self.nc.close()
         self.nc = None
