@@ -105,8 +105,8 @@ VAR_ATTRS = {
     "ignition_time": ("s", "time of the first ignition beyond x_face, from the piston start"),
     "ignition_distance": ("m", "distance of the first igniting cell from the piston then"),
     "ignition_x0": ("m", "initial distance of the first igniting cell from the piston"),
-    "ignition_zone": ("", "zone of the first ignition beyond x_face: face, startup or steady "
-                          "(none or empty: no ignition)"),
+    "ignition_zone": ("", "zone of the first ignition beyond x_face: face, start-up or "
+                          "steady-wave (none or empty: no ignition)"),
     "u_piston_at_ignition": ("m s-1", "piston speed at the first ignition"),
     "D_local_over_D_steady": ("1", "local wave speed at the igniting cell over the steady D"),
     "wall_time": ("s", "wall-clock time of the run"),

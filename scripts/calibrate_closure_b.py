@@ -32,6 +32,7 @@ import _figcommon  # noqa: F401  (puts the repository on sys.path)
 
 from meso_ddt import plugins
 from meso_ddt.model import Model
+from meso_ddt.output import result
 from meso_ddt.params import Params
 from meso_ddt.steady import end_state, ignites, solve, threshold
 
@@ -61,7 +62,7 @@ def closed_form(a: float, B_f: float) -> Params:
 
 def s_hat_peak(p: Params) -> float:
     """Peak centre heating rate S_hat (W m-3) of the inert steady path at U_P."""
-    return float(solve(U_P, p, inert=True, N=N, record=False).attrs["S_hat_peak"])
+    return float(result(solve(U_P, p, inert=True, N=N, record=False), "S_hat_peak"))
 
 
 def newton(a0: float, B_f: float, tol: float, da: float = 1e-2, maxit: int = 20):
@@ -87,8 +88,8 @@ def targets(p: Params) -> dict:
     return {
         "D": es.D, "phi_f": es.phi_f, "P_s": es.P_s_f,
         "B_f": recoverable_energy(Model(p), es.phi_f),
-        "S_hat": ds.attrs["S_hat_peak"], "phi_S": ds.attrs["phi_at_S_hat_peak"],
-        "T_hat": ds.attrs["T_hat_peak"], "thr": r.u_p_threshold, "thr_lo": r.u_p_lo, "thr_hi": r.u_p_hi,
+        "S_hat": result(ds, "S_hat_peak"), "phi_S": result(ds, "phi_at_S_hat_peak"),
+        "T_hat": result(ds, "T_hat_peak"), "thr": r.u_p_threshold, "thr_lo": r.u_p_lo, "thr_hi": r.u_p_hi,
         "ig856": ignites(85.6, p, N=N), "ig857": ignites(85.7, p, N=N),
     }
 

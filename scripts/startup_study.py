@@ -49,6 +49,7 @@ def main():
     a = ap.parse_args()
     if a.clear_cache:
         os.environ["MESO_DDT_NUMBA_CACHE"] = "0"
+    from meso_ddt.output import result
     from meso_ddt.params import Params
     from meso_ddt.steady import solve, threshold as st_threshold
     from meso_ddt.transient import TubeRun
@@ -63,7 +64,7 @@ def main():
 
     P = Params(solid="murnaghan")
     x_face = 4 * P.R
-    T_st = float(solve(a.up, params=P, inert=True, N=a.N).attrs["T_hat_peak"])
+    T_st = float(result(solve(a.up, params=P, inert=True, N=a.N), "T_hat_peak"))
     thr_st = st_threshold(P, N=a.N, tol=0.002, lo=60.0, hi=120.0).u_p_threshold
     probe = a.probe if a.probe is not None else round(thr_st - 0.05, 3)
     print(f"steady: peak centre T_hat {T_st:.2f} K at {a.up} m/s; threshold {thr_st:.3f} m/s (N = {a.N}); "

@@ -31,6 +31,7 @@ def main():
         os.environ["MESO_DDT_NUMBA_CACHE"] = "0"
     from scipy.interpolate import interp1d
 
+    from meso_ddt.output import result
     from meso_ddt.steady import solve
     from meso_ddt.transient import TubeRun, load_config
     from meso_ddt.transient.spheres import D_TPEAK
@@ -45,15 +46,15 @@ def main():
     P = cfg0.params
     N = int(cfg0.spheres["N"])
     st = solve(a.up, params=P, inert=a.inert, N=N)
-    phi_mid = 0.5 * (P.phi0 + st.attrs["phi_f"])
+    phi_mid = 0.5 * (P.phi0 + result(st, "phi_f"))
     xi, phi = st.xi.values, st.phi.values
     i = np.flatnonzero(phi >= phi_mid)[0]
     xi_mid = xi[i - 1] + (phi_mid - phi[i - 1]) / (phi[i] - phi[i - 1]) * (xi[i] - xi[i - 1])
     sx = xi - xi_mid                                    # 0 at the mid-level, < 0 behind
     steady = {"phi": st.phi.values, "u": st.u.values, "P_s": st.P_s.values, "r_c": st.r_c.values,
               "S_hat": st.S_hat.values, "T": st["T"].values, "T_hat_centre": st.T_hat_centre.values}
-    print(f"steady ({P.solid}, N = {N}): D = {st.attrs['D']:.3f} m/s, peak centre T_hat = "
-          f"{st.attrs['T_hat_peak']:.2f} K, final r_c = {st.r_c.values[-1] * 1e6:.4f} um, ignited = {st.attrs['ignited']}")
+    print(f"steady ({P.solid}, N = {N}): D = {result(st, 'D'):.3f} m/s, peak centre T_hat = "
+          f"{result(st, 'T_hat_peak'):.2f} K, final r_c = {st.r_c.values[-1] * 1e6:.4f} um, ignited = {result(st, 'ignited')}")
     runs = {}
     for drive in ("steady-history", "default"):
         sets = list(base) + (["piston.drive=steady-history"] if drive == "steady-history" else [])
@@ -87,7 +88,7 @@ def main():
         done = (x0 > 1e-3) & (b.bulk.x < s["x_front"] - 1e-3)
         pk = b.spheres.cells[done, D_TPEAK]
         print(f"{drive}: peak centre T_hat of the cells > 1 mm from the piston behind the peak: "
-              f"{pk.min():.2f} .. {pk.max():.2f} K (steady {st.attrs['T_hat_peak']:.2f} K)")
+              f"{pk.min():.2f} .. {pk.max():.2f} K (steady {result(st, 'T_hat_peak'):.2f} K)")
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -64,3 +64,57 @@ def loopback_cluster(n_workers):
     from meso_ddt.studies.cluster import LOCAL_SCHEDULER_KWARGS, WORKER_ENV
     return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                         dashboard_address=None, scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)
+
+
+def cf_errors(path) -> list[str]:
+    """The errors (high-priority findings) of the CF-1.11 checker
+    (compliance-checker, as ``compliance-checker --test=cf:1.11 FILE``)
+    on the netCDF file ``path``; [] when it has none."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # the checker's own deprecation warnings
+        from compliance_checker.base import BaseCheck
+        from compliance_checker.suite import CheckSuite
+        suite = CheckSuite()
+        suite.load_all_available_checkers()
+        ds = suite.load_dataset(str(path))
+        try:
+            results, failures = suite.run_all(ds, ["cf:1.11"], skip_checks=[])["cf:1.11"]
+        finally:
+            ds.close()
+    assert not failures, f"the checker itself failed on {path}: {failures}"
+    out = []
+    for r in results:
+        v = r.value
+        passed = v if isinstance(v, bool) else v[0] == v[1]
+        if r.weight == BaseCheck.HIGH and not passed:
+            out.extend(r.msgs or [r.name])
+    return out
+
+
+def cf_errors_beyond_time(path) -> list[str]:
+    """:func:`cf_errors` less the findings on a transient file's ``time``
+    (seconds since impact, no reference date: meso_ddt.output.TIME_CAVEAT)."""
+    from meso_ddt.output import TIME_CAVEAT
+    return [m for m in cf_errors(path) if not m.startswith(TIME_CAVEAT)]
+
+
+def group_as_file(path, group, out) -> str:
+    """Copy one group of a netCDF4 file (a sweep) to a file of its own, the
+    root's global attributes with the group's, every variable as stored
+    (type, fill value, attributes), so the CF checker sees it whole."""
+    import netCDF4
+    with netCDF4.Dataset(str(path)) as src, netCDF4.Dataset(str(out), "w", format="NETCDF4") as dst:
+        g = src.groups[group]
+        dst.setncatts({**{k: src.getncattr(k) for k in src.ncattrs()}, **{k: g.getncattr(k) for k in g.ncattrs()}})
+        for name, d in g.dimensions.items():
+            dst.createDimension(name, None if d.isunlimited() else len(d))
+        for name, v in g.variables.items():
+            fill = v.getncattr("_FillValue") if "_FillValue" in v.ncattrs() else False
+            w = dst.createVariable(name, v.datatype, v.dimensions, fill_value=fill)
+            w.setncatts({k: v.getncattr(k) for k in v.ncattrs() if k != "_FillValue"})
+            v.set_auto_maskandscale(False)
+            w.set_auto_maskandscale(False)
+            w[...] = v[...]
+    return str(out)

@@ -30,17 +30,20 @@ def test_steady_writes_cf_netcdf(tmp_path, capsys):
         assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
     assert ds.T_hat.dims == ("xi", "r")
     assert "_FillValue" not in ds.xi.encoding or ds.xi.encoding["_FillValue"] is None
-    assert ds.attrs["ignited"] == 0 and ds.attrs["u_p"] == 85.6
-    assert ds.attrs["T_hat_peak"] == pytest.approx(float(ds.T_hat_centre.max()), abs=1.0)
-    np.testing.assert_allclose(ds.t.values, np.sort(ds.t.values))
+    assert int(ds.ignited) == 0 and ds.attrs["u_p"] == 85.6          # a result, a setting
+    assert float(ds.T_hat_peak) == pytest.approx(float(ds.T_hat_centre.max()), abs=1.0)
+    assert ds.T_hat_peak.dims == () and ds.T_hat_peak.attrs["units"] == "K"
+    assert np.all(np.diff(ds.t_particle.values) > 0) and np.all(np.diff(ds.xi.values) < 0)
 
 
 def test_threshold_file(tmp_path, capsys):
     out = tmp_path / "thr.nc"
     assert main(["threshold", "--lo", "80", "--hi", "90", "-o", str(out)]) == 0
     ds = xr.open_dataset(out)
-    assert ds.attrs["u_p_lo"] < ds.attrs["u_p_threshold"] < ds.attrs["u_p_hi"]
-    assert ds.attrs["u_p_hi"] - ds.attrs["u_p_lo"] <= 0.01
+    assert float(ds.u_p_lo) < float(ds.u_p_threshold) < float(ds.u_p_hi)
+    assert float(ds.u_p_hi) - float(ds.u_p_lo) <= 0.01
+    for name in ("u_p_threshold", "u_p_lo", "u_p_hi", "D", "phi_f", "P_s_f"):
+        assert ds[name].dims == () and ds[name].attrs["units"] and ds[name].attrs["long_name"], name
     assert "ignition threshold: u_p = " in capsys.readouterr().out
 
 

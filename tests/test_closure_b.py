@@ -8,6 +8,7 @@ import pytest
 from scipy.integrate import quad
 
 from meso_ddt.model import Model
+from meso_ddt.output import result, scalars
 from meso_ddt.params import Params
 from meso_ddt.steady import end_state, solve, threshold
 
@@ -40,7 +41,7 @@ def test_recoverable_energy_of_the_compacted_state(closure):
 def test_reference_values(inert):
     """Paper Section 4 on the inert path; tolerances of closure A's test."""
     _, ds = inert
-    a = ds.attrs
+    a = scalars(ds)
     assert float(ds["T"][-1]) == pytest.approx(302.36, abs=0.02)       # bulk T behind the wave (paper 302.4)
     assert float(ds.r_c[0]) == pytest.approx(0.930e-6, abs=0.0005e-6)  # paper 0.93 um
     assert float(ds.r_c[-1]) == pytest.approx(2.550e-6, abs=0.005e-6)  # paper 2.55 um
@@ -65,8 +66,8 @@ def test_the_kernel_runs_the_chosen_closure(inert):
     the integral of dphi over the rate with the chosen closure's beta_eq,
     and not with the other closure's."""
     p, ds = inert
-    t, phi = ds.t.values, ds.phi.values
-    D, rho0 = ds.attrs["D"], p.rho_s0 * p.phi0
+    t, phi = ds.t_particle.values, ds.phi.values
+    D, rho0 = result(ds, "D"), p.rho_s0 * p.phi0
     i1, i2 = np.argmin(abs(phi - 0.70)), np.argmin(abs(phi - 0.90))
 
     def dt(closure):

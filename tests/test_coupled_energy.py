@@ -6,6 +6,7 @@ output carries the sphere fields."""
 import numpy as np
 import pytest
 
+from meso_ddt.output import scalars
 from meso_ddt.transient.config import config_from_dict
 from helpers import simulate
 from meso_ddt.transient.spheres import D_ENUM, S_IGNITED
@@ -47,16 +48,18 @@ def test_outputs_and_averages():
     ds, summ, b = simulate(_cfg(drive="ramp", N=16, k=10, length=3e-3, t_end=3e-6, stop="never"))
     for v in ("T", "lam", "r_c", "S_hat", "T_hat_max", "T_hat_peak", "e_num", "e_uniform"):
         assert ds[v].dims == ("time", "cell") and ds[v].attrs["units"]
-    assert ds["T_hat"].dims == ("time", "cell", "r") and ds["lam_hat"].dims == ("time", "cell", "r")
+    assert ds["T_hat"].dims == ("profile_time", "cell", "r") and ds["lam_hat"].dims == ("profile_time", "cell", "r")
+    assert ds.sizes["profile_time"] == 4          # every 1 us (output.profile_every), frames every 1 us
+    at = ds.sel(time=ds.profile_time.values)     # the frames that carry the profiles
     w = b.spheres.grid.w
-    assert np.allclose(ds["T"].values, ds["T_hat"].values @ w, rtol=0, atol=1e-9)
-    assert np.allclose(ds["lam"].values, ds["lam_hat"].values @ w, rtol=0, atol=1e-12)
-    assert np.all(ds["T_hat_max"].values >= ds["T_hat"].values.max(axis=2) - 1e-9)
+    assert np.allclose(at["T"].values, ds["T_hat"].values @ w, rtol=0, atol=1e-9)
+    assert np.allclose(at["lam"].values, ds["lam_hat"].values @ w, rtol=0, atol=1e-12)
+    assert np.all(at["T_hat_max"].values >= ds["T_hat"].values.max(axis=2) - 1e-9)
     assert ds["r_c"].values[0, 0] == pytest.approx(0.930e-6, rel=1e-3)
     assert np.all(np.diff(ds["r_c"].values, axis=0) >= 0)
     for key in ("ignited", "face_ignited", "first_ignition_zone", "first_ignition_time",
                 "first_ignition_distance", "ignition_zone", "T_hat_peak_face"):
-        assert key in summ and key in ds.attrs
+        assert key in summ and key in scalars(ds)
     # a 2 us ramp at 85.6 m/s ignites the face cell first, at ~0.7 us (DESIGN 3)
     assert summ["first_ignition_zone"] == "face" and summ["first_ignition_cell"] == 0
     assert 0.5e-6 < summ["first_ignition_time"] < 0.9e-6

@@ -18,7 +18,7 @@ U_P = 85.6
 def steady_inert():
     from meso_ddt.steady import solve
     ds = solve(U_P, params=P, inert=True, N=100)
-    return float(ds.attrs["T_hat_peak"]), float(ds.r_c.values[-1])
+    return float(ds.T_hat_peak), float(ds.r_c.values[-1])
 
 
 @pytest.fixture(scope="module")

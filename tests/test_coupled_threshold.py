@@ -91,7 +91,7 @@ def test_impulsive_start_overheats_near_piston(steady_threshold):
     (the start-up overshoot is physical); they ignite."""
     from meso_ddt.steady import solve
     u = round(steady_threshold, 2)
-    T_steady = float(solve(u, params=P, inert=True, N=40).attrs["T_hat_peak"])
+    T_steady = float(solve(u, params=P, inert=True, N=40).T_hat_peak)
     cfg = {"piston": {"u_p": u, "drive": "impulsive"}, "grid": {"length": 3e-3, "dx": 20e-6},
            "run": {"t_end": 6e-6}, "spheres": {"N": 40, "stop": "never"},
            "output": {"frame_every": 1.0, "profiles": False}}

@@ -15,6 +15,7 @@ import pytest
 import xarray as xr
 
 from meso_ddt.cli import main, transient_summary
+from meso_ddt.output import scalars
 from meso_ddt.transient import TubeRun
 from meso_ddt.transient import state as st
 from meso_ddt.transient.config import config_from_dict
@@ -150,7 +151,7 @@ def test_x_face_zero_means_no_face_layer():
     r = TubeRun(cfg)
     ds = r.run()
     s = r.summary
-    assert r.log.x_face == 0.0 and s["x_face"] == 0.0 and ds.attrs["x_face"] == 0.0
+    assert r.log.x_face == 0.0 and s["x_face"] == 0.0 and ds.attrs["x_face"] == 0.0          # a setting: an attribute
     assert s["first_ignition_cell"] == 0 and s["first_ignition_zone"] == "start-up"
     assert s["face_ignited"] == 0 and s["ignited"] == 1 and s["ignition_cell"] == 0
     # the default is still 4 R
@@ -169,8 +170,10 @@ def test_ignition_record_names(tmp_path):
              "D_local_over_D_steady")
     with xr.open_dataset(out) as f:
         for k in names:
-            assert k in s and k in ds.attrs and k in f.attrs, k
-            assert f.attrs[k] == ds.attrs[k] == s[k], k
+            assert k in s and k in scalars(ds) and k in scalars(f), k
+            assert scalars(f)[k] == scalars(ds)[k] == s[k], k
+        for k in names:          # results are 0-d variables with units, the zone name an attribute
+            assert (k in f.variables and f[k].dims == () and f[k].attrs["units"]) != (k == "ignition_zone"), k
         np.testing.assert_array_equal(f.t_arr.values, ds.t_arr.values)
     assert s["u_piston_at_ignition"] == 85.6                    # impulsive: full speed from t = 0
     assert 0.0 < s["ignition_time"] < 1.5e-6 and s["ignition_x0"] > s["x_face"]

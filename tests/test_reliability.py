@@ -13,6 +13,7 @@ import pytest
 import xarray as xr
 
 from meso_ddt.cli import main
+from meso_ddt.output import scalars
 
 SMALL = """
 [params]
@@ -57,7 +58,7 @@ def test_restart_is_bit_for_bit(tmp_path):
         for name in list(a.variables):
             np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
         for k in ("ignited", "steps", "D_measured", "wave_formed", "sphere_steps"):
-            np.testing.assert_equal(a.attrs[k], b.attrs[k], err_msg=k)     # nan == nan
+            np.testing.assert_equal(scalars(a)[k], scalars(b)[k], err_msg=k)     # nan == nan
 
 
 def test_restart_of_another_config_is_refused(tmp_path, capsys):
@@ -136,7 +137,7 @@ def test_signal_writes_a_final_frame_and_closes(tmp_path, sig):
         assert np.all(regular[:-1])
         # the final frame is the state where the run stopped: off the frame
         # grid, unless the interrupted chunk happened to end on a frame time
-        assert t[-1] == ds.attrs["t_end"]
+        assert t[-1] == float(ds.t_end)
         assert ds.attrs["status"].startswith("interrupted by SIG")
 
 

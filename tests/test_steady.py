@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from meso_ddt.output import result, scalars
 from meso_ddt.params import Params
 from meso_ddt.steady import SteadySolverError, solve, threshold
 
@@ -14,7 +15,7 @@ def inert():
 
 
 def test_reference_values_closure_A(inert):
-    a = inert.attrs
+    a = scalars(inert)
     assert a["D"] == pytest.approx(297.50, abs=0.01)
     assert a["phi_f"] == pytest.approx(0.9196, abs=1e-4)
     assert float(inert["T"][-1]) == pytest.approx(302.36, abs=0.02)       # bulk T behind the wave
@@ -26,12 +27,12 @@ def test_reference_values_closure_A(inert):
 
 
 def test_path_reaches_the_end_state(inert):
-    assert float(inert.phi[-1]) == pytest.approx(inert.attrs["phi_f"], rel=1e-6)
-    assert float(inert.P_s[-1]) == pytest.approx(inert.attrs["P_s_f"], rel=1e-5)
+    assert float(inert.phi[-1]) == pytest.approx(scalars(inert)["phi_f"], rel=1e-6)
+    assert float(inert.P_s[-1]) == pytest.approx(scalars(inert)["P_s_f"], rel=1e-5)
     assert float(inert.u[-1]) == pytest.approx(85.6, rel=1e-6)
     # Eq. 25 integrated exactly: r_c^3 - r_c0^3 = r_o^3 rho_s E / P_Y
     p = Params()
-    r_o = inert.attrs["r_o"]
+    r_o = scalars(inert)["r_o"]
     lhs = inert.r_c.values ** 3 - inert.r_c.values[0] ** 3
     rhs = r_o ** 3 * p.rho_s0 * inert.e_diss.values / p.P_Y
     np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-30)
@@ -50,7 +51,7 @@ def test_total_dissipation_equals_energy_jump():
     from meso_ddt.model import Model
     p = Params()
     ds = solve(85.6, p, inert=True, record=True)
-    a = ds.attrs
+    a = scalars(ds)
     # Rankine-Hugoniot energy: e_f - e_0 = u_p^2 / 2 (piston into a bed at rest, P0 = 0)
     e_f = float(ds.e_diss[-1]) + Model(p).B(a["phi_f"], float(ds.phi_tilde[-1]))
     assert e_f == pytest.approx(0.5 * 85.6 ** 2, rel=2e-6)
@@ -58,20 +59,20 @@ def test_total_dissipation_equals_energy_jump():
 
 def test_murnaghan_reference_values():
     ds = solve(85.6, MURN, inert=True)
-    a = ds.attrs
+    a = scalars(ds)
     assert a["D"] == pytest.approx(295.955, abs=0.001)
     assert float(ds.e_diss[-1]) == pytest.approx(3513.8, abs=0.1)
     assert a["T_hat_peak"] == pytest.approx(730.22, abs=0.05)
     assert float(ds.r_c[-1]) == pytest.approx(2.5469e-6, abs=0.0001e-6)
     # wave width, 10-90 % of the phi rise
     phi, xi = ds.phi.values, ds.xi.values
-    lvl = lambda f: np.interp(a["phi_f"] * 0 + ds.attrs["phi_f"] * f + (1 - f) * 0.655, phi, xi)
+    lvl = lambda f: np.interp(a["phi_f"] * 0 + scalars(ds)["phi_f"] * f + (1 - f) * 0.655, phi, xi)
     assert lvl(0.1) - lvl(0.9) == pytest.approx(2.238e-3, abs=0.005e-3)
 
 
 def test_grid_convergence_in_N():
     """Inert peak T_hat converges at second order in the radial cells."""
-    T = np.array([solve(85.6, inert=True, N=N, rtol=1e-6, atol=1e-5, record=False).attrs["T_hat_peak"]
+    T = np.array([result(solve(85.6, inert=True, N=N, rtol=1e-6, atol=1e-5, record=False), "T_hat_peak")
                   for N in (50, 100, 200)])
     order = np.log2((T[1] - T[0]) / (T[2] - T[1]))
     assert 1.8 < order < 2.3, (T, order)
@@ -81,8 +82,8 @@ def test_grid_convergence_in_N():
 
 def test_numba_and_scipy_paths_agree_inert(inert):
     sp = solve(85.6, inert=True, method="scipy", record=False)
-    assert sp.attrs["T_hat_peak"] == pytest.approx(inert.attrs["T_hat_peak"], abs=0.5)
-    assert sp.attrs["S_hat_peak"] == pytest.approx(inert.attrs["S_hat_peak"], rel=2e-3)
+    assert scalars(sp)["T_hat_peak"] == pytest.approx(scalars(inert)["T_hat_peak"], abs=0.5)
+    assert scalars(sp)["S_hat_peak"] == pytest.approx(scalars(inert)["S_hat_peak"], rel=2e-3)
 
 
 @pytest.mark.slow
@@ -104,8 +105,8 @@ def test_murnaghan_threshold():
 def test_threshold_bracket_is_honest():
     r = threshold(tol=0.01)
     assert r.u_p_hi - r.u_p_lo <= 0.01
-    assert solve(r.u_p_hi, record=False).attrs["ignited"] == 1
-    assert solve(r.u_p_lo, record=False).attrs["ignited"] == 0
+    assert result(solve(r.u_p_hi, record=False), "ignited") == 1
+    assert result(solve(r.u_p_lo, record=False), "ignited") == 0
 
 
 def test_threshold_does_not_depend_on_T_cut():
@@ -116,9 +117,9 @@ def test_threshold_does_not_depend_on_T_cut():
 
 def test_ignition_is_sustained_combustion():
     ds = solve(86.0, T_cut=3000.0)
-    assert ds.attrs["ignited"] == 1
+    assert scalars(ds)["ignited"] == 1
     ds_lo = solve(85.4)
-    assert ds_lo.attrs["ignited"] == 0
+    assert scalars(ds_lo)["ignited"] == 0
     assert float(ds_lo["lam"].max()) < 1e-2          # a quenched hot spot leaves lam tiny
 
 

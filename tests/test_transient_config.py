@@ -111,5 +111,5 @@ def test_run_returns_dataset():
     ds = run({"piston": {"u_p": 85.6, "drive": "impulsive"}, "grid": {"length": 1e-3, "dx": 2e-5},
               "run": {"t_end": 1e-6}, "output": {"frame_every": 0.5e-6}, "spheres": {"enabled": False}})
     assert ds.sizes["time"] == 3 and ds.sizes["cell"] == 50
-    assert ds["x"].dims == ("time", "cell") and ds.attrs["ignited"] == 0
+    assert ds["x"].dims == ("time", "cell") and int(ds.ignited) == 0
     assert float(ds.time[-1]) == 1e-6

@@ -148,8 +148,8 @@ def accepted_rows(t: np.ndarray) -> np.ndarray:
     """Rows of the kernel's records that are accepted steps: the kernel
     records its state before every attempt, so a rejected attempt repeats
     the row before it (same particle time ``t``, s); the first row and every
-    row with a later time are kept."""
-    return np.concatenate([[True], np.diff(t) > 0.0])
+    row with a later time are kept (none of none: an unrecorded solve)."""
+    return np.concatenate([np.ones(min(t.size, 1), dtype=bool), np.diff(t) > 0.0])
 
 
 def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,

@@ -1,0 +1,146 @@
+"""Files a CF checker passes (issue 12 §1): every file kind through
+compliance-checker's CF-1.11 test, cf_xarray's axes, xarray's plotting
+and selection on the coordinates, the encoding of flags and results.
+
+The steady, threshold, sweep and transient kinds are the reference files
+of ``tests/data`` (written by ``tests/reference_cases.py`` with this code;
+``test_reference_outputs`` holds the code to them bit for bit); the tube
+threshold and the transient sweep are checked where their tests write
+them (``test_tube_threshold``, ``test_transient_sweep``)."""
+from __future__ import annotations
+
+import os
+
+import cf_xarray  # noqa: F401  (registers ds.cf)
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+
+import reference_cases as rc
+from helpers import cf_errors, cf_errors_beyond_time, group_as_file
+from meso_ddt.output import RESULTS, TIME_CAVEAT, scalars
+
+STEADY = ("steady_inert", "steady_murnaghan_reactive", "threshold")
+TRANSIENT = tuple(rc.TRANSIENT) + ("restart",)
+
+
+def _ref(name):
+    return os.path.join(rc.DATA, f"ref_{name}.nc")
+
+
+@pytest.mark.parametrize("name", STEADY)
+def test_steady_and_threshold_files_have_no_cf_errors(name):
+    assert cf_errors(_ref(name)) == []
+
+
+@pytest.mark.parametrize("name", TRANSIENT)
+def test_transient_files_have_no_cf_errors_but_the_time_units(name):
+    """Transient files: nothing but the documented departure, ``time`` in
+    seconds since impact without a reference date (output.TIME_CAVEAT)."""
+    errs = cf_errors(_ref(name))
+    assert cf_errors_beyond_time(_ref(name)) == [], errs
+    assert all(m.startswith(TIME_CAVEAT) for m in errs)
+
+
+def test_each_sweep_group_has_no_cf_errors(tmp_path):
+    with netCDF4.Dataset(_ref("sweep")) as nc:
+        groups = list(nc.groups)
+    assert groups
+    for g in groups:
+        assert cf_errors(group_as_file(_ref("sweep"), g, tmp_path / f"{g}.nc")) == [], g
+
+
+def test_sweep_counts_are_integers_with_a_fill_value():
+    with netCDF4.Dataset(_ref("sweep")) as nc:
+        for g in nc.groups.values():
+            v = g["n_solves"]
+            assert v.dtype == np.int32 and v.getncattr("_FillValue") == -1
+        first = list(nc.groups)[0]
+    with xr.open_dataset(_ref("sweep"), group=first) as ds:
+        assert np.all(ds.n_solves.values >= 1)      # every point done: no fill
+
+
+@pytest.mark.parametrize("name", ["steady_inert", "steady_murnaghan_reactive"])
+def test_steady_xi_is_strictly_monotonic_and_selectable(name):
+    with xr.open_dataset(_ref(name)) as ds:
+        assert ds.cf.axes == {"X": ["xi"]}
+        xi = ds.xi.values
+        assert np.all(np.diff(xi) < 0)                  # accepted steps only: no repeated rows
+        assert np.all(np.diff(ds.t_particle.values) > 0)
+        mid = 0.5 * (xi[10] + xi[11])
+        assert float(ds.sel(xi=mid - 1e-15, method="nearest").xi) in (xi[10], xi[11])
+        assert ds.sel(xi=xi[7], method="nearest").phi.item() == ds.phi.values[7]
+        names = [v.lower() for v in ds.variables]
+        assert len(names) == len(set(names))            # no names differing only in case (t, T)
+
+
+@pytest.mark.parametrize("name,kind", [("steady_inert", "steady"), ("coupled_reactive", "transient")])
+def test_scalar_results_are_0d_variables_with_units(name, kind):
+    with xr.open_dataset(_ref(name)) as ds:
+        for k in RESULTS[kind]:
+            if kind == "steady" or k in ds.variables:
+                assert ds[k].dims == () and "long_name" in ds[k].attrs, k
+                assert "units" in ds[k].attrs or "flag_values" in ds[k].attrs, k
+                assert k not in ds.attrs, k
+        assert "[params]" in ds.attrs["config"]         # settings: the TOML, and attributes
+        assert ds.attrs["u_p"] == 85.6 and "u_p" not in ds.variables
+
+
+def test_threshold_file_holds_the_threshold_bracket_and_end_state():
+    with xr.open_dataset(_ref("threshold")) as ds:
+        for k in ("u_p_threshold", "u_p_lo", "u_p_hi", "D", "phi_f", "P_s_f"):
+            assert ds[k].dims == () and ds[k].attrs["units"] and ds[k].attrs["long_name"], k
+        assert float(ds.u_p_lo) < float(ds.u_p_threshold) < float(ds.u_p_hi)
+        from meso_ddt import Params
+        from meso_ddt.steady import end_state
+        es = end_state(float(ds.u_p_threshold), Params(solid="murnaghan"))
+        assert (float(ds.D), float(ds.phi_f), float(ds.P_s_f)) == (es.D, es.phi_f, es.P_s_f)
+
+
+def test_transient_axes_coordinates_and_flags():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    with xr.open_dataset(_ref("coupled_reactive")) as ds:          # no decode_times=False needed
+        assert ds.time.dtype == np.float64 and ds.time.attrs["units"] == "s"
+        assert ds.cf.axes["T"] == ["time"]
+        assert "x" in ds.coords and ds.x.dims == ("time", "cell")
+        assert ds.T_hat_max.encoding["coordinates"] == "x"
+        ds.T_hat_max.plot(x="x", y="time")
+        plt.close("all")
+        s = ds.sphere_state
+        assert s.dtype == np.int8 and list(s.attrs["flag_values"]) == [0, 1, 2]
+        assert s.attrs["flag_meanings"] == "skipped active ignited"
+        assert set(np.unique(s.values)) <= {0, 1, 2}
+        assert ds.T_hat.dims == ("profile_time", "cell", "r") and ds.profile_time.attrs["units"] == "s"
+        assert int(ds.ignited) in (0, 1) and ds.ignited.dtype == np.int8
+
+
+def test_profiles_have_their_own_cadence_and_the_restart_file_says_internal(tmp_path):
+    """Frames every 0.25 us, profiles every 0.5 us: the profiles are those of
+    the frames at 0, 0.5 and 1 us (their volume average is the frame's T)."""
+    from meso_ddt.transient import TubeRun
+    from meso_ddt.transient.checkpoint import INTERNAL
+    cfg = rc._merge(rc.TRANSIENT["coupled_reactive"], run={"t_end": 1.0e-6},
+                    output={"frame_every": 0.25e-6, "profile_every": 0.5e-6, "checkpoint_every": 1.0e-6})
+    out = str(tmp_path / "p.nc")
+    run = TubeRun(cfg, output=out)
+    mem = run.run()
+    with xr.open_dataset(out) as f:
+        np.testing.assert_allclose(f.time.values, [0, 0.25e-6, 0.5e-6, 0.75e-6, 1.0e-6], rtol=0, atol=1e-12)
+        assert f.sizes["profile_time"] == 3
+        assert set(f.profile_time.values) <= set(f.time.values)
+        at = f.sel(time=f.profile_time.values)
+        w = run.spheres.grid.w
+        np.testing.assert_allclose(f.T_hat.values.astype(float) @ w, at["T"].values, rtol=1e-6)
+        for v in ("T_hat", "lam_hat", "profile_time", "sphere_state", "T_hat_max"):
+            np.testing.assert_array_equal(f[v].values, mem[v].values.astype(f[v].dtype), err_msg=v)
+        assert scalars(f)["t_end"] == scalars(mem)["t_end"]
+    with netCDF4.Dataset(out + ".restart.nc") as nc:
+        assert nc.getncattr("comment") == INTERNAL and "Conventions" not in nc.ncattrs()
+
+
+def test_output_defaults():
+    from meso_ddt.transient.config import Output
+    assert Output().frame_every == 2e-7 and Output().profile_every == 1e-6
