@@ -9,7 +9,7 @@ pytest.importorskip("distributed")
 
 from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies import load_config, open_sweeps, run_sweeps, summary_table  # noqa: E402
-from helpers import TINY_TUBE, loopback_cluster  # noqa: E402
+from helpers import TINY_TUBE, cf_errors, group_as_file, loopback_cluster  # noqa: E402
 
 BASE = TINY_TUBE + "x_face = 5.0e-4\n"          # [spheres] is its last table
 SWEEP = """
@@ -75,6 +75,8 @@ def test_local_cluster_and_scheduler_address_agree(files, address, tmp_path):
                 np.testing.assert_array_equal(x, y, err_msg=v)
             else:
                 assert list(x.ravel()) == list(y.ravel()), v
+    for g in ("pop", "grid"):                       # each sweep group a CF file of its own
+        assert cf_errors(group_as_file(tmp_path / "a.nc", g, tmp_path / f"{g}.nc")) == [], g
     pop = open_sweeps(str(tmp_path / "a.nc"))["pop"]
     assert pop["u_p"].attrs["units"] == "m s-1" and pop["u_p"].attrs["config_key"] == "piston.u_p"
     assert pop["ignited"].values.tolist() == [0.0, 1.0, 1.0]
@@ -97,6 +99,7 @@ def test_a_failed_point_is_recorded_and_resume_computes_only_the_missing(files, 
     t = run_sweeps(str(cfg), out, scheduler=address, progress=False)
     ds = t["face"].to_dataset()
     err = [str(e) for e in ds["error"].values]
+    assert cf_errors(group_as_file(out, "face", tmp_path / "face.nc")) == []     # NaN points, an error text
     assert err[0] == "" and "lo = 60 m/s ignites" in err[1]      # x_face 0.5 mm: the bracket is too high
     assert 60.0 < float(ds["u_p_threshold"].values[0]) < 80.0
     assert float(ds["u_p_hi"].values[0] - ds["u_p_lo"].values[0]) <= 5.0

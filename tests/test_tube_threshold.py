@@ -16,7 +16,7 @@ from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies.tube import tube_threshold  # noqa: E402
 from meso_ddt.transient.config import config_from_dict  # noqa: E402
 from meso_ddt.transient.threshold import threshold  # noqa: E402
-from helpers import TINY_TUBE, loopback_cluster  # noqa: E402
+from helpers import TINY_TUBE, cf_errors, loopback_cluster  # noqa: E402
 
 TOML = TINY_TUBE
 LO, HI, TOL, X_MIN = 40.0, 80.0, 2.0, 5e-4
@@ -89,7 +89,10 @@ def test_workers_give_the_serial_threshold(workers, client, cfg_path, serial, tm
     assert np.all(f.ignition_x0.values[hot] >= X_MIN)
     assert np.all(np.isnan(f.ignition_time.values[~hot]))
     assert f.attrs["drive"] == "ramp" and f.attrs["dx"] == pytest.approx(2e-5)
+    assert f.ignited.dtype == np.int8 and list(f.ignited.attrs["flag_values"]) == [0, 1]
+    assert "none" in f.ignition_zone.attrs["long_name"]
     f.close()
+    assert cf_errors(out) == []                     # compliance-checker --test=cf:1.11
     from meso_ddt.plotting import file_kind, plot_file
     assert file_kind(str(out)) == "tube_threshold"
     plot_file(str(out), str(tmp_path / "thr.png"))

@@ -60,7 +60,8 @@ class FrameWriter:
                                       zlib=True, complevel=1)
                 v.setncatts(var_attrs(name, KIND))
         for name in self.fields:
-            v = nc.createVariable(name, dtype_of(name), ("time", "cell"), chunksizes=(1, n))
+            v = nc.createVariable(name, dtype_of(name), ("time", "cell"), chunksizes=(1, n),
+                                  zlib=True, complevel=1, shuffle=True)     # lossless: half the size
             v.setncatts(var_attrs(name, KIND) if name == "x" else {**var_attrs(name, KIND), "coordinates": "x"})
         for name in FRAME_SCALARS:
             nc.createVariable(name, "f8", ("time",)).setncatts(var_attrs(name, KIND))
