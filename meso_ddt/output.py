@@ -9,8 +9,9 @@ result, named as in :data:`RESULTS`, with ``units`` and ``long_name``
 from the one table :data:`VAR_ATTRS` (flags and counts are integers,
 flags with ``flag_values``/``flag_meanings``). Global attributes hold
 the file's CF globals, the settings the computation was given (``u_p``,
-``dx``, ``drive``, ``N``, tolerances: the same values as the embedded
-``config``, TOML, the one encoding of settings), and the record of the
+``drive``, tolerances: the same values as the embedded ``config``, TOML,
+the one encoding of settings) with its set-up (the grid: ``N``, ``dx``,
+the sphere radii ``r_o``, ``r_c0``), and the record of the
 computation itself: text (``status``, ``message``, zone names) and costs
 (step counts, ``wall_time``). Readers take a scalar result with
 :func:`result` (the 0-d variable, or the attribute of files written
@@ -128,8 +129,6 @@ VAR_ATTRS = {
     # scalar results of a steady file (0-d variables)
     ("steady", "ignited"): ("1", "the hot spot ignited (volume-averaged lam reached 0.5 or T_hat passed T_cut)"),
     "rho_s_f": ("kg m-3", "compacted solid density"),
-    "r_o": ("m", "outer radius of the localization sphere"),
-    "r_c0": ("m", "initial localization centre radius"),
     ("steady", "t_end"): ("s", "particle time at the end of the path"),
     "t_front": ("s", "particle time at which phi passes its mid-level between phi0 and phi_f (the front)"),
     ("steady", "T_hat_peak"): ("K", "peak centre hot-spot temperature along the path"),
@@ -195,10 +194,10 @@ AXES = {"xi": "X", "time": "T"}
 # the scalar results, by file kind: 0-d variables (the rule above); every
 # other scalar of a computation is a setting or its record (attributes)
 RESULTS = {
-    "steady": ("D", "phi_f", "P_s_f", "rho_s_f", "ignited", "r_o", "r_c0", "t_end", "t_front",
+    "steady": ("D", "phi_f", "P_s_f", "rho_s_f", "ignited", "t_end", "t_front",
                "T_hat_peak", "t_peak", "xi_peak", "S_hat_peak", "phi_at_S_hat_peak", "t_ignition",
                "xi_ignition"),
-    "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "r_o", "ignited", "wave_formed",
+    "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "ignited", "wave_formed",
                   "D_measured", "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work",
                   "face_ignited", "n_ignited_cells", "t_steady", "x_front_steady",
                   "ignition_cell", "ignition_time", "ignition_x0", "ignition_distance", "ignition_D_local",

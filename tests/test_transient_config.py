@@ -95,7 +95,7 @@ def test_streamed_netcdf_and_summary(tmp_path):
             assert nc[v].dimensions == ("time", "cell")
             assert nc[v].units and nc[v].long_name
         assert "_FillValue" not in nc["time"].ncattrs() and "_FillValue" not in nc["cell"].ncattrs()
-        assert nc.getncattr("u_p") == 85.6 and nc.getncattr("ignited") == 0
+        assert nc.getncattr("u_p") == 85.6 and nc["ignited"][...] == 0       # a setting, a result
         assert nc.getncattr("Conventions") == "CF-1.11" and "[piston]" in nc.getncattr("config")
         t = nc["time"][:]
         assert np.all(np.diff(t) > 0) and t[0] == 0.0
