@@ -378,15 +378,47 @@ def fig_steady(ds) -> Figure:
 
 # ----------------------------------------------------------------------
 # sweeps
+EXPERIMENT = (80.0, 90.0)      # m/s: piston speeds that first trigger explosion in DDT tubes [16, 22]
+SYMBOLS = {                    # name: (symbol, unit) of a legend entry, in the PARAM_LABELS scale
+    "gamma": (r"$\gamma$", ""), "Pc_over_Y": (r"$P_c/Y$", ""), "PY_over_Y": (r"$P_Y/Y$", ""),
+    "R": (r"$R$", r"$\mu$m"), "phi0": (r"$\phi_0$", ""), "mu_c": (r"$\mu_c$", "kg/(m s)"),
+    "k": (r"$k$", "W/(m K)"), "T0": (r"$T_0$", "K"),
+}
+
+
 def _param_label(name):
     return PARAM_LABELS.get(name, (name, 1.0))
+
+
+def _param_value(name, value):
+    """'P_Y/Y = 2', 'R = 25 um': a parameter value as a legend shows it."""
+    sym, unit = SYMBOLS.get(name, (name, ""))
+    v = float(value) * _param_label(name)[1]
+    return f"{sym} = {v:g}" + (f" {unit}" if unit else "")
+
+
+def sweep_baseline(ds):
+    """The baseline value (SI) of each of a sweep's parameters: the sweep's
+    ``baseline`` Params changes over the defaults ({} where unknown)."""
+    import json
+
+    from .params import DEFAULT
+    try:
+        base = DEFAULT.replace(**json.loads(ds.attrs.get("baseline", "{}") or "{}"))
+    except Exception:  # noqa: BLE001 - a figure does not fail on it
+        return {}
+    return {d: float(getattr(base, d)) for d in ds["u_p_threshold"].dims if hasattr(base, d)}
 
 
 def fig7(sweeps: dict) -> Figure:
     """Paper Fig. 7: ignition threshold over each sweep (one panel per
     sweep; a 2-D grid is drawn as one line per value of its second
-    parameter). Failed points are marked with red crosses on the axis."""
-    return _fig7({"": sweeps}, "Sensitivity of the ignition threshold")
+    parameter), the baseline point marked, the experimental 80-90 m/s
+    band shaded, R on a log axis; the title is the file's. Failed points
+    are marked with red crosses on the axis."""
+    root = sweeps.get("/")
+    title = (root.attrs.get("title") if root is not None else "") or "Sensitivity of the ignition threshold"
+    return _fig7({"": sweeps}, title)
 
 
 def fig7_closures(sweeps_by_label: dict) -> Figure:
@@ -421,6 +453,8 @@ def _fig7(sweeps_by_label: dict, title: str) -> Figure:
         a.set_axis_off()
     for a, name, letter in zip(ax, names, "abcdefghijklmnopqrstuvwxyz"):
         dim0 = label = None
+        a.axhspan(*EXPERIMENT, color="tab:green", alpha=0.15, lw=0,
+                  label=f"experiment, {EXPERIMENT[0]:g}-{EXPERIMENT[1]:g} m/s")
         for i, (curve, sweeps) in enumerate(sweeps_by_label.items()):
             if name not in sweeps:
                 continue
@@ -433,17 +467,51 @@ def _fig7(sweeps_by_label: dict, title: str) -> Figure:
                                       f"the other files vary {dim0!r}"])
             _threshold_curves(a, ds, curve, _COLOURS[i % len(_COLOURS)], _STYLES[i % len(_STYLES)],
                               many=len(sweeps_by_label) > 1)
+            _baseline_point(a, ds, _COLOURS[i % len(_COLOURS)], first=i == 0)
         a.set_xlabel(_param_label(dim0)[0])
         a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
         if dim0 == "R":
-            a.set_xlim(0, None)
+            a.set_xscale("log")
+            a.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+            a.xaxis.set_minor_formatter(ticker.FuncFormatter(
+                lambda v, _: f"{v:g}" if round(v / 10 ** np.floor(np.log10(v))) in (2, 5) else ""))
+        else:
+            _plain(a, "x")
         a.set_ylim(0, None)
-        if a.get_legend_handles_labels()[1]:
-            a.legend(fontsize="small")
+        _plain(a)
+        a.legend(fontsize="x-small")
         a.set_title(label if label.startswith("(") else f"({letter}) {label}", loc="left",
                     fontsize="medium")
     fig.suptitle(title, fontsize="medium")
     return fig
+
+
+def _baseline_point(a, ds, colour, first):
+    """The sweep's threshold at the baseline value of its parameter (on the
+    line of a grid whose other parameter is at its baseline, if any), as an
+    open star; interpolated where the baseline is not a point of the sweep."""
+    thr = ds["u_p_threshold"]
+    dims = list(thr.dims)
+    base = sweep_baseline(ds)
+    if dims[0] not in base:
+        return
+    line = thr
+    for d in dims[1:]:
+        hit = np.flatnonzero(np.isclose(ds[d].values, base.get(d, np.nan), rtol=1e-9, atol=0.0))
+        if not hit.size:
+            return
+        line = line.isel({d: int(hit[0])})
+    x, u = ds[dims[0]].values, line.values
+    ok = np.isfinite(u)
+    x0 = base[dims[0]]
+    if ok.sum() < 1 or not (x[ok].min() <= x0 <= x[ok].max()):
+        return
+    order = np.argsort(x[ok])
+    u0 = float(np.interp(x0, x[ok][order], u[ok][order]))
+    exact = np.isclose(x[ok], x0, rtol=1e-9, atol=0.0).any()
+    a.plot([x0 * _param_label(dims[0])[1]], [u0], "*", ms=12, mfc="none", mec=colour, mew=1.3, zorder=5,
+           label=(f"baseline, {_param_value(dims[0], x0)}" + ("" if exact else " (interpolated)"))
+           if first else None)
 
 
 def _threshold_curves(a, ds, curve, colour, style, many):
@@ -460,8 +528,8 @@ def _threshold_curves(a, ds, curve, colour, style, many):
         n = rest.sizes[other]
         for j in range(n):
             v = rest[other].values[j]
-            if len(dims) == 2:
-                v = f"{dims[1]} = {float(v) * _param_label(dims[1])[1]:g}"
+            v = (_param_value(dims[1], v) if len(dims) == 2 else
+                 ", ".join(_param_value(d, e) for d, e in zip(dims[1:], v)))
             kw = dict(color=colour, alpha=1.0 - 0.6 * j / max(n, 1)) if many else {}
             a.plot(x, rest.isel({other: j}).values, style, ms=3.5, lw=1.2,
                    label=f"{curve}, {v}" if curve else str(v), **kw)
