@@ -27,6 +27,7 @@ import os
 import warnings
 
 import matplotlib as mpl
+import matplotlib.patches  # noqa: F401  (mpl.patches)
 import numpy as np
 import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -542,15 +543,84 @@ def _threshold_curves(a, ds, curve, colour, style, many):
 
 # ----------------------------------------------------------------------
 # transient
+IGNITED_GREY = "0.8"           # the hot-spot map where the spheres have ignited
+
+
+def _refine_time(t, fields, rows=400):
+    """The frames linearly interpolated in time onto about ``rows`` times
+    (at most 16 per frame interval), so that an x-t map is not a staircase
+    of the frame spacing: (fine times, fields on them). NaN stays NaN."""
+    k = int(np.clip(np.ceil(rows / max(t.size - 1, 1)), 1, 16))
+    if t.size < 2 or k == 1:
+        return t, fields
+    s = np.linspace(0.0, 1.0, k + 1)[:-1]
+    tf = np.append((t[:-1, None] + s[None, :] * np.diff(t)[:, None]).ravel(), t[-1])
+    j = np.minimum(np.repeat(np.arange(t.size - 1), k), t.size - 2)
+    j = np.append(j, t.size - 2)
+    w = np.append(np.tile(s, t.size - 1), 1.0)[:, None]
+    return tf, [f[j] * (1.0 - w) + f[j + 1] * w for f in fields]
+
+
+def _x_digits(ds):
+    """Decimals of a position in mm that resolve the cell size."""
+    dx = float(ds.attrs.get("dx", 0.0) or 0.0) * MM
+    return max(2, int(np.ceil(-np.log10(dx))) + 1) if dx > 0 else 3
+
+
+def _ignition_marks(ds, x, t):
+    """[(label, marker, colour, x (mm), t (us))] of the first ignition (any
+    cell) and, where another, the first ignition beyond x_face."""
+    marks = []
+    nd = _x_digits(ds)
+    cells = ds["cell"].values if "cell" in ds else np.arange(x.shape[1])
+    for key, what, marker, colour in (("first_ignition", "first ignition", "*", "red"),
+                                      ("ignition", r"first beyond $x_{face}$", "P", "deepskyblue")):
+        c = result(ds, f"{key}_cell", None)
+        ti = result(ds, f"{key}_time", np.nan)
+        if c is None or not np.isfinite(float(ti)) or int(c) < 0:
+            continue
+        if marks and int(c) == marks[0][5]:
+            continue
+        col = int(np.argmin(np.abs(cells - int(c))))
+        xi = float(np.interp(float(ti) * US, t, x[:, col]))
+        x0 = result(ds, f"{key}_x0", np.nan)
+        label = (f"{what}: cell {int(c)}, t = {float(ti) * US:.3g} $\\mu$s"
+                 + (f", $x_0$ = {float(x0) * MM:.{nd}f} mm" if np.isfinite(float(x0)) else ""))
+        marks.append((label, marker, colour, xi, float(ti) * US, int(c)))
+    return marks
+
+
+def _transient_title(ds):
+    a = ds.attrs
+    drive = str(a.get("drive", "") or "")
+    if drive == "ramp" and a.get("t_ramp") is not None:
+        drive += rf" drive ($t_{{ramp}}$ = {float(a['t_ramp']) * US:g} $\mu$s)"
+    elif drive:
+        drive += " drive"
+    bits = [f"$u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s", drive]
+    if a.get("dx"):
+        bits.append(rf"dx = {float(a['dx']) * UM:g} $\mu$m")
+    if a.get("length"):
+        bits.append(f"bed {float(a['length']) * MM:g} mm")
+    if a.get("N"):
+        bits.append(f"N = {int(a['N'])}")
+    if int(result(ds, "ignited", 0)):
+        bits.append("ignited")
+    return "Transient run: " + ", ".join(b for b in bits if b)
+
+
 def fig_transient(ds, cells=None) -> Figure:
     """x-t diagrams of phi and P, the hot-spot map T_hat_max(x, t) and the
     hot-spot history (max T_hat over the bed, and at a few cells) of a
-    transient file (dims time, cell; x(time, cell)). Ignited spheres
-    (``sphere_state`` 2) are left out of the hot-spot map and history:
-    they are frozen at the burnt state of the step that crossed T_cut
-    (4000-4800 K), no peak of the wave's; their ignitions are marked
-    instead (stars: the first frame in which each had ignited; the map is
-    blank where they are)."""
+    transient file (dims time, cell; x(time, cell)). The maps are
+    interpolated linearly in time between the frames; the compaction
+    front (x_front) is dashed, the piston face solid. Ignited spheres
+    (``sphere_state`` 2) are left out of the hot-spot map and history,
+    whose colour scale is that of the spheres not ignited: they are frozen
+    at the burnt state of the step that crossed T_cut (4000-4800 K), no
+    peak of the wave's; their ignitions are marked instead (small stars:
+    the first frame in which each had ignited; the map is blank where they
+    are), and the run's first ignition (cell, time) by a large star."""
     _need(ds, ["x", "phi"], "the x-t diagram")
     ignited = None
     if "sphere_state" in ds and "T_hat_max" in ds:
@@ -558,25 +628,38 @@ def fig_transient(ds, cells=None) -> Figure:
         ds = ds.assign(T_hat_max=ds["T_hat_max"].where(~ignited))
     t = ds["time"].values * US
     x = ds["x"].values * MM
-    tt = np.broadcast_to(t[:, None], x.shape)
     fig, ax = _fig(2, 2, w=4.8, h=3.4)
+    marks = _ignition_marks(ds, x, t)
+    front = ds["x_front"].values * MM if "x_front" in ds.variables and ds["x_front"].ndim == 1 else None
+    piston = ds["x_piston"].values * MM if "x_piston" in ds.variables and ds["x_piston"].ndim == 1 else None
 
-    def xt(a, var, scale, label, cmap, log=False):
-        z = ds[var].values * scale
-        kw = {}
-        if log:
-            pos = z[np.isfinite(z) & (z > 0)]
-            kw["norm"] = LogNorm(vmin=pos.min(), vmax=pos.max()) if pos.size else None
-        m = a.pcolormesh(x, tt, z, shading="auto", cmap=cmap, rasterized=True, **kw)
-        fig.colorbar(m, ax=a, label=label)
-        if "x_front" in ds:
-            a.plot(ds["x_front"].values * MM, t, "w--", lw=0.8)
+    def xt(a, var, scale, label, cmap, robust=False):
+        tf, (xf, z) = _refine_time(t, [x, ds[var].values * scale])
+        tt = np.broadcast_to(tf[:, None], xf.shape)
+        kw, extend = {}, "neither"
+        if robust:                    # the colours of the hot spots, not of a few runaways
+            fin = z[np.isfinite(z)]
+            if fin.size:
+                lo, hi = float(fin.min()), float(np.percentile(fin, 99.9))
+                kw = {"vmin": lo, "vmax": max(hi, lo + 1e-9)}
+                extend = "max" if fin.max() > hi else "neither"
+        cm = mpl.colormaps[cmap].with_extremes(bad=IGNITED_GREY)
+        m = a.pcolormesh(xf, tt, np.ma.masked_invalid(z), shading="auto", cmap=cm, rasterized=True, **kw)
+        fig.colorbar(m, ax=a, label=label, extend=extend)
+        if front is not None:
+            a.plot(front, t, "--", color="tab:red", lw=1.0, label="compaction front")
+        if piston is not None:
+            a.plot(piston, t, "k-", lw=1.0, label="piston face")
+        for lab, mk, col, xm, tm, _ in marks:
+            a.plot([xm], [tm], mk, ms=13, mfc=col, mec="k", mew=0.8, ls="none", label=lab, zorder=6,
+                   clip_on=False)
         a.set_xlim(np.nanmin(x), np.nanmax(x))
         a.set_ylim(t.min(), t.max())
         a.set_xlabel(r"$x$ (mm)")
         a.set_ylabel(r"$t$ ($\mu$s)")
 
     xt(ax[0], "phi", 1.0, r"$\phi$", "viridis")
+    ax[0].legend(fontsize="x-small", loc="upper left", framealpha=0.7)
     _tag(ax[0], "a")
     if "P" in ds:
         xt(ax[1], "P", MPA, r"$P$ (MPa)", "cividis")
@@ -585,38 +668,42 @@ def fig_transient(ds, cells=None) -> Figure:
     _tag(ax[1], "b")
     hot = "T_hat_max" if "T_hat_max" in ds else ("T" if "T" in ds else None)
     if hot:
-        xt(ax[2], hot, 1.0, (r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"$T$") + " (K)",
-           "inferno")
+        xt(ax[2], hot, 1.0, (r"$\hat{T}_{max}$, not ignited" if hot == "T_hat_max" else r"$T$") + " (K)",
+           "inferno", robust=True)
         if ignited is not None and ignited.any():
             k = np.argmax(ignited, axis=0)                  # first frame in which each cell had ignited
             c = np.flatnonzero(ignited.any(axis=0))
-            ax[2].plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
-                       label="ignited")
-            ax[2].legend(fontsize="x-small", loc="upper left")
-        Tm = ds[hot].values
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN frames (all ignited)
-            bed_max = np.nanmax(Tm, axis=1)
-        ax[3].plot(t, bed_max, "k-", lw=1.5,
-                   label="max over the bed" + (" (spheres not ignited)" if ignited is not None else ""))
-        n = Tm.shape[1]
-        pick = cells if cells is not None else np.unique(np.linspace(0, n - 1, 5).astype(int))
-        for c in pick:
-            xc = np.nanmean(x[:, c])
-            ax[3].plot(t, Tm[:, c], lw=1.0, label=f"cell {int(ds['cell'].values[c])} "
-                                                  f"(x$_0$ = {x[0, c]:.2f} mm)" if np.isfinite(xc) else None)
-        ax[3].set_xlabel(r"$t$ ($\mu$s)")
-        ax[3].set_ylabel((r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"bulk $T$") + " (K)")
-        ax[3].legend(fontsize="x-small")
+            star, = ax[2].plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
+                               label="ignited (first frame)")
+            grey = mpl.patches.Patch(color=IGNITED_GREY, label="ignited, frozen (not shown)")
+            ax[2].legend(handles=[star, grey], fontsize="x-small", loc="upper left", framealpha=0.7)
+        _history(ax[3], ds, hot, t, x, cells, ignited is not None)
     else:
         ax[2].set_axis_off()
         ax[3].set_axis_off()
     _tag(ax[2], "c")
     _tag(ax[3], "d")
-    a = ds.attrs
-    fig.suptitle(f"Transient run: $u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s"
-                 + (", ignited" if int(a.get("ignited", 0)) else ""), fontsize="medium")
+    fig.suptitle(_transient_title(ds), fontsize="medium")
     return fig
+
+
+def _history(a, ds, hot, t, x, cells, masked):
+    """Panel (d): the bed's max of ``hot`` and a few cells' histories."""
+    Tm = ds[hot].values
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN frames (all ignited)
+        bed_max = np.nanmax(Tm, axis=1)
+    a.plot(t, bed_max, "k-", lw=1.5, label="max over the bed" + (" (spheres not ignited)" if masked else ""))
+    n = Tm.shape[1]
+    pick = cells if cells is not None else np.unique(np.linspace(0, n - 1, 5).astype(int))
+    nd = _x_digits(ds)
+    for c in pick:
+        a.plot(t, Tm[:, c], lw=1.0, label=f"cell {int(ds['cell'].values[c])} "
+                                          f"($x_0$ = {x[0, c]:.{nd}f} mm)")
+    a.set_xlabel(r"$t$ ($\mu$s)")
+    a.set_ylabel((r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"bulk $T$") + " (K)")
+    _plain(a)
+    a.legend(fontsize="x-small")
 
 
 # ----------------------------------------------------------------------
