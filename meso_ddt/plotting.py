@@ -10,16 +10,23 @@
   and B) overlaid, one curve per file in each panel
 * :func:`fig_steady` - overview of any steady file (what ``plot_file`` draws)
 * :func:`fig_transient` - x-t diagrams and hot-spot history of a transient file
-* :func:`plot_file` - ``meso-ddt plot FILE.nc -o FIG.png``: picks the figure
-  for a steady, transient or sweep file
+* :func:`figure_for_file` - the Figure ``meso-ddt plot`` draws for a steady,
+  transient, sweep or tube-threshold file; :func:`plot_file` saves it
 
 Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas,
 so importing this module never changes the pyplot backend.
 
 Hot-spot mass fraction (Figs. 4f, 5c): at each xi, the mass fraction of the
-localization sphere whose ``T_hat`` lies in each 10 K interval (the sphere
-is uniform in density, so mass fraction = volume fraction of the radial
-cells), drawn as a map over (xi, T_hat) on a log colour scale.
+localization sphere whose ``T_hat`` lies in each 10 K interval (intervals
+centred on T0, the sphere is uniform in density, so mass fraction = volume
+fraction of the radial cells), drawn as a map over (xi, T_hat) on a log
+colour scale. The T_hat(xi, r) and lam_hat(xi, r) maps are resampled on a
+fine grid (linear between the solver's records) over the heated core
+(:func:`core_radius`, a few um of r_o).
+
+Scalar results are read with :func:`meso_ddt.output.result` (a 0-d
+variable, or a global attribute in older files); settings (drive, dx, ...)
+are global attributes.
 """
 from __future__ import annotations
 
@@ -101,6 +108,39 @@ def _unit_label(quantity, unit="", k=0):
 def _plain(ax, axis="y"):
     """No offset or scientific-notation text on a linear axis."""
     ax.ticklabel_format(axis=axis, style="plain", useOffset=False)
+
+
+class _LogLabels(ticker.Formatter):
+    """Tick labels of a log axis as plain numbers (5, 10, 20, not 10^1):
+    the decades and, over less than two decades, the 2 and 5 (over less
+    than one, every minor tick)."""
+
+    def __init__(self, minor=False):
+        self.minor = minor
+
+    def __call__(self, v, pos=None):
+        if not v > 0:
+            return ""
+        k = np.floor(np.log10(v) + 1e-9)
+        m = v / 10.0 ** k
+        if not self.minor:
+            return f"{v:g}" if np.isclose(m, 1.0) else ""
+        lo, hi = sorted(self.axis.get_view_interval()) if self.axis is not None else (1.0, 1e9)
+        span = np.log10(hi / lo) if lo > 0 else 9.0
+        if span < 1.0 or (span < 2.0 and any(np.isclose(m, s) for s in (2.0, 5.0))):
+            return f"{v:.3g}"
+        return ""
+
+
+def _log_labels(axis):
+    """Plain-number labels (:class:`_LogLabels`) on the log ``axis``
+    (an ``Axes.xaxis`` or ``yaxis``)."""
+    axis.set_major_formatter(_LogLabels())
+    axis.set_minor_formatter(_LogLabels(minor=True))
+    xy = axis.axis_name
+    rc = mpl.rcParams
+    axis.set_tick_params(which="minor", pad=rc[f"{xy}tick.major.size"] + rc[f"{xy}tick.major.pad"]
+                         - rc[f"{xy}tick.minor.size"])      # minor labels level with the major ones
 
 
 def _line(ax, ds, var, scale, quantity, unit="", pow10=False):
@@ -282,9 +322,7 @@ def _rc_panel(ax, ds):
         ax.axhline(r_o, color="0.4", ls="--", label=r"$r_o$")
         top = max(top, r_o)
     ax.set_ylim(0.7 * float(np.nanmin(rc)), 1.4 * top)
-    ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
-    ax.yaxis.set_minor_formatter(ticker.FuncFormatter(
-        lambda v, _: f"{v:g}" if round(v / 10 ** np.floor(np.log10(v))) in (2, 5) else ""))
+    _log_labels(ax.yaxis)
     ax.set_ylabel(r"radius ($\mu$m)")
     ax.legend(loc="center left", fontsize="small")
     _xi_axis(ax, ds)
@@ -473,9 +511,7 @@ def _fig7(sweeps_by_label: dict, title: str) -> Figure:
         a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
         if dim0 == "R":
             a.set_xscale("log")
-            a.xaxis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
-            a.xaxis.set_minor_formatter(ticker.FuncFormatter(
-                lambda v, _: f"{v:g}" if round(v / 10 ** np.floor(np.log10(v))) in (2, 5) else ""))
+            _log_labels(a.xaxis)
         else:
             _plain(a, "x")
         a.set_ylim(0, None)
@@ -707,7 +743,7 @@ def _history(a, ds, hot, t, x, cells, masked):
 
 
 # ----------------------------------------------------------------------
-def save(fig: Figure, output: str) -> str:
+def _check_output(output) -> str:
     output = os.fspath(output)
     ext = os.path.splitext(output)[1].lower()
     if ext not in FORMATS:
@@ -717,6 +753,12 @@ def save(fig: Figure, output: str) -> str:
     msg = check_writable(output)
     if msg:
         raise ParameterError([msg])
+    return output
+
+
+def save(fig: Figure, output: str) -> str:
+    """Write ``fig`` to ``output`` (.png, .pdf or .svg, 150 dpi); returns it."""
+    output = _check_output(output)
     fig.savefig(output, dpi=150)
     return output
 
@@ -745,14 +787,17 @@ def file_kind(path: str) -> str:
                           f"(no xi or time/cell dimensions, no sweep groups)"])
 
 
-def plot_file(path: str, output: str) -> str:
-    """Draw the figure for a steady (overview), transient (x-t diagrams and
-    hot-spot history) or sweep (Fig. 7) file into ``output``; returns it."""
+def figure_for_file(path: str) -> Figure:
+    """The figure ``meso-ddt plot`` draws for a file: a steady file's
+    overview, a transient file's x-t diagrams and hot-spot history, a
+    sweep file's Fig. 7 (steady sweeps) or run-to-ignition map (transient
+    sweeps), a tube-threshold file's runs. Raises ParameterError for
+    anything else."""
     kind = file_kind(path)
     if kind == "tube_threshold":
         from .studyplots import fig_tube_threshold
         with xr.open_dataset(path, engine="netcdf4") as ds:
-            return save(fig_tube_threshold(ds.load()), output)
+            return fig_tube_threshold(ds.load())
     if kind == "threshold":
         raise ParameterError([f"file = {path!r} is a threshold file: it holds only numbers "
                               f"(u_p_threshold = {_attr(path, 'u_p_threshold')} m/s), nothing to plot"])
@@ -761,16 +806,21 @@ def plot_file(path: str, output: str) -> str:
         sweeps = open_sweeps(path)
         if any(ds.attrs.get("study") == "transient" for k, ds in sweeps.items() if k != "/"):
             from .studyplots import pop_plot
-            fig = pop_plot(sweeps)
-        else:
-            fig = fig7(sweeps)
-    else:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            if kind == "steady":
-                fig = fig_steady(ds.load())
-            else:  # the per-sphere fields are not needed (and may be large)
-                fig = fig_transient(ds.drop_vars(["T_hat", "lam_hat"], errors="ignore").load())
-    return save(fig, output)
+            return pop_plot(sweeps)
+        return fig7(sweeps)
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        if kind == "steady":
+            return fig_steady(ds.load())
+        # the per-sphere profiles are not needed (and may be large)
+        return fig_transient(ds.drop_vars(["T_hat", "lam_hat"], errors="ignore").load())
+
+
+def plot_file(path: str, output: str) -> str:
+    """Draw :func:`figure_for_file` of ``path`` into ``output`` (.png, .pdf
+    or .svg); returns it. The output is checked before the figure is
+    drawn."""
+    _check_output(output)
+    return save(figure_for_file(path), output)
 
 
 def _attr(path, name):
@@ -779,4 +829,5 @@ def _attr(path, name):
 
 
 __all__ = ["fig2", "fig4", "fig5", "fig6", "fig7", "fig7_closures", "fig_steady", "fig_transient",
-           "hot_spot_mass_fraction", "plot_file", "file_kind", "save"]
+           "hot_spot_mass_fraction", "core_radius", "sweep_baseline", "figure_for_file", "plot_file",
+           "file_kind", "save"]

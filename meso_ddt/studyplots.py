@@ -7,9 +7,14 @@ import json
 
 import numpy as np
 
+from .output import result
 from .spec import ParameterError
 
 ZONE_STYLE = {"face": ("tab:red", "s"), "start-up": ("tab:orange", "^"), "steady-wave": ("tab:blue", "o")}
+# a swept run setting: (axis label, scale from SI)
+AXES = {"u_p": (r"piston speed, $u_p$ (m/s)", 1.0), "dx": (r"cell size, $dx$ ($\mu$m)", 1e6),
+        "t_ramp": (r"ramp time, $t_{ramp}$ ($\mu$s)", 1e6), "accel": (r"piston acceleration (m/s$^2$)", 1.0),
+        "length": ("bed length (mm)", 1e3), "x_face": (r"$x_{face}$ (mm)", 1e3)}
 
 
 def _steady_threshold(base: dict):
@@ -20,13 +25,22 @@ def _steady_threshold(base: dict):
     return threshold(p, N=int(base.get("spheres", {}).get("N", 100)), tol=0.01, lo=1.0, hi=1000.0).u_p_threshold
 
 
+def _axis(ds, dim):
+    """(label, scale) of a swept coordinate."""
+    if dim in AXES:
+        return AXES[dim]
+    units = str(ds[dim].attrs.get("units", "")).replace("m s-1", "m/s")
+    name = ds[dim].attrs.get("long_name", dim)
+    return (f"{name} ({units})" if units else name), 1.0
+
+
 def pop_plot(sweeps: dict):
     """Distance (initial position x0, mm) and time (us) to the first
-    ignition beyond x_face against the swept speed, log-log, one row per
+    ignition beyond x_face against the swept setting, log-log, one row per
     transient sweep; points coloured by zone, runs that did not ignite as
     crosses on the axis, the steady threshold of the base parameters as a
-    dashed line."""
-    from .plotting import _fig
+    dashed line (a u_p sweep). The title is the file's."""
+    from .plotting import _fig, _log_labels, _tag
     names = [k for k, ds in sweeps.items() if k != "/" and ds.attrs.get("study") == "transient"]
     if not names:
         raise ParameterError(["the sweep file holds no transient sweeps"])
@@ -34,34 +48,48 @@ def pop_plot(sweeps: dict):
     for row, name in enumerate(names):
         ds = sweeps[name]
         dim = ds["wall_time"].dims[0]
-        u = ds[dim].values
+        xlabel, xscale = _axis(ds, dim)
+        u = ds[dim].values * xscale
         rest = {d: 0 for d in ds["wall_time"].dims[1:]}        # a grid: its first line
         sel = ds.isel(rest) if rest else ds
         ig = sel["ignited"].values == 1
         zones = np.asarray(sel["ignition_zone"].values, dtype=object)
         a_x, a_t = ax[2 * row], ax[2 * row + 1]
+        steady = None
+        if dim == "u_p":
+            try:
+                steady = _steady_threshold(json.loads(ds.attrs["settings"]).get("base", {}))
+            except Exception:  # noqa: BLE001 - the figure does not need it
+                steady = None
         for z, (c, m) in ZONE_STYLE.items():
             k = ig & (zones == z)
             if k.any():
                 a_x.loglog(u[k], sel["ignition_x0"].values[k] * 1e3, m, color=c, label=z)
                 a_t.loglog(u[k], sel["ignition_time"].values[k] * 1e6, m, color=c, label=z)
         for a in (a_x, a_t):
-            if (~ig).any():
-                a.plot(u[~ig], np.full((~ig).sum(), a.get_ylim()[0] if ig.any() else 1.0), "kx",
-                       label="no ignition")
-            if dim == "u_p":
-                base = json.loads(ds.attrs["settings"]).get("base", {})
-                try:
-                    a.axvline(_steady_threshold(base), color="k", ls="--", lw=0.8, label="steady threshold")
-                except Exception:  # noqa: BLE001 - the figure does not need it
-                    pass
-            a.set_xlabel(f"{ds[dim].attrs.get('long_name', dim)} ({ds[dim].attrs.get('units', '')})")
+            a.set_xscale("log")
+            a.set_yscale("log")
+            if (~ig).any():         # on the bottom axis, whatever the scale
+                a.plot(u[~ig], np.zeros((~ig).sum()), "kx", ms=7, clip_on=False,
+                       transform=a.get_xaxis_transform(), label="no ignition")
+            if steady is not None:
+                a.axvline(steady, color="k", ls="--", lw=0.8, label=f"steady threshold, {steady:.1f} m/s")
+            a.set_xlabel(xlabel)
             a.grid(True, which="both", alpha=0.3)
-        a_x.set_ylabel("run distance to ignition, x0 (mm)")
-        a_t.set_ylabel("time to ignition (us)")
-        a_x.set_title(f"{ds.attrs.get('label') or name}", loc="left", fontsize="medium")
-        a_x.legend(fontsize="small")
-    fig.suptitle("Run to ignition in the tube (first ignition beyond x_face)", fontsize="medium")
+            _log_labels(a.xaxis)
+            _log_labels(a.yaxis)
+        a_x.set_ylabel(r"run distance to ignition, $x_0$ (mm)")
+        a_t.set_ylabel(r"time to ignition, $t$ ($\mu$s)")
+        what = ds.attrs.get("label") or name
+        if rest:
+            what += " (" + ", ".join(f"{d} = {ds[d].values[0]:g}" for d in rest) + ")"
+        _tag(a_x, "abcdefghijklmnopqrstuvwxyz"[2 * row % 26])
+        _tag(a_t, "abcdefghijklmnopqrstuvwxyz"[(2 * row + 1) % 26])
+        a_x.set_title(what, loc="right", fontsize="small")
+        a_x.legend(fontsize="x-small")
+    root = sweeps.get("/")
+    title = (root.attrs.get("title") if root is not None else "") or "Run to ignition in the tube"
+    fig.suptitle(title + r" (first ignition beyond $x_{face}$)", fontsize="medium")
     return fig
 
 
@@ -69,7 +97,7 @@ def fig_tube_threshold(ds):
     """The runs of a tube-threshold search: ignited or not against the
     piston speed, and the initial position of the igniting cell; the
     bracket and the threshold marked."""
-    from .plotting import _fig
+    from .plotting import _fig, _plain, _tag
     fig, ax = _fig(1, 2, w=4.6, h=3.4)
     u = ds["u_p"].values
     ig = ds["ignited"].values == 1
@@ -80,17 +108,23 @@ def fig_tube_threshold(ds):
                        fontsize="x-small", ha="center")
     ax[0].set_yticks([0, 1], ["no", "yes"])
     ax[0].set_ylim(-0.5, 1.5)
+    ax[0].set_ylabel(r"ignition beyond $x_{min}$")
     ax[1].plot(u[ig], ds["ignition_x0"].values[ig] * 1e3, "o", color="tab:red")
-    ax[1].set_ylabel("initial position of the igniting cell (mm)")
-    thr = float(ds["u_p_threshold"])
-    for a in ax:
-        a.set_xlabel("piston speed u_p (m/s)")
+    ax[1].set_ylabel(r"initial position of the igniting cell, $x_0$ (mm)")
+    _plain(ax[1])
+    thr = float(result(ds, "u_p_threshold", np.nan))
+    for a, letter in zip(ax, "ab"):
+        a.set_xlabel(r"piston speed, $u_p$ (m/s)")
+        _plain(a, "x")
+        _tag(a, letter)
         if np.isfinite(thr):
+            a.axvspan(float(result(ds, "u_p_lo")), float(result(ds, "u_p_hi")), color="0.85",
+                      label="final bracket")
             a.axvline(thr, color="k", ls="--", lw=0.8, label=f"threshold {thr:.3f} m/s")
-            a.axvspan(float(ds["u_p_lo"]), float(ds["u_p_hi"]), color="0.85")
-    ax[0].legend(fontsize="small")
-    ax[0].set_title("runs (numbers: round)", loc="left", fontsize="medium")
-    fig.suptitle(f"Tube threshold: {ds.attrs.get('drive')} drive, bed {ds.attrs.get('length', 0) * 1e3:g} mm, "
-                 f"dx {ds.attrs.get('dx', 0) * 1e6:g} um, x_min {ds.attrs.get('x_min', 0) * 1e3:g} mm",
+    ax[0].legend(fontsize="x-small", loc="center right")
+    ax[0].set_title("runs (numbers: round)", loc="right", fontsize="small")
+    at = ds.attrs
+    fig.suptitle(f"Tube threshold: {at.get('drive')} drive, bed {float(at.get('length', 0)) * 1e3:g} mm, "
+                 rf"dx = {float(at.get('dx', 0)) * 1e6:g} $\mu$m, $x_{{min}}$ = {float(at.get('x_min', 0)) * 1e3:g} mm",
                  fontsize="medium")
     return fig

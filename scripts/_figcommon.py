@@ -41,9 +41,12 @@ def steady_dataset(a, inert: bool):
 
 
 def done(path, ds=None):
+    """Print the written figure and, for a steady solution, its key results
+    (read as 0-d variables or, in older files, attributes)."""
     extra = ""
     if ds is not None:
-        at = ds.attrs
-        extra = (f"  (u_p = {float(at['u_p']):.4g} m/s, D = {float(at['D']):.2f} m/s, "
-                 f"peak centre T_hat = {float(at['T_hat_peak']):.1f} K, ignited = {int(at['ignited'])})")
+        from meso_ddt.output import result
+        extra = (f"  (u_p = {float(ds.attrs['u_p']):.4g} m/s, D = {float(result(ds, 'D')):.2f} m/s, "
+                 f"peak centre T_hat = {float(result(ds, 'T_hat_peak')):.1f} K, "
+                 f"ignited = {int(result(ds, 'ignited', 0))})")
     print(f"written {path}{extra}")
