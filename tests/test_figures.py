@@ -1,0 +1,332 @@
+"""Figures drawn from real (small) files of each kind (issue 12 §2): a
+steady inert and a steady reactive solution, a steady sweep (Fig. 7), a
+coupled transient run, a transient sweep (run-to-ignition map) and a tube
+threshold. Each is drawn through the installed ``meso-ddt plot`` command
+(a subprocess on this tree) and in-process through
+:func:`meso_ddt.plotting.figure_for_file`, whose Figure is inspected: every
+panel has labels with units and holds finite data, no axis carries an
+offset text, and each figure shows what the issue asks of it."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from matplotlib.collections import QuadMesh
+from matplotlib.colors import LogNorm, to_rgba
+
+from meso_ddt import plotting as P
+from meso_ddt.output import write_netcdf
+from helpers import TINY_TUBE
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PNG = b"\x89PNG\r\n\x1a\n"
+UM, MM = 1e6, 1e3
+
+# the tiny tube, stopped at its first ignition beyond 0.5 mm, frames every 0.25 us
+RUN = TINY_TUBE + 'x_face = 5.0e-4\nstop = "beyond-face"\n[output]\nframe_every = 2.5e-7\n'
+SWEEP = """title = "tiny Fig. 7"
+[solver]
+N = 20
+tol = 1.0
+[[sweep]]
+name = "a"
+label = "(a) contacts per grain"
+values.gamma = [6, 12]
+[[sweep]]
+name = "grid"
+label = "grain size x growth rate"
+values.R = [10e-6, 25e-6]
+values.PY_over_Y = [2.0, 3.0]
+"""
+TSWEEP = """title = "tiny run to ignition"
+base = "run.toml"
+[[sweep]]
+name = "pop"
+values."piston.u_p" = [30.0, 80.0, 120.0]
+"""
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """One small file of each kind, written by the package's own writers."""
+    from meso_ddt.steady import solve
+    from meso_ddt.transient import TubeRun
+    d = tmp_path_factory.mktemp("figfiles")
+    out = {}
+    out["steady_inert"] = str(d / "inert.nc")
+    write_netcdf(solve(85.6, inert=True, N=20), out["steady_inert"])
+    out["steady_reactive"] = str(d / "react.nc")
+    write_netcdf(solve(85.6, inert=False, N=20, T_cut=1500.0), out["steady_reactive"])
+    (d / "run.toml").write_text(RUN)
+    out["transient"] = str(d / "run.nc")
+    TubeRun(str(d / "run.toml"), output=out["transient"], keep_frames=False).run()
+    if _has_distributed():
+        out.update(_study_files(d))
+    return out
+
+
+def _has_distributed():
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _study_files(d):
+    """A steady sweep, a transient sweep and a tube threshold, run on one
+    in-process (threaded) Dask worker: no worker processes to start."""
+    from dask.distributed import Client, LocalCluster
+
+    from meso_ddt.studies import run_sweeps
+    from meso_ddt.studies.tube import tube_threshold
+    (d / "sweep.toml").write_text(SWEEP)
+    (d / "tsweep.toml").write_text(TSWEEP)
+    out = {"sweep": str(d / "sweep.nc"), "transient_sweep": str(d / "tsweep.nc"),
+           "tube_threshold": str(d / "tube.nc")}
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl, \
+            Client(cl) as c:
+        run_sweeps(str(d / "sweep.toml"), out["sweep"], client=c, progress=False)
+        run_sweeps(str(d / "tsweep.toml"), out["transient_sweep"], client=c, progress=False)
+        tube_threshold(str(d / "run.toml"), lo=40.0, hi=80.0, tol=10.0, client=c, output=out["tube_threshold"],
+                       progress=False)
+    return out
+
+
+def _need(files, kind):
+    if kind not in files:
+        pytest.skip("dask.distributed is not installed")
+    return files[kind]
+
+
+# ----------------------------------------------------------------------
+def data_axes(fig):
+    """The figure's panels (not its colour bars, not the hidden ones)."""
+    return [a for a in fig.axes if a.axison and a.get_visible() and not hasattr(a, "_colorbar")]
+
+
+def finite_data(ax):
+    """The finite values the panel draws: its lines' y data and its meshes'
+    (unmasked) values."""
+    vals = []
+    for line in ax.get_lines():
+        y = np.asarray(line.get_ydata(), dtype=float)
+        vals.append(y[np.isfinite(y)])
+    for c in ax.collections:
+        if isinstance(c, QuadMesh):
+            a = np.ma.masked_invalid(c.get_array())
+            vals.append(np.asarray(a.compressed(), dtype=float))
+    return np.concatenate(vals) if vals else np.array([])
+
+
+def check_figure(fig, n_panels=None):
+    """Every panel has an x and a y label, a panel tag and finite data; no
+    axis has an offset text (a power of ten belongs in the label)."""
+    fig.canvas.draw()
+    axes = data_axes(fig)
+    if n_panels is not None:
+        assert len(axes) == n_panels
+    for a in axes:
+        assert a.get_xlabel() and a.get_ylabel(), f"unlabelled panel {a.get_title(loc='left')!r}"
+        assert a.get_title(loc="left").startswith("("), "panel without a tag"
+        assert finite_data(a).size > 0, f"empty panel {a.get_title(loc='left')}"
+        for axis in (a.xaxis, a.yaxis):
+            assert axis.get_offset_text().get_text() == "", f"offset text on {a.get_ylabel()!r}"
+    for cb in (a for a in fig.axes if hasattr(a, "_colorbar")):
+        assert cb._colorbar.ax.get_ylabel(), "unlabelled colour bar"
+    return axes
+
+
+def panel(fig, tag):
+    return next(a for a in data_axes(fig) if a.get_title(loc="left").startswith(f"({tag})"))
+
+
+def legend_texts(ax):
+    leg = ax.get_legend()
+    return [t.get_text() for t in leg.get_texts()] if leg is not None else []
+
+
+def _y_range(patch):
+    """(min, max) of a patch's y in data units (an axhspan: the band)."""
+    y = patch.get_path().transformed(patch.get_patch_transform()).vertices[:, 1]
+    return [y.min(), y.max()]
+
+
+def mesh(ax):
+    return next(c for c in ax.collections if isinstance(c, QuadMesh))
+
+
+# ----------------------------------------------------------------------
+KINDS = ["steady_inert", "steady_reactive", "sweep", "transient", "transient_sweep", "tube_threshold"]
+
+
+def test_meso_ddt_plot_draws_each_kind(files, tmp_path):
+    """``meso-ddt plot FILE -o FIG.png`` (the installed command, on this
+    tree) for a file of each kind: exit 0, a PNG of a figure's size. The
+    commands run at once."""
+    exe = shutil.which("meso-ddt")
+    cmd = [exe] if exe else [sys.executable, "-m", "meso_ddt.cli"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([ROOT, os.environ.get("PYTHONPATH", "")]),
+           "MPLBACKEND": "Agg"}
+    procs = {}
+    for kind in KINDS:
+        if kind in files:
+            out = str(tmp_path / f"{kind}.png")
+            procs[kind] = (out, subprocess.Popen(cmd + ["plot", files[kind], "-o", out], env=env,
+                                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+    for kind, (out, p) in procs.items():
+        so, se = p.communicate(timeout=300)
+        assert p.returncode == 0, f"{kind}: {se}"
+        assert f"written {out}" in so
+        with open(out, "rb") as fh:
+            assert fh.read(8) == PNG
+        assert os.path.getsize(out) > 20_000, f"{kind}: a near-empty figure"
+
+
+def test_steady_inert_overview_and_fig4(files):
+    import xarray as xr
+    path = files["steady_inert"]
+    fig = P.figure_for_file(path)
+    axes = check_figure(fig, 9)
+    assert all(a.get_xlabel() == r"$\xi$ (mm)" for a in axes)
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    r_o = float(ds.attrs["r_o"]) * UM
+    # (g) T_hat(xi, r): smooth (a fine grid, many more columns than records)
+    # over the heated core, not out to r_o
+    g = panel(fig, "g")
+    assert g.get_ylim()[1] < 0.6 * r_o
+    assert mesh(g).get_array().shape[1] >= 4 * ds.sizes["xi"] or mesh(g).get_array().shape[1] >= 500
+    # (h) mass fraction: the unheated material in one bin centred on T0
+    h = panel(fig, "h")
+    assert "mass fraction" in h.figure.axes[-1].get_ylabel() or h.get_ylabel() == r"$\hat{T}$ (K)"
+    f4 = P.fig4(ds)
+    check_figure(f4, 6)
+    a, b, c = panel(f4, "a"), panel(f4, "b"), panel(f4, "c")
+    assert "$10^{7}$ grains/cm$^3$" in a.get_ylabel()
+    assert "$10^{7}$ sites/cm$^3$" in b.get_ylabel()
+    n = a.get_lines()[0].get_ydata()
+    assert 0.9 < n.min() < n.max() < 10.0                 # in units of 10^7 cm^-3
+    assert c.get_yscale() == "log"
+    rc = c.get_lines()[0].get_ydata()
+    lo, hi = c.get_ylim()
+    assert np.log(rc.max() / rc.min()) / np.log(hi / lo) > 0.25     # r_c's growth fills the panel
+
+
+def test_mass_fraction_bins_are_centred_on_T0(files):
+    import xarray as xr
+    with xr.open_dataset(files["steady_inert"]) as ds:
+        ds = ds.load()
+    T0 = float(ds["T"].values[np.argmax(ds["xi"].values)])
+    _, edges, X = P.hot_spot_mass_fraction(ds)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    i = int(np.argmin(np.abs(centres - T0)))
+    assert centres[i] == pytest.approx(T0, abs=1e-9)
+    # ahead of the wave all the material is at T0: one bin holds it all,
+    # however T0 sits on the float grid (no jumping between two bins)
+    assert X[-1, i] == pytest.approx(1.0, abs=1e-12)
+    wiggle = 1e-9 * (-1.0) ** np.arange(ds.sizes["r"])          # T0 -+ rounding, cell by cell
+    _, _, X2 = P.hot_spot_mass_fraction(ds.assign(T_hat=ds["T_hat"] + wiggle))
+    assert X2[-1].max() == pytest.approx(1.0, abs=1e-12)
+
+
+def test_steady_reactive_fig5_and_fig6(files):
+    import xarray as xr
+    with xr.open_dataset(files["steady_reactive"]) as ds:
+        ds = ds.load()
+    check_figure(P.figure_for_file(files["steady_reactive"]), 9)
+    f5 = P.fig5(ds)
+    check_figure(f5, 3)
+    b = panel(f5, "b")
+    m = mesh(b)
+    assert isinstance(m.norm, LogNorm)
+    cmap = m.get_cmap()
+    white = to_rgba("white")
+    # unreacted (masked or below the scale) is the background, not a clipped black rim
+    assert cmap.get_bad() == pytest.approx(white) and cmap.get_under() == pytest.approx(white)
+    top = cmap(1.0)
+    assert 0.2126 * top[0] + 0.7152 * top[1] + 0.0722 * top[2] < 0.4     # the burnt core is dark
+    assert b.get_ylim()[1] < float(ds.attrs["r_o"]) * UM
+    f6 = P.fig6(ds)
+    check_figure(f6, 2)
+    lab = panel(f6, "b").get_ylabel()
+    assert lab.startswith(r"reaction progress, $\lambda$")
+    k = P._pow10(ds["lam"].values)
+    assert (f"$10^{{{k}}}$" in lab) if k else lab == r"reaction progress, $\lambda$"
+
+
+def test_sweep_fig7(files):
+    from meso_ddt.studies import open_sweeps
+    path = _need(files, "sweep")
+    fig = P.figure_for_file(path)
+    axes = check_figure(fig, 2)
+    assert fig.get_suptitle() == "tiny Fig. 7"                           # the file's title
+    a, grid = axes
+    for ax in axes:
+        texts = legend_texts(ax)
+        assert any(t.startswith("experiment, 80-90 m/s") for t in texts)
+        band = [p for p in ax.patches if np.allclose(_y_range(p), [80.0, 90.0])]
+        assert band, "no 80-90 m/s band"
+        stars = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+        assert len(stars) == 1 and any(t.startswith("baseline") for t in texts)
+        assert not any("_over_" in t for t in texts)                    # symbols, not variable names
+    assert any(r"$\gamma$ = 12" in t for t in legend_texts(a))
+    assert r"$P_Y/Y$ = 3" in " ".join(legend_texts(grid))
+    assert grid.get_xscale() == "log"                                   # R
+    # the baseline star sits on the threshold curve at gamma = 12
+    sw = open_sweeps(path)
+    star = next(ln for ln in a.get_lines() if ln.get_marker() == "*")
+    assert star.get_xdata()[0] == 12.0
+    assert star.get_ydata()[0] == pytest.approx(float(sw["a"]["u_p_threshold"].sel(gamma=12.0)))
+
+
+def test_transient_run_figure(files):
+    import xarray as xr
+    path = files["transient"]
+    fig = P.figure_for_file(path)
+    axes = check_figure(fig, 4)
+    with xr.open_dataset(path) as ds:
+        ds = ds.drop_vars(["T_hat", "lam_hat"], errors="ignore").load()
+    title = fig.get_suptitle()
+    assert "ramp drive" in title and r"dx = 20 $\mu$m" in title and "bed 3 mm" in title
+    a, c, d = panel(fig, "a"), panel(fig, "c"), panel(fig, "d")
+    texts = legend_texts(a)
+    assert "compaction front" in texts
+    first = [t for t in texts if t.startswith("first ignition: cell")]
+    assert first and f"cell {int(ds.attrs['first_ignition_cell'])}," in first[0]
+    # the maps are interpolated between the frames: more rows than frames
+    assert mesh(a).get_array().shape[0] > 2 * ds.sizes["time"]
+    # the hot-spot colours are those of the spheres not ignited
+    hot = ds["T_hat_max"].where(ds["sphere_state"] != 2).values
+    assert mesh(c).norm.vmax <= np.nanmax(hot) + 1e-9
+    assert any("ignited" in t for t in legend_texts(c))
+    # x0 to the cell size (dx = 20 um: three decimals of a mm)
+    assert any("$x_0$ = 0.010 mm" in t for t in legend_texts(d))
+    assert all(a.get_ylabel() for a in axes)
+
+
+def test_transient_sweep_pop_plot(files):
+    path = _need(files, "transient_sweep")
+    fig = P.figure_for_file(path)
+    axes = check_figure(fig, 2)
+    assert fig.get_suptitle().startswith("tiny run to ignition")
+    x, t = axes
+    assert x.get_xlabel() == r"piston speed, $u_p$ (m/s)"
+    assert "(mm)" in x.get_ylabel() and r"($\mu$s)" in t.get_ylabel()
+    assert x.get_xscale() == x.get_yscale() == "log"
+
+
+def test_tube_threshold_figure(files):
+    import xarray as xr
+    path = _need(files, "tube_threshold")
+    fig = P.figure_for_file(path)
+    axes = check_figure(fig, 2)
+    with xr.open_dataset(path) as ds:
+        thr = float(ds["u_p_threshold"])
+    assert all(a.get_xlabel() == r"piston speed, $u_p$ (m/s)" for a in axes)
+    assert any(t.startswith(f"threshold {thr:.3f}") for t in legend_texts(axes[0]))
+    assert r"dx = 20 $\mu$m" in fig.get_suptitle()
