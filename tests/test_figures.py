@@ -330,3 +330,50 @@ def test_tube_threshold_figure(files):
     assert all(a.get_xlabel() == r"piston speed, $u_p$ (m/s)" for a in axes)
     assert any(t.startswith(f"threshold {thr:.3f}") for t in legend_texts(axes[0]))
     assert r"dx = 20 $\mu$m" in fig.get_suptitle()
+
+
+# ----------------------------------------------------------------------
+STEADY_RESULTS = ("D", "phi_f", "P_s_f", "r_o", "inert", "ignited", "T_hat_peak", "t_front", "xi_peak")
+RUN_RESULTS = ("ignited", "first_ignition_cell", "first_ignition_time", "first_ignition_x0", "ignition_cell",
+               "ignition_time", "ignition_x0", "phi_f", "D_measured")
+
+
+def as_new_schema(ds, results):
+    """``ds`` as the file schema after issue 12 §1 writes it: scalar
+    results as 0-d variables (not global attributes), the steady particle
+    time as ``t_particle``, the transient radial profiles on their own
+    ``profile_time`` and ``sphere_state`` as int8 flags."""
+    ds = ds.copy()
+    for name in results:
+        if name in ds.attrs and name not in ds.variables:
+            ds[name] = ((), ds.attrs.pop(name))
+    if "t" in ds and "xi" in ds.dims:
+        ds = ds.rename({"t": "t_particle"})
+    if "T_hat" in ds and "time" in ds["T_hat"].dims:
+        prof = ds[["T_hat", "lam_hat"]].isel(time=slice(None, None, 2)).rename({"time": "profile_time"})
+        ds = ds.drop_vars(["T_hat", "lam_hat"]).merge(prof)
+    if "sphere_state" in ds:
+        ds["sphere_state"] = ds["sphere_state"].astype(np.int8)
+    return ds
+
+
+def test_figures_read_results_as_variables_or_attributes(files, tmp_path):
+    """The merge contract with the schema change: results are read through
+    output.result, so a file with its results as 0-d variables draws the
+    same figure (the same labels and titles) as one with attributes."""
+    import xarray as xr
+    for kind, results in (("steady_inert", STEADY_RESULTS), ("steady_reactive", STEADY_RESULTS),
+                          ("transient", RUN_RESULTS)):
+        with xr.open_dataset(files[kind]) as ds:
+            ds = ds.load()
+        new = str(tmp_path / f"{kind}_new.nc")
+        write_netcdf(as_new_schema(ds, results), new)
+        with xr.open_dataset(new) as check:
+            assert "D" not in check.attrs or kind == "transient"
+        old_fig, new_fig = P.figure_for_file(files[kind]), P.figure_for_file(new)
+        check_figure(new_fig)
+        assert new_fig.get_suptitle() == old_fig.get_suptitle()
+        for a, b in zip(data_axes(old_fig), data_axes(new_fig)):
+            assert (a.get_xlabel(), a.get_ylabel(), a.get_title(loc="right")) == \
+                (b.get_xlabel(), b.get_ylabel(), b.get_title(loc="right"))
+            assert legend_texts(a) == legend_texts(b)
