@@ -645,6 +645,24 @@ def _transient_title(ds):
     return "Transient run: " + ", ".join(b for b in bits if b)
 
 
+def _hot_spot_scale(T, ignited):
+    """vmin/vmax of the hot-spot map: the temperatures of the spheres that
+    are not ignited and do not ignite by the next frame (a sphere's last
+    frame before it ignites is its thermal runaway, no hot spot of the
+    wave's). {} when there are none."""
+    keep = np.isfinite(T)
+    if ignited is not None:
+        soon = np.zeros_like(ignited)
+        soon[:-1] = ignited[1:]
+        keep &= ~ignited & ~soon
+    if not keep.any():
+        keep = np.isfinite(T)
+    if not keep.any():
+        return {}
+    lo, hi = float(np.min(T[keep])), float(np.max(T[keep]))
+    return {"vmin": lo, "vmax": max(hi, lo + 1e-9)}
+
+
 def fig_transient(ds, cells=None) -> Figure:
     """x-t diagrams of phi and P, the hot-spot map T_hat_max(x, t) and the
     hot-spot history (max T_hat over the bed, and at a few cells) of a
@@ -652,7 +670,8 @@ def fig_transient(ds, cells=None) -> Figure:
     interpolated linearly in time between the frames; the compaction
     front (x_front) is dashed, the piston face solid. Ignited spheres
     (``sphere_state`` 2) are left out of the hot-spot map and history,
-    whose colour scale is that of the spheres not ignited: they are frozen
+    whose colour scale is that of the spheres not ignited
+    (:func:`_hot_spot_scale`, their runaway saturates it): they are frozen
     at the burnt state of the step that crossed T_cut (4000-4800 K), no
     peak of the wave's; their ignitions are marked instead (small stars:
     the first frame in which each had ignited; the map is blank where they
@@ -670,15 +689,13 @@ def fig_transient(ds, cells=None) -> Figure:
     piston = ds["x_piston"].values * MM if "x_piston" in ds.variables and ds["x_piston"].ndim == 1 else None
 
     def xt(a, var, scale, label, cmap, robust=False):
-        tf, (xf, z) = _refine_time(t, [x, ds[var].values * scale])
+        raw = ds[var].values * scale
+        tf, (xf, z) = _refine_time(t, [x, raw])
         tt = np.broadcast_to(tf[:, None], xf.shape)
         kw, extend = {}, "neither"
-        if robust:                    # the colours of the hot spots, not of a few runaways
-            fin = z[np.isfinite(z)]
-            if fin.size:
-                lo, hi = float(fin.min()), float(np.percentile(fin, 99.9))
-                kw = {"vmin": lo, "vmax": max(hi, lo + 1e-9)}
-                extend = "max" if fin.max() > hi else "neither"
+        if robust:
+            kw = _hot_spot_scale(raw, ignited)
+            extend = "max" if kw and np.nanmax(raw) > kw["vmax"] else "neither"
         cm = mpl.colormaps[cmap].with_extremes(bad=IGNITED_GREY)
         m = a.pcolormesh(xf, tt, np.ma.masked_invalid(z), shading="auto", cmap=cm, rasterized=True, **kw)
         fig.colorbar(m, ax=a, label=label, extend=extend)

@@ -301,8 +301,10 @@ def test_transient_run_figure(files):
     # the maps are interpolated between the frames: more rows than frames
     assert mesh(a).get_array().shape[0] > 2 * ds.sizes["time"]
     # the hot-spot colours are those of the spheres not ignited
-    hot = ds["T_hat_max"].where(ds["sphere_state"] != 2).values
-    assert mesh(c).norm.vmax <= np.nanmax(hot) + 1e-9
+    ign = ds["sphere_state"].values == 2
+    soon = np.vstack([ign[1:], np.zeros_like(ign[:1])])               # ignites by the next frame
+    hot = np.where(ign | soon, np.nan, ds["T_hat_max"].values)
+    assert mesh(c).norm.vmax == pytest.approx(np.nanmax(hot))
     assert any("ignited" in t for t in legend_texts(c))
     # x0 to the cell size (dx = 20 um: three decimals of a mm)
     assert any("$x_0$ = 0.010 mm" in t for t in legend_texts(d))
