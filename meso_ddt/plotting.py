@@ -727,9 +727,10 @@ def fig_transient(ds, cells=None) -> Figure:
             k = np.argmax(ignited, axis=0)                  # first frame in which each cell had ignited
             c = np.flatnonzero(ignited.any(axis=0))
             star, = ax[2].plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
-                               label="ignited (first frame)")
-            grey = mpl.patches.Patch(color=IGNITED_GREY, label="ignited, frozen (not shown)")
-            ax[2].legend(handles=[star, grey], fontsize="x-small", loc="upper left", framealpha=0.7)
+                               label="ignited")
+            grey = mpl.patches.Patch(color=IGNITED_GREY)
+            ax[2].legend([star, grey], ["ignited (first frame)", "ignited, frozen (not shown)"],
+                         fontsize="x-small", loc="upper left", framealpha=0.7)
         _history(ax[3], ds, hot, t, x, cells, ignited is not None)
     else:
         ax[2].set_axis_off()
