@@ -613,7 +613,7 @@ def _ignition_marks(ds, x, t):
                                       ("ignition", r"first beyond $x_{face}$", "P", "deepskyblue")):
         c = result(ds, f"{key}_cell", None)
         ti = result(ds, f"{key}_time", np.nan)
-        if c is None or not np.isfinite(float(ti)) or int(c) < 0:
+        if c is None or not (np.isfinite(float(c)) and np.isfinite(float(ti))) or int(c) < 0:
             continue
         if marks and int(c) == marks[0][5]:
             continue
