@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._numba import njit
 from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, F_CF, G_L, G_U, SP_ATOL, SP_MAXIT, SP_QC, SP_RTOL, SP_TA,
                      SP_TOL, SP_Z, WK_CF, WK_CFH, WK_DI, WK_ERR, WK_FGT, WK_JAC, WK_LO, WK_LS, WK_QF,
@@ -178,7 +180,9 @@ def stage_solve(T, lam, ch, grid, F, sp, T_lin, wk):
     solve_partial(res, res, ch, grid, F, jac, ih, cfh)
     d_max = 0.0
     t_hi = 0.0
-    fresh = -1            # highest row hot now but left out of the linearization
+    # np.int64(...): an int constant passed to a kernel would compile a
+    # second specialization for its literal type
+    fresh = np.int64(-1)  # highest row hot now but left out of the linearization
     for i in range(n):
         d = res[i] - T[i]
         d_max = max(d_max, abs(d))
@@ -191,12 +195,12 @@ def stage_solve(T, lam, ch, grid, F, sp, T_lin, wk):
     if not (big <= 1e30):
         return -1
     if ih < 0 and fresh < 0:                     # linear: the step was exact
-        return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
+        return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, np.int64(1))
     cut = TAIL * tol * (1.0 + t_hi)
     fresh = _fresh_top(T, rhs_L, jac, ih, fresh, ch, sp, T_lin, cut)
     top = max(_nonlinear_top(T, res, jac, ih, ch, T_a, cut), fresh)
     if big <= 1.0 or top < 0:
-        return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, 1)
+        return _finish(T, lam, rhs_L, ch, z, T_a, T_lin, np.int64(1))
     big_prev = big
     full = False
     retried = False
@@ -216,7 +220,7 @@ def stage_solve(T, lam, ch, grid, F, sp, T_lin, wk):
                 end += 1
                 res[end] = -cf[end] * res[end - 1]
         d_max = 0.0
-        fresh = -1
+        fresh = np.int64(-1)
         for i in range(end + 1):
             T[i] += res[i]
             d_max = max(d_max, abs(res[i]))
@@ -336,12 +340,12 @@ def _linear_step(T, lam, ch, bufs, grid, F, T_lin, wk):
     rT = wk[WK_RT]
     scratch = wk[WK_JAC]
     _trapezoid_rhs(T, ch, grid, dep1, rT)
-    t_lo, t_hi = solve_partial(rT, Ts, ch, grid, F, scratch, -1, scratch)
+    t_lo, t_hi = solve_partial(rT, Ts, ch, grid, F, scratch, np.int64(-1), scratch)
     if not (t_hi <= T_lin and t_lo > 0.0):
         return False
     for i in range(n):
         rT[i] = W_STAR * Ts[i] - W_N * T[i] + (dep_tot[i] - W_STAR * dep1[i])
-    t_lo, t_hi = solve_partial(rT, T_out, ch, grid, F, scratch, -1, scratch)
+    t_lo, t_hi = solve_partial(rT, T_out, ch, grid, F, scratch, np.int64(-1), scratch)
     if not (t_hi <= T_lin and t_lo > 0.0):
         return False
     for i in range(n):

@@ -28,7 +28,7 @@ from ..sphere.driver import sphere_step
 from ..sphere.layout import (B_LN, B_TN, G_A, G_B, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_ITERS, SP_CV, SP_TCUT,
                              SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1, STP_SIG2,
                              STP_T0, WK_CF, WK_JAC, WK_QF)
-from ..sphere.linalg import factor_conduction
+from ..sphere.linalg import factor_conduction, value_range
 from ..sphere.stage import C_STAGE, GAMMA, error_norm, ignited
 
 # status codes of march()
@@ -201,9 +201,23 @@ def _hermite_max(T0, f0, T1, f1, h):
 
 @njit(cache=True)
 def _grow(arr, n):
-    out = np.empty((n,) + arr.shape[1:])
-    out[: arr.shape[0]] = arr
+    """``arr`` (2-D) in the first rows of a new ``(n, ...)`` array. Loops,
+    not slice assignment: that compiles Numba's shape-mismatch message
+    (string formatting, ~2 s of a cold compile)."""
+    out = np.empty((n, arr.shape[1]))
+    for i in range(arr.shape[0]):
+        for j in range(arr.shape[1]):
+            out[i, j] = arr[i, j]
     return out
+
+
+@njit(cache=True)
+def _dot(x, w):
+    """sum x w in index order (as ``(x * w).sum()``, without the temporary)."""
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * w[i]
+    return s
 
 
 @njit(cache=True)
@@ -240,7 +254,9 @@ def march(grid, sp, bc, m, ct):
     record = ct[CT_RECORD] != 0.0
     jh = ct[CT_JH]
     N = a.shape[0]
-    T = np.full(N, T_init)
+    T = np.empty(N)
+    for i in range(N):
+        T[i] = T_init
     lam = np.zeros(N)
     T_old = np.empty(N)
     L_old = np.empty(N)
@@ -298,11 +314,12 @@ def march(grid, sp, bc, m, ct):
                 r[6] = bc[BC_RHO0] * bc[BC_D] ** 2 * (1.0 - bc[BC_RHO0] / (rho_s * y[Y_PHI])) / y[Y_PHI]
                 r[7] = dEdt0
                 r[8] = T[0]
-                r[9] = T.max()
-                r[10] = (lam * w).sum()
-                r[11] = (T * w).sum()
-                rec_T[n_rec] = T
-                rec_L[n_rec] = lam
+                r[9] = value_range(T)[1]        # max (NaN if any is NaN, as T.max())
+                r[10] = _dot(lam, w)
+                r[11] = _dot(T, w)
+                for i in range(N):
+                    rec_T[n_rec, i] = T[i]
+                    rec_L[n_rec, i] = lam[i]
                 n_rec += 1
             first = False
         if status != ST_DONE or t >= t_end:
@@ -395,8 +412,8 @@ def march(grid, sp, bc, m, ct):
         if t_front < 0.0 and y[Y_PHI] >= phi_mid:
             t_front = t
             t_end = t + t_obs
-        lam_avg = (lam * w).sum()
-        if ignited(T.max(), lam_avg, T_cut, z):
+        lam_avg = _dot(lam, w)
+        if ignited(value_range(T)[1], lam_avg, T_cut, z):
             status = ST_IGNITED_LAM if lam_avg >= 0.5 else ST_IGNITED_TCUT
             t_ign = t
             xi_ign = y[Y_XI]

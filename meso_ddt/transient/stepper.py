@@ -43,11 +43,13 @@ def strang_step(q, xf, t, dt, s, tab, m, w, acc):
     for i in range(N):
         de[i] = 0.0
     iters = w[W_ITERS, :N]
-    if s[S_COMPACTION] != 0.0:
-        source_step(q, 0.5 * dt, t, m, s, iters, acc)
-    hydro_step(q, xf, t, dt, s, tab, m, w, acc)
-    if s[S_COMPACTION] != 0.0:
-        source_step(q, 0.5 * dt, t, m, s, iters, acc)
+    # one call site of source_step for both halves: it is inlined (Numba
+    # IR) with its parallel loops, and each inlined copy is compiled again
+    for k in range(3):
+        if k == 1:
+            hydro_step(q, xf, t, dt, s, tab, m, w, acc)
+        elif s[S_COMPACTION] != 0.0:
+            source_step(q, 0.5 * dt, t, m, s, iters, acc)
 
 
 @njit(cache=True, parallel=True)

@@ -1,0 +1,87 @@
+#!/usr/bin/env python
+"""Benchmark of the first run on a fresh install (issue 12 section 5): the
+wall time of ``meso-ddt threshold --lo 80 --hi 95`` and of the reference
+run ``meso-ddt run runs/hmx_piston_85p6.toml``, each in a new process with
+a fresh, empty Numba cache directory (cold), then again with that
+directory (warm: every kernel loaded from the cache), in one run.
+
+    python scripts/bench_first_run.py [--repeat 2] [--skip-run] [--threads N]
+
+Prints, per case, the end-to-end wall time and the CPU time of the
+process (user + sys; on a loaded machine the CPU time of the compile is
+the steadier figure), and the compile time the command reports itself
+(``compile time`` in its summary). Targets on 2 cores, cold cache: first
+steady threshold <= 5 s, first reference run <= 20 s end to end.
+"""
+import argparse
+import os
+import re
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+THRESHOLD = ["threshold", "--lo", "80", "--hi", "95"]
+TARGETS = {"threshold": 5.0, "run": 20.0}
+
+
+def _child_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_cli(args, cache_dir, threads=None):
+    """(wall s, cpu s, compile s reported or nan) of one ``meso-ddt`` command."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, MESO_DDT_NUMBA_CACHE="1")
+    env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
+    if threads:
+        env["NUMBA_NUM_THREADS"] = str(threads)
+    c0 = _child_cpu()
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "meso_ddt.cli", *args], cwd=ROOT, env=env,
+                       capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    cpu = _child_cpu() - c0
+    if r.returncode != 0:
+        raise SystemExit(f"meso-ddt {' '.join(args)} failed ({r.returncode}):\n{r.stderr}")
+    m = re.search(r"compile(?: time)? ([0-9.]+) s", r.stdout)
+    return wall, cpu, float(m.group(1)) if m else float("nan")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per case")
+    ap.add_argument("--skip-run", action="store_true", help="the threshold only")
+    ap.add_argument("--threads", type=int, default=None, help="NUMBA_NUM_THREADS for the commands")
+    a = ap.parse_args()
+    out = tempfile.mkdtemp(prefix="bench_first_run_")
+    cases = [("threshold", THRESHOLD)]
+    if not a.skip_run:
+        cases.append(("run", ["run", "runs/hmx_piston_85p6.toml", "-o", os.path.join(out, "ref.nc"), "-q"]))
+    rows = []
+    for name, args in cases:
+        for k in range(a.repeat):
+            cache = tempfile.mkdtemp(prefix="numba_cache_", dir=out)
+            cold = run_cli(args, cache, a.threads)
+            warm = run_cli(args, cache, a.threads)
+            rows.append((name, k, cold, warm))
+            print(f"{name:9s} #{k}: cold {cold[0]:7.2f} s wall {cold[1]:7.2f} s cpu (compile {cold[2]:6.2f} s); "
+                  f"warm {warm[0]:6.2f} s wall {warm[1]:6.2f} s cpu (compile {warm[2]:5.2f} s)", flush=True)
+    print(f"\n{'case':9s} {'cold wall s':>16s} {'cold cpu s':>16s} {'cold compile s':>16s} "
+          f"{'warm wall s':>14s} {'target':>8s}")
+    for name, _ in cases:
+        rs = [r for r in rows if r[0] == name]
+
+        def rng(v):
+            return f"{min(v):7.2f}-{max(v):<7.2f}" if len(v) > 1 else f"{v[0]:7.2f}        "
+        cw = [r[2][0] for r in rs]
+        print(f"{name:9s} {rng(cw):>16s} {rng([r[2][1] for r in rs]):>16s} {rng([r[2][2] for r in rs]):>16s} "
+              f"{rng([r[3][0] for r in rs]):>14s} {'<= %g s' % TARGETS[name]:>8s}  "
+              f"{'met' if min(cw) <= TARGETS[name] else 'not met'} (best cold wall)")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end")
+
+
+if __name__ == "__main__":
+    main()
