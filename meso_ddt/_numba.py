@@ -12,6 +12,7 @@ import os
 
 import numba
 from numba import prange
+from numba.core import event
 
 ENV = "MESO_DDT_NUMBA_CACHE"
 
@@ -31,4 +32,29 @@ def njit(*args, **kwargs):
     return numba.njit(*args, **kwargs)
 
 
-__all__ = ["njit", "prange", "CACHE", "cache_enabled", "ENV"]
+class CompileTimer:
+    """Context manager: the wall-clock time (s, :attr:`seconds`) this process
+    spends compiling Numba kernels while it is open (Numba's
+    ``numba:compile`` events, nested compiles counted once; loading a kernel
+    from the on-disk cache is not compiling). Results report it as
+    ``compile_time`` beside ``wall_time``, and update rates leave it out."""
+
+    def __init__(self):
+        self._listener = event.TimingListener()
+        self._cm = None
+
+    def __enter__(self):
+        self._cm = event.install_listener("numba:compile", self._listener)
+        self._cm.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self._cm.__exit__(*exc)
+        return False
+
+    @property
+    def seconds(self) -> float:
+        return self._listener.duration if self._listener.done else 0.0
+
+
+__all__ = ["njit", "prange", "CACHE", "cache_enabled", "ENV", "CompileTimer"]

@@ -86,8 +86,10 @@ def cmd_steady(a):
     params = _params(a.set, a.solid)
     if a.output:
         _check_output(a.output)
+    from ._numba import CompileTimer
     t0 = time.perf_counter()
-    ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method, **_solver_options(a.solver))
+    with CompileTimer() as ct:
+        ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method, **_solver_options(a.solver))
     wall = time.perf_counter() - t0
     at = ds.attrs
     lines = [
@@ -109,7 +111,7 @@ def cmd_steady(a):
                          + f", xi = {at['xi_ignition'] * 1e3:.3f} mm")
         else:
             lines.append(f"  not ignited           ({at['message']})")
-    lines.append(f"  wall time             {wall:.3f} s")
+    lines.append(f"  wall time             {wall:.3f} s (compile {ct.seconds:.3f} s of it)")
     if a.output:
         write_netcdf(ds, a.output)
         lines.append(f"  written               {a.output}")
@@ -123,12 +125,11 @@ def cmd_threshold(a):
     params = _params(a.set, a.solid)
     if a.output:
         _check_output(a.output)
-    t0 = time.perf_counter()
     r = threshold(params, N=a.N, tol=a.tol, lo=a.lo, hi=a.hi, method=a.method, **_solver_options(a.solver))
-    wall = time.perf_counter() - t0
     print(f"ignition threshold: u_p = {r.u_p_threshold:.3f} m/s "
           f"(no ignition at {r.u_p_lo:.4f}, ignition at {r.u_p_hi:.4f}; "
-          f"{r.n_solves} solves, {wall:.2f} s; solid {params.solid}, N = {a.N})")
+          f"{r.n_solves} solves, {r.wall_time:.2f} s, compile {r.compile_time:.2f} s of it; "
+          f"solid {params.solid}, N = {a.N})")
     if a.output:
         write_netcdf(r.to_dataset(), a.output)
         print(f"written {a.output}")
@@ -236,7 +237,8 @@ def transient_summary(s: dict) -> str:
                      f"P_s {s['P_s_f_steady'] / 1e6:.4f} MPa)")
     return "\n".join(lines + [
         f"front at {s['x_front'] * 1e3:.3f} mm, t = {s['t_end'] * 1e6:.3f} us; {s['cells']} cells, "
-        f"{s['steps']} steps, wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
+        f"{s['steps']} steps, wall {s['wall_time']:.2f} s, compile {s.get('compile_time', 0.0):.2f} s of it "
+        f"({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s, compile excluded)",
         f"output: {s['output']}" + (f" (restart file {s['restart_file']})" if s.get("restart_file") else ""),
     ])
 

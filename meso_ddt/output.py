@@ -82,6 +82,7 @@ VAR_ATTRS = {
     "u_piston_at_ignition": ("m s-1", "piston speed at the first ignition"),
     "D_local_over_D_steady": ("1", "local wave speed at the igniting cell over the steady D"),
     "wall_time": ("s", "wall-clock time of the run"),
+    "compile_time": ("s", "wall-clock time spent compiling Numba kernels in this run"),
     "tol": ("m s-1", "tolerance of the threshold bracket"),
     ("tube_threshold", "u_p_threshold"): ("m s-1", "tube ignition threshold piston speed (bracket midpoint)"),
     # a sweep point (meso_ddt.studies): keyed (file kind, name) where the

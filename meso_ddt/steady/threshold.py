@@ -1,10 +1,12 @@
 """Ignition threshold piston speed by bisection (DESIGN 1.6)."""
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import xarray as xr
 
+from .._numba import CompileTimer
 from ..bisection import bisect
 from ..output import global_attrs
 from ..params import DEFAULT, Params, ParameterError
@@ -26,13 +28,16 @@ class ThresholdResult:
     params: Params = field(repr=False)
     N: int = 100
     method: str = "numba"
+    wall_time: float = field(default=float("nan"), compare=False)     # s, the whole bisection
+    compile_time: float = field(default=float("nan"), compare=False)  # s of it compiling Numba kernels
 
     def to_dataset(self) -> xr.Dataset:
         ds = xr.Dataset()
         ds.attrs = global_attrs("meso_ddt steady ignition threshold", params_toml(self.params))
         ds.attrs.update(u_p_threshold=self.u_p_threshold, u_p_lo=self.u_p_lo,
                         u_p_hi=self.u_p_hi, tol=self.tol, n_solves=self.n_solves,
-                        N=self.N, method=self.method, solid=self.params.solid)
+                        N=self.N, method=self.method, solid=self.params.solid,
+                        wall_time=self.wall_time, compile_time=self.compile_time)
         return ds
 
 
@@ -45,7 +50,17 @@ def threshold(params: Params | None = None, N: int = 100, tol: float = 0.01,
     compressible solid the bracket stays below the highest admissible
     speed (:func:`~meso_ddt.steady.problem.max_speed`, D < 0.95 c_s0), so
     a dense bed never fails for that reason. A solver failure raises (it
-    is never read as 'no ignition')."""
+    is never read as 'no ignition'). ``wall_time`` and ``compile_time``
+    (s) of the result: the whole call and the Numba compiling in it."""
+    t0 = time.perf_counter()
+    with CompileTimer() as ct:
+        r = _threshold(params, N, tol, lo, hi, method, **opts)
+    r.wall_time = time.perf_counter() - t0
+    r.compile_time = ct.seconds
+    return r
+
+
+def _threshold(params, N, tol, lo, hi, method, **opts) -> ThresholdResult:
     params = DEFAULT if params is None else params
     if not (tol > 0):
         raise ParameterError([f"tol = {tol!r} is out of range: must be > 0 m/s"])

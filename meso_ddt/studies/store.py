@@ -23,7 +23,7 @@ FLOAT_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_solves", "D", "phi_f", "P_
 # a point of a transient sweep (meso_ddt.studies.tubeconfig)
 TUBE_VARS = ("ignited", "ignition_time", "ignition_distance", "ignition_x0", "u_piston_at_ignition",
              "D_local_over_D_steady", "t_steady", "T_hat_peak_face", "T_hat_peak_startup",
-             "T_hat_peak_steady", "wall_time")
+             "T_hat_peak_steady", "wall_time", "compile_time")
 TUBE_THRESHOLD_VARS = ("u_p_threshold", "u_p_lo", "u_p_hi", "n_runs")
 
 

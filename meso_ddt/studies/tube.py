@@ -13,7 +13,7 @@ The file (:func:`to_dataset`): 0-d ``u_p_threshold``, ``u_p_lo``,
 ``u_p_hi``, ``tol`` (m s-1) and, along ``run``, every run's ``u_p``,
 ``ignited``, ``ignition_time``, ``ignition_distance``, ``ignition_x0``,
 ``ignition_zone``, ``u_piston_at_ignition``, ``D_local_over_D_steady``,
-``wall_time`` and ``round`` (0: the bracket check); the drive, the bed
+``wall_time``, ``compile_time`` and ``round`` (0: the bracket check); the drive, the bed
 length, ``dx`` and ``x_min`` as attributes, with the run configuration as
 TOML. It is rewritten after every round, so an interrupted search keeps
 its runs.
@@ -35,7 +35,7 @@ from ..transient.threshold import IGNITION_KEYS, run_record, threshold
 from .cluster import connect, single_thread
 
 KIND = "tube_threshold"
-RUN_VARS = ("u_p", "ignited") + IGNITION_KEYS + ("wall_time", "round")
+RUN_VARS = ("u_p", "ignited") + IGNITION_KEYS + ("wall_time", "compile_time", "round")
 
 
 def tube_point(base: dict, u_p: float, x_min: float) -> dict:

@@ -21,7 +21,7 @@ anything runs. Per point: ``ignited``, the first ignition beyond
 ``x_face`` (``ignition_time``, ``ignition_distance``, ``ignition_x0``,
 ``ignition_zone``, ``u_piston_at_ignition``, ``D_local_over_D_steady``),
 ``t_steady``, the peak centre ``T_hat`` per zone of the hot spots that did
-not ignite, ``wall_time``; with ``threshold = true`` also
+not ignite, ``wall_time``, ``compile_time``; with ``threshold = true`` also
 ``u_p_threshold``, ``u_p_lo``, ``u_p_hi``, ``n_runs`` (serial bisection on
 the point's worker).
 """

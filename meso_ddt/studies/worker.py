@@ -6,6 +6,7 @@ import math
 import os
 import time
 
+from .._numba import CompileTimer
 from ..params import DEFAULT
 from .config import SOLVER_DEFAULTS
 from .store import FLOAT_VARS
@@ -61,6 +62,7 @@ def compute_tube_point(base: dict, changes: dict, solver: dict) -> dict:
     out = {v: math.nan for v in TUBE_VARS + TUBE_THRESHOLD_VARS}
     out.update(error="", ignition_zone="")
     t0 = time.perf_counter()
+    timer = CompileTimer().__enter__()
     try:
         single_thread()
         data = copy.deepcopy(base)
@@ -81,7 +83,10 @@ def compute_tube_point(base: dict, changes: dict, solver: dict) -> dict:
     except Exception as e:  # noqa: BLE001 - a failed point is data, not a crash
         msg = " ".join(str(e).split()) or repr(e)
         out["error"] = f"{type(e).__name__}: {msg}"
+    finally:
+        timer.__exit__(None, None, None)
     out["wall_time"] = time.perf_counter() - t0
+    out["compile_time"] = timer.seconds
     return out
 
 

@@ -21,6 +21,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+from .._numba import CompileTimer
 from ..bisection import ksection
 from ..params import ParameterError
 
@@ -63,11 +64,12 @@ def run_config(base: dict, u_p: float, x_min: float) -> dict:
 def run_record(base: dict, u_p: float, x_min: float, drive_table=None) -> dict:
     """Run ``base`` at ``u_p``; the record: ``u_p``, ``ignited`` (beyond
     ``x_min``), the ignition keys of the summary (NaN/"" where it did not
-    ignite), ``wall_time`` (s)."""
+    ignite), ``wall_time`` (s) and ``compile_time`` (s of it compiling)."""
     from .tuberun import TubeRun
     t0 = time.perf_counter()
-    run = TubeRun(run_config(base, u_p, x_min), keep_frames=False, drive_table=drive_table)
-    run.run()
+    with CompileTimer() as ct:
+        run = TubeRun(run_config(base, u_p, x_min), keep_frames=False, drive_table=drive_table)
+        run.run()
     s = run.summary
     rec = {"u_p": float(u_p), "ignited": bool(s["ignited"])}
     for k in IGNITION_KEYS + RUN_KEYS:
@@ -75,6 +77,7 @@ def run_record(base: dict, u_p: float, x_min: float, drive_table=None) -> dict:
         rec[k] = ("" if v is None else str(v)) if k == "ignition_zone" else \
             (math.nan if v is None else float(v))
     rec["wall_time"] = time.perf_counter() - t0
+    rec["compile_time"] = ct.seconds
     return rec
 
 

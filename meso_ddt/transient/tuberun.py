@@ -27,6 +27,7 @@ import time as _time
 import numpy as np
 
 from .. import localization as loc
+from .._numba import CompileTimer
 from ..model import model_for
 from ..output import check_writable
 from ..params import ParameterError
@@ -228,6 +229,7 @@ class TubeRun:
         self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
         self.summary = None
         self.wall = 0.0
+        self.compile_time = 0.0
 
     # set-up -----------------------------------------------------------
     def u_piston(self, t) -> float:
@@ -270,6 +272,7 @@ class TubeRun:
         if they were kept, else None. The summary is in :attr:`summary`."""
         wall0 = _time.perf_counter()
         signals = _SignalFlag()
+        timer = CompileTimer().__enter__()
         try:
             if self._restart is None:
                 self.write_frame()
@@ -297,9 +300,11 @@ class TubeRun:
                 self.writer.close({"status": f"stopped: {type(e).__name__}: {' '.join(str(e).split())}"})
             raise
         finally:
+            timer.__exit__(None, None, None)
             signals.restore()
             self.bar.close()
         self.wall = _time.perf_counter() - wall0
+        self.compile_time = timer.seconds
         return self._finish(signals.caught)
 
     def step_chunk(self) -> bool:
@@ -390,13 +395,15 @@ class TubeRun:
         formed = wave_formed(hist_t, hist_x, x_front, full_speed_time(cfg.drive, cfg.t_ramp, b.tab), phi_f)
         D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front) if formed else float("nan")
         wall = self.wall
+        work = wall - self.compile_time         # update rates leave the compile out
         s = {
             "output": None if self.output is None else os.path.abspath(self.output),
             "u_p": cfg.u_p, "drive": cfg.drive, "wave_formed": int(formed),
             "D_measured": D, "D_steady": es.D, "D_rel_error": (D - es.D) / es.D,
             "phi_f": phi_f, "phi_f_steady": es.phi_f, "P_s_f": P_s_f, "P_s_f_steady": es.P_s_f,
-            "x_front": float(x_front), "t_end": b.t, "wall_time": wall, "cells": cfg.n_cells,
-            "steps": b.steps, "cell_updates_per_s": cfg.n_cells * b.steps / wall if wall > 0 else float("nan"),
+            "x_front": float(x_front), "t_end": b.t, "wall_time": wall,
+            "compile_time": self.compile_time, "cells": cfg.n_cells,
+            "steps": b.steps, "cell_updates_per_s": cfg.n_cells * b.steps / work if work > 0 else float("nan"),
             "frames": len(self.frames) if self.keep_frames else (self.writer.k if self.writer else 0),
             "newton_max_iterations": int(b.acc[st.ACC_NEWTON_MAX]),
             "piston_impulse": float(b.acc[st.ACC_PISTON_IMPULSE]), "piston_work": float(b.acc[st.ACC_PISTON_WORK]),
@@ -405,7 +412,7 @@ class TubeRun:
             s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
-                      "sphere_node_updates_per_s": sph.node_updates / wall if wall > 0 else float("nan"),
+                      "sphere_node_updates_per_s": sph.node_updates / work if work > 0 else float("nan"),
                       "inert": int(sph.z == 0.0)})
             self.info["ignited"] = s["ignited"]
         s["front_history"] = (hist_t, hist_x)
