@@ -9,10 +9,13 @@ in imported modules) or the package directory is read-only. Kernels import
 from __future__ import annotations
 
 import os
+import types
 
 import numba
 from numba import prange
 from numba.core import event
+from numba.core.caching import FunctionCache
+from numba.core.registry import CPUDispatcher
 
 ENV = "MESO_DDT_NUMBA_CACHE"
 
@@ -25,11 +28,60 @@ def cache_enabled() -> bool:
 CACHE = cache_enabled()
 
 
+# the wrappers that make a compiled function callable from Python (argument
+# unboxing) and as a C function pointer: about a third of the compile time
+# of a small kernel, and of no use to a kernel called only by kernels
+_NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+
+class Kernel(CPUDispatcher):
+    """A meso_ddt kernel: a Numba dispatcher whose specializations, as other
+    kernels compile them, have no Python or C-pointer wrapper (see
+    ``_NO_WRAPPERS``). A call from Python goes to a twin dispatcher of the
+    same function with the wrappers, made on first use, cached on disk
+    under its own name (``<qualname>__py``) when the kernel is."""
+
+    def __call__(self, *args, **kws):
+        twin = self.__dict__.get("_py_twin")
+        if twin is None:
+            twin = self._make_twin()
+        return twin(*args, **kws)
+
+    def _make_twin(self):
+        f = self.py_func
+        g = types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
+        g.__qualname__ = f.__qualname__ + "__py"    # its own cache files
+        g.__module__ = f.__module__
+        g.__doc__ = f.__doc__
+        g.__kwdefaults__ = f.__kwdefaults__
+        opts = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS}
+        twin = CPUDispatcher(py_func=g, locals=self.locals, targetoptions=opts)
+        if isinstance(self._cache, FunctionCache):
+            twin.enable_caching()
+        self.__dict__["_py_twin"] = twin
+        return twin
+
+    @property
+    def py_twin(self):
+        """The dispatcher that Python calls go to."""
+        return self.__dict__.get("_py_twin") or self._make_twin()
+
+
 def njit(*args, **kwargs):
-    """``numba.njit`` whose ``cache=True`` is honoured only when the cache is on."""
+    """``numba.njit`` whose ``cache=True`` is honoured only when the cache
+    is on, returning a :class:`Kernel`."""
     if kwargs.get("cache"):
         kwargs["cache"] = CACHE
-    return numba.njit(*args, **kwargs)
+    kwargs.update(_NO_WRAPPERS)
+    if args and callable(args[0]):
+        return _kernel(numba.njit(**kwargs)(args[0]))
+    dec = numba.njit(*args, **kwargs)
+    return lambda f: _kernel(dec(f))
+
+
+def _kernel(disp):
+    disp.__class__ = Kernel
+    return disp
 
 
 class CompileTimer:
@@ -57,4 +109,4 @@ class CompileTimer:
         return self._listener.duration if self._listener.done else 0.0
 
 
-__all__ = ["njit", "prange", "CACHE", "cache_enabled", "ENV", "CompileTimer"]
+__all__ = ["njit", "prange", "CACHE", "cache_enabled", "ENV", "CompileTimer", "Kernel"]
