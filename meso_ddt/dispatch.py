@@ -101,7 +101,7 @@ def closure_psi_max(cl, cp):
     raise NotImplementedError
 
 
-@overload(closure_psi_eq, inline="always")
+@overload(closure_psi_eq)
 def _ol_psi_eq(cl, phi, cp):
     fn = _impl(cl, "psi_eq")
 
@@ -110,7 +110,7 @@ def _ol_psi_eq(cl, phi, cp):
     return impl
 
 
-@overload(closure_B, inline="always")
+@overload(closure_B)
 def _ol_B(cl, psi, cp):
     fn = _impl(cl, "B")
 
@@ -119,7 +119,7 @@ def _ol_B(cl, psi, cp):
     return impl
 
 
-@overload(closure_dB, inline="always")
+@overload(closure_dB)
 def _ol_dB(cl, psi, cp):
     fn = _impl(cl, "dB")
 
@@ -128,7 +128,7 @@ def _ol_dB(cl, psi, cp):
     return impl
 
 
-@overload(closure_psi_max, inline="always")
+@overload(closure_psi_max)
 def _ol_psi_max(cl, cp):
     fn = _impl(cl, "psi_max")
 
@@ -154,7 +154,7 @@ def solid_compressible(so):
     raise NotImplementedError
 
 
-@overload(solid_state, inline="always")
+@overload(solid_state)
 def _ol_state(so, rho_s, ep):
     fn = _impl(so, "state")
 
@@ -163,7 +163,7 @@ def _ol_state(so, rho_s, ep):
     return impl
 
 
-@overload(solid_e_cold, inline="always")
+@overload(solid_e_cold)
 def _ol_e_cold(so, rho_s, ep):
     fn = _impl(so, "e_cold")
 
@@ -172,7 +172,7 @@ def _ol_e_cold(so, rho_s, ep):
     return impl
 
 
-@overload(solid_compressible, inline="always")
+@overload(solid_compressible)
 def _ol_compressible(so):
     flag = bool(_impl(so, "COMPRESSIBLE"))
 
