@@ -37,9 +37,11 @@ _NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 class Kernel(CPUDispatcher):
     """A meso_ddt kernel: a Numba dispatcher whose specializations, as other
     kernels compile them, have no Python or C-pointer wrapper (see
-    ``_NO_WRAPPERS``). A call from Python goes to a twin dispatcher of the
-    same function with the wrappers, made on first use, cached on disk
-    under its own name (``<qualname>__py``) when the kernel is."""
+    ``_NO_WRAPPERS``); they are cached under ``<qualname>__k``. A call
+    from Python goes to a twin dispatcher of the function with the
+    wrappers, made on first use and cached (when the kernel is) under the
+    function's own name, as before: a cache written by one version is
+    never read by the other as something it is not."""
 
     def __call__(self, *args, **kws):
         twin = self.__dict__.get("_py_twin")
@@ -48,14 +50,8 @@ class Kernel(CPUDispatcher):
         return twin(*args, **kws)
 
     def _make_twin(self):
-        f = self.py_func
-        g = types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
-        g.__qualname__ = f.__qualname__ + "__py"    # its own cache files
-        g.__module__ = f.__module__
-        g.__doc__ = f.__doc__
-        g.__kwdefaults__ = f.__kwdefaults__
         opts = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS}
-        twin = CPUDispatcher(py_func=g, locals=self.locals, targetoptions=opts)
+        twin = CPUDispatcher(py_func=self.__dict__["_py_function"], locals=self.locals, targetoptions=opts)
         if isinstance(self._cache, FunctionCache):
             twin.enable_caching()
         self.__dict__["_py_twin"] = twin
@@ -67,6 +63,16 @@ class Kernel(CPUDispatcher):
         return self.__dict__.get("_py_twin") or self._make_twin()
 
 
+def _renamed(f, qualname):
+    g = types.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
+    g.__qualname__ = qualname
+    g.__module__ = f.__module__
+    g.__doc__ = f.__doc__
+    g.__kwdefaults__ = f.__kwdefaults__
+    g.__wrapped__ = f
+    return g
+
+
 def njit(*args, **kwargs):
     """``numba.njit`` whose ``cache=True`` is honoured only when the cache
     is on, returning a :class:`Kernel`."""
@@ -74,13 +80,15 @@ def njit(*args, **kwargs):
         kwargs["cache"] = CACHE
     kwargs.update(_NO_WRAPPERS)
     if args and callable(args[0]):
-        return _kernel(numba.njit(**kwargs)(args[0]))
+        return _kernel(args[0], numba.njit(**kwargs))
     dec = numba.njit(*args, **kwargs)
-    return lambda f: _kernel(dec(f))
+    return lambda f: _kernel(f, dec)
 
 
-def _kernel(disp):
+def _kernel(f, dec):
+    disp = dec(_renamed(f, f.__qualname__ + "__k"))
     disp.__class__ = Kernel
+    disp.__dict__["_py_function"] = f
     return disp
 
 
