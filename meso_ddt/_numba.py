@@ -51,7 +51,10 @@ class Kernel(CPUDispatcher):
 
     def _make_twin(self):
         opts = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS}
-        twin = CPUDispatcher(py_func=self.__dict__["_py_function"], locals=self.locals, targetoptions=opts)
+        f = self.__dict__.get("_py_function")
+        if f is None:                       # a kernel rebuilt by unpickling
+            f = _renamed(self.py_func, self.py_func.__qualname__.removesuffix("__k"))
+        twin = CPUDispatcher(py_func=f, locals=self.locals, targetoptions=opts)
         if isinstance(self._cache, FunctionCache):
             twin.enable_caching()
         self.__dict__["_py_twin"] = twin
