@@ -39,9 +39,10 @@ class Kernel(CPUDispatcher):
     kernels compile them, have no Python or C-pointer wrapper (see
     ``_NO_WRAPPERS``); they are cached under ``<qualname>__k``. A call
     from Python goes to a twin dispatcher of the function with the
-    wrappers, made on first use and cached (when the kernel is) under the
-    function's own name, as before: a cache written by one version is
-    never read by the other as something it is not."""
+    wrappers, made on first use and cached (when the kernel is) under
+    ``<qualname>__py``. Neither name is the function's own, under which
+    older versions cached specializations with wrappers: a cache shared
+    with them never hands a specialization without the wrapper it needs."""
 
     def __call__(self, *args, **kws):
         twin = self.__dict__.get("_py_twin")
@@ -51,10 +52,9 @@ class Kernel(CPUDispatcher):
 
     def _make_twin(self):
         opts = {k: v for k, v in self.targetoptions.items() if k not in _NO_WRAPPERS}
-        f = self.__dict__.get("_py_function")
-        if f is None:                       # a kernel rebuilt by unpickling
-            f = _renamed(self.py_func, self.py_func.__qualname__.removesuffix("__k"))
-        twin = CPUDispatcher(py_func=f, locals=self.locals, targetoptions=opts)
+        f = self.__dict__.get("_py_function", self.py_func)    # (none in a kernel rebuilt by unpickling)
+        g = _renamed(f, f.__qualname__.removesuffix("__k") + "__py")
+        twin = CPUDispatcher(py_func=g, locals=self.locals, targetoptions=opts)
         if isinstance(self._cache, FunctionCache):
             twin.enable_caching()
         self.__dict__["_py_twin"] = twin
