@@ -36,3 +36,42 @@ def limited_slope(a, b, limiter):
     s1 = _minmod2(2.0 * a, b)
     s2 = _minmod2(a, 2.0 * b)
     return s1 if abs(s1) > abs(s2) else s2
+
+
+@njit(cache=True, inline="always")
+def slope_d(a, b, limiter):
+    """:func:`limited_slope` (the same value, bit for bit) and its partials
+    ``(L, dL/da, dL/db)`` (the implicit scheme's Newton Jacobian,
+    :mod:`~meso_ddt.transient.implicit`); zero at extrema. Van Leer's
+    ``2ab/(a + b)`` is smooth away from extrema; the others are piecewise
+    linear (the partials of the branch taken)."""
+    if a * b <= 0.0:
+        return 0.0, 0.0, 0.0
+    if limiter == 0:
+        if abs(a) < abs(b):
+            return a, 1.0, 0.0
+        return b, 0.0, 1.0
+    if limiter == 1:
+        s = a + b
+        return 2.0 * a * b / s, 2.0 * b * b / (s * s), 2.0 * a * a / (s * s)
+    if limiter == 2:
+        c = 0.5 * (a + b)
+        if abs(2.0 * a) < abs(2.0 * b):
+            m, ma, mb = 2.0 * a, 2.0, 0.0
+        else:
+            m, ma, mb = 2.0 * b, 0.0, 2.0
+        if abs(c) < abs(m):
+            return c, 0.5, 0.5
+        return m, ma, mb
+    # superbee: the larger of minmod(2a, b) and minmod(a, 2b)
+    if abs(2.0 * a) < abs(b):
+        s1, a1, b1 = 2.0 * a, 2.0, 0.0
+    else:
+        s1, a1, b1 = b, 0.0, 1.0
+    if abs(a) < abs(2.0 * b):
+        s2, a2, b2 = a, 1.0, 0.0
+    else:
+        s2, a2, b2 = 2.0 * b, 0.0, 2.0
+    if abs(s1) > abs(s2):
+        return s1, a1, b1
+    return s2, a2, b2

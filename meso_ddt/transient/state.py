@@ -55,6 +55,21 @@ N_W = 8
  ACC_FAIL_TIME,        # time (s) of the step where it failed
  ) = range(9)
 N_ACC = 9
+# the implicit scheme's accounts (meso_ddt.transient.implicit), after the
+# shared ones; there ACC_NEWTON_MAX/ACC_NEWTON_SUM count Newton increments
+# per stage and ACC_NEWTON_FAIL hard failures (the step size collapsed)
+(ACC_STEPS,            # accepted steps
+ ACC_REJECT_ERR,       # steps rejected by the error estimate
+ ACC_REJECT_ENERGY,    # ... by the energy-residual check
+ ACC_REJECT_NEWTON,    # ... because Newton did not converge (or left the valid range)
+ ACC_ENERGY_RES,       # sum of the per-step energy residuals R (J m-2)
+ ACC_DISS,             # sum of the per-step Eq. 5 dissipation (J m-2)
+ ACC_ENERGY_RES_MIN,   # most negative R/(dissipated + exchanged) of a step (0 if none)
+ ACC_H_MIN,            # smallest accepted step (s)
+ ACC_H_MAX,            # largest accepted step (s)
+ ACC_STAGES,           # stages tried
+ ) = range(N_ACC, N_ACC + 10)
+N_ACC_IMPLICIT = N_ACC + 10
 
 # records of a chunk (shape (N_REC, k + 1, n_cells)); REC_T uses column 0
 REC_T, REC_E, REC_S = range(3)

@@ -147,6 +147,7 @@ class Bulk:
     :func:`~meso_ddt.transient.state.row_length`); ``b.t`` (s) and
     ``b.steps`` count the run."""
 
+    scheme = "explicit"
     CHUNK = 50      # steps per kernel call of advance()
 
     def __init__(self, q, x_f, s, model, tab=None):
@@ -241,13 +242,17 @@ ROWS = {"V": st.V, "u": st.U, "E": st.E, "phi": st.PHI, "phi_tilde": st.PHI_TILD
         "e_diss": st.E_DISS, "e_num": st.E_NUM, "de_step": st.DE_STEP}
 
 
-def warm(model) -> None:
-    """Compile (or load) the bulk kernels for a model: a few steps of a
-    tiny bed."""
+def warm_bulk(model) -> Bulk:
+    """A tiny bed at rest (8 cells, piston at 10 m/s) to compile kernels on."""
     p = model.params
     n = 8
     rho0 = p.rho_s0 * p.phi0
-    b = Bulk.of(np.full(n, 1.0 / rho0), np.zeros(n), np.zeros(n), np.full(n, p.phi0), np.full(n, p.phi0),
-                np.linspace(0.0, 1e-4, n + 1), model, dm=rho0 * 1e-4 / n, mu_c=p.mu_c, mu_tilde=p.mu_tilde,
-                u_p=10.0)
-    b.advance(1e-9, 2)
+    return Bulk.of(np.full(n, 1.0 / rho0), np.zeros(n), np.zeros(n), np.full(n, p.phi0), np.full(n, p.phi0),
+                   np.linspace(0.0, 1e-4, n + 1), model, dm=rho0 * 1e-4 / n, mu_c=p.mu_c,
+                   mu_tilde=p.mu_tilde, u_p=10.0)
+
+
+def warm(model) -> None:
+    """Compile (or load) the bulk kernels for a model: a few steps of a
+    tiny bed."""
+    warm_bulk(model).advance(1e-9, 2)
