@@ -21,7 +21,22 @@ Sections (SI units)::
                order (1 | 2, default 2), limiter ("minmod" | "vanleer" | "mc" |
                "superbee", default "vanleer"), equilibrium_phi_tilde (true:
                phi_tilde = max(phi_tilde, f(phi)); false: Eq. 3 with finite
-               params.mu_tilde), compaction (true; false freezes phi)
+               params.mu_tilde), compaction (true; false freezes phi), scheme
+               ("explicit": MUSCL-Hancock with Strang-split compaction at the
+               CFL step, meso_ddt.transient.stepper; "implicit": TR-BDF2 with
+               the compaction relaxation in the same Newton solve and
+               adaptive large steps, meso_ddt.transient.implicit)
+    [implicit] the implicit scheme's step control (used with scheme =
+               "implicit"): rtol_w (3e-3: Eq. 5 integral per step, relative
+               to h times the largest rate so far), atol_phi (3e-7: phi per
+               step), h_max (1e-6 s), t_grow (1e-6 s) and grow_multiple (20:
+               the step cap grows linearly from one CFL step at t = 0 to
+               grow_multiple CFL steps at t_grow), cfl_max (none: a cap in
+               CFL steps), tol_u (1e-5 m/s) and tol_phi (1e-9: Newton
+               residuals), max_it (8 Newton increments per stage), eps_E
+               (1e-3: a step is rejected if it creates more energy than this
+               fraction of what it dissipates and exchanges), w_floor (1e3
+               W/kg: floor of the Eq. 5 rate scale)
     [spheres]  every cell's hot-spot sphere (issue 4): enabled (true), N (100
                radial cells), inert (false), substeps (hydro steps per sphere
                step, 20), skip (true: skip cells until their dissipation
@@ -62,6 +77,7 @@ from .muscl import LIMITERS as LIMITER_CODES
 DRIVES = tuple(DRIVE_CODES)
 LIMITERS = tuple(LIMITER_CODES)
 STOPS = ("any", "beyond-face", "never")
+SCHEMES = ("explicit", "implicit")
 
 
 def _flag(long_name, default):
@@ -99,6 +115,31 @@ class RunOptions:
     limiter: str = field(Spec(long_name="slope limiter", kind="choice", choices=LIMITERS, default="vanleer"))
     equilibrium_phi_tilde: bool = _flag("phi_tilde = max(phi_tilde, f(phi))", True)
     compaction: bool = _flag("compaction on (false freezes phi)", True)
+    scheme: str = field(Spec(long_name="time integration of the bulk", kind="choice", choices=SCHEMES,
+                             default="explicit"))
+
+
+@dataclass(frozen=True)
+class Implicit:
+    """[implicit]: step control of the implicit scheme (meso_ddt.transient.implicit.DEFAULTS)."""
+    rtol_w: float = field(Spec("1", "Eq. 5 integral error per step, relative to h w_ref", 0.0, 1.0,
+                               default=3e-3))
+    atol_phi: float = field(Spec("1", "phi error per step", 0.0, 0.1, default=3e-7))
+    h_max: float = field(Spec("s", "largest step", 0.0, default=1e-6))
+    t_grow: float = field(Spec("s", "start-up time over which the step cap grows", 0.0, lo_open=False,
+                               default=1e-6))
+    grow_multiple: float = field(Spec("1", "step cap at t_grow, in CFL steps", 1.0, lo_open=False,
+                                      default=20.0))
+    cfl_max: float = field(Spec("1", "step cap in CFL steps (none: no cap)", 0.0, optional=True,
+                                default=None))
+    tol_u: float = field(Spec("m s-1", "Newton residual of u and Z V", 0.0, default=1e-5))
+    tol_phi: float = field(Spec("1", "Newton residual of phi and phi_tilde", 0.0, 1e-3, hi_open=False,
+                                default=1e-9))
+    max_it: int = field(Spec("1", "Newton increments per stage", 1, 100, False, False, kind="int",
+                             default=8))
+    eps_E: float = field(Spec("1", "energy created by a step, relative to the energy it dissipates and "
+                              "exchanges, that rejects it", 0.0, default=1e-3))
+    w_floor: float = field(Spec("W kg-1", "floor of the Eq. 5 rate scale w_ref", 0.0, default=1e3))
 
 
 @dataclass(frozen=True)
@@ -130,7 +171,8 @@ class Output:
                                          default=None))
 
 
-SECTIONS = {"piston": Piston, "grid": Grid, "run": RunOptions, "spheres": Spheres, "output": Output}
+SECTIONS = {"piston": Piston, "grid": Grid, "run": RunOptions, "implicit": Implicit, "spheres": Spheres,
+            "output": Output}
 SCHEMA = {name: specs_of(cls) for name, cls in SECTIONS.items()}
 MAX_CELLS = 10_000_000
 
@@ -159,6 +201,8 @@ class RunConfig:
     profiles: bool = True
     checkpoint_every: float | None = None
     table: str | None = None
+    scheme: str = "explicit"
+    implicit: dict = dc_field(default_factory=dict)
     data: dict = dc_field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -268,7 +312,7 @@ def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
                      cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
                      profiles=bool(o["profiles"]),
                      checkpoint_every=None if o["checkpoint_every"] is None else float(o["checkpoint_every"]),
-                     table=table, data=resolved)
+                     table=table, scheme=r["scheme"], implicit=dict(resolved["implicit"]), data=resolved)
 
 
 def _check_piston(pi: dict, given, base_dir, errors: list):

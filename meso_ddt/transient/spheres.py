@@ -312,10 +312,10 @@ class Spheres:
         from ..sphere.layout import SP_Z
         return float(self.sp[SP_Z])
 
-    def advance_chunk(self, b, t_stop):
-        """k hydro steps of the Bulk ``b`` (or fewer, to land on t_stop) and
-        one sphere step over them. Returns the hydro steps taken."""
-        t0 = b.t
+    def _explicit_steps(self, b, t_stop):
+        """k Strang steps of the explicit Bulk ``b`` (fewer to land on
+        t_stop), recorded; the stage values by :func:`stage_values`.
+        Returns the steps taken."""
         t, m = bulk_chunk(b.q, b.x_f, b.t, float(t_stop), b.s, b.tab, b.model.m, b.w, b.acc, self.rec)
         b.t = t
         b.steps += m
@@ -327,6 +327,37 @@ class Spheres:
         n = self.n
         self.prev[1] = self.rec[REC_E, m, :n] - self.rec[REC_E, m - 1, :n]
         self.prev[2] = self.rec[REC_S, m, :n] - self.rec[REC_S, m - 1, :n]
+        return m
+
+    def _implicit_step(self, b, t_stop):
+        """One accepted step of the ImplicitBulk ``b`` (TR-BDF2 with the
+        sphere's stage fraction GAMMA): its stage values are exact, the
+        Eq. 5 dissipation of the step and of its first stage and sigma at
+        the start, the stage and the end (Eq. 12, grown by the bulk step).
+        Returns the steps taken (0 or 1)."""
+        from .implicit import R_SIG0, R_SIG1
+        m = b.advance(float(t_stop), 1)
+        if m == 0:
+            return 0
+        n = self.n
+        st_ = self.stage
+        de = b.de_step
+        st_[ST_DE] = de
+        st_[ST_DE1] = np.minimum(np.maximum(b.de_stage, 0.0), de)
+        st_[ST_SIG0] = b.wk[R_SIG0, :n]
+        st_[ST_SIG1] = b.wk[R_SIG1, :n]
+        st_[ST_SIG2] = b.sigma
+        return m
+
+    def advance_chunk(self, b, t_stop):
+        """One sphere step over the bulk's steps to it: k hydro steps of an
+        explicit Bulk ``b`` (or fewer, to land on t_stop), one accepted step
+        of an implicit one. Returns the bulk steps taken."""
+        t0 = b.t
+        m = _BULK_STEPS[b.scheme](self, b, t_stop)
+        if m == 0:
+            return 0
+        t = b.t
         thermal_energy(b.q, b.model.m, self.cells[:, D_ETH])
         h = t - t0
         self.node_updates += int(np.count_nonzero(self.cells[:, D_STATE] == S_ACTIVE)) * self.N
@@ -351,3 +382,7 @@ class Spheres:
     def r_c(self, b):
         """Localization centre radii (m) of the cells of Bulk ``b``."""
         return self.grid.r_o * np.cbrt(np.minimum(b.sigma, 1.0))
+
+
+# how the spheres take their step from each bulk scheme (Bulk.scheme)
+_BULK_STEPS = {"explicit": Spheres._explicit_steps, "implicit": Spheres._implicit_step}

@@ -40,11 +40,15 @@ from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, fra
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
+from .implicit import ImplicitBulk
 from .stepper import Bulk, front_position
 from .writer import FrameWriter
 from .zones import IgnitionLog, foot_level
 
-CHUNK_STEPS = Bulk.CHUNK     # bulk-only: steps between front samples / progress updates
+CHUNK_STEPS = Bulk.CHUNK     # bulk-only explicit: steps between front samples / progress updates
+# the bulk steppers of run.scheme: (explicit Bulk, config) -> the run's bulk
+SCHEMES = {"explicit": lambda b, cfg: b,
+           "implicit": lambda b, cfg: ImplicitBulk.from_bulk(b, cfg.implicit)}
 CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
 
 
@@ -62,20 +66,23 @@ def as_config(config, overrides=()) -> RunConfig:
 
 
 def initial_bulk(cfg: RunConfig, tab=None) -> Bulk:
-    """Bed at rest (phi0, rho_s0, T0, P = 0) on [0, length], piston at x = 0;
+    """Bed at rest (phi0, rho_s0, T0, P = 0) on [0, length], piston at x = 0,
+    advanced by the stepper of ``run.scheme`` (:data:`SCHEMES`: a
+    :class:`~.stepper.Bulk` or an :class:`~.implicit.ImplicitBulk`);
     ``tab``: the drive's (times, speeds) if already computed."""
     p = cfg.params
     N = cfg.n_cells
     dx = cfg.length / N
     rho0 = p.rho_s0 * p.phi0
     sigma0 = (loc.r_c0(p) / loc.r_o(p)) ** 3
-    return Bulk.of(np.full(N, 1.0 / rho0), np.zeros(N), np.zeros(N), np.full(N, p.phi0), np.full(N, p.phi0),
-                   np.linspace(0.0, cfg.length, N + 1), model_for(p), sigma=sigma0,
-                   tab=drive_table(cfg) if tab is None else np.vstack(tab),
-                   dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
-                   limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
-                   u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction,
-                   P_Y=p.P_Y)
+    b = Bulk.of(np.full(N, 1.0 / rho0), np.zeros(N), np.zeros(N), np.full(N, p.phi0), np.full(N, p.phi0),
+                np.linspace(0.0, cfg.length, N + 1), model_for(p), sigma=sigma0,
+                tab=drive_table(cfg) if tab is None else np.vstack(tab),
+                dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
+                limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
+                u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction,
+                P_Y=p.P_Y)
+    return SCHEMES[cfg.scheme](b, cfg)
 
 
 def make_spheres(cfg: RunConfig):
@@ -237,7 +244,7 @@ class TubeRun:
 
     def _info_attrs(self) -> dict:
         cfg, es, sph = self.cfg, self.es, self.spheres
-        info = {"u_p": cfg.u_p, "ignited": 0, "drive": cfg.drive, "t_ramp": cfg.t_ramp,
+        info = {"u_p": cfg.u_p, "ignited": 0, "scheme": cfg.scheme, "drive": cfg.drive, "t_ramp": cfg.t_ramp,
                 "dx": cfg.length / cfg.n_cells, "length": cfg.length, "order": cfg.order,
                 "limiter": cfg.limiter, "cfl": cfg.cfl, "equilibrium_phi_tilde": int(cfg.equilibrium_phi_tilde),
                 "D_steady": es.D, "phi_f_steady": es.phi_f, "P_s_f_steady": es.P_s_f}
@@ -310,7 +317,7 @@ class TubeRun:
         b, sph = self.bulk, self.spheres
         t_stop = min(self.next_frame, self.t_end)
         if sph is None:
-            b.advance(t_stop, CHUNK_STEPS)
+            b.advance(t_stop, b.CHUNK)
         else:
             sph.advance_chunk(b, t_stop)
         bad = self._health(full=b.t >= self.next_frame)
@@ -400,7 +407,10 @@ class TubeRun:
             "frames": len(self.frames) if self.keep_frames else (self.writer.k if self.writer else 0),
             "newton_max_iterations": int(b.acc[st.ACC_NEWTON_MAX]),
             "piston_impulse": float(b.acc[st.ACC_PISTON_IMPULSE]), "piston_work": float(b.acc[st.ACC_PISTON_WORK]),
+            "scheme": cfg.scheme,
         }
+        if cfg.scheme == "implicit":
+            s.update(b.stats())
         if sph is not None:
             s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
@@ -438,7 +448,11 @@ def _read_restart(path, cfg, output):
     msg = IgnitionLog.restart_problem(loop)
     if msg:
         raise ParameterError([f"restart = {str(path)!r}: {msg}"])
-    old, new = tomllib.loads(toml_text), tomllib.loads(cfg.to_toml())
+    try:        # the old file's config with today's defaults filled in (a section added since)
+        old = tomllib.loads(config_from_dict(tomllib.loads(toml_text)).to_toml())
+    except (ParameterError, tomllib.TOMLDecodeError):
+        old = tomllib.loads(toml_text)
+    new = tomllib.loads(cfg.to_toml())
     for s_, k in CONTINUATION_KEYS:
         for d in (old, new):
             d.get(s_, {}).pop(k, None)
