@@ -122,7 +122,7 @@ class RunOptions:
 @dataclass(frozen=True)
 class Implicit:
     """[implicit]: step control of the implicit scheme (meso_ddt.transient.implicit.DEFAULTS)."""
-    rtol_w: float = field(Spec("1", "Eq. 5 integral error per step, relative to h w_ref", 0.0, 1.0,
+    rtol_w: float = field(Spec("1", "Eq. 5 integral error per step, relative to h w_ref", 0.0,
                                default=3e-3))
     atol_phi: float = field(Spec("1", "phi error per step", 0.0, 0.1, default=3e-7))
     h_max: float = field(Spec("s", "largest step", 0.0, default=1e-6))

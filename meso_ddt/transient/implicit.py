@@ -991,7 +991,8 @@ def _cap(h, t, h_cfl, drive, t_ramp, t_stop, opt):
     if t < tg:
         h = min(h, h_cfl * (1.0 + (opt[OPT_GROW_MULT] - 1.0) * t / tg))
     cut = False
-    if drive == 1 and t < t_ramp and t + h > t_ramp:
+    # the ramp's corner, unless it is (to rounding) t or t_stop itself
+    if drive == 1 and t + 1e-9 * h < t_ramp and t + h > t_ramp and t_stop - t_ramp > 1e-9 * h:
         h = t_ramp - t
         cut = True
     if t + h >= t_stop or t_stop - (t + h) < 1e-9 * h:
@@ -1050,6 +1051,9 @@ def advance(q, xf, fs, ctl, acc, wk, res, t, t_stop, max_steps, s, tab, m, opt):
         zmax = frozen_impedance(V, phi, wk, m)
         face_coefficients(wk, N)
         h_cfl = cfl * dm / zmax
+        if t_stop - t <= 1e-9 * h_cfl:
+            t = t_stop      # a rounding remnant (t_stop from another sum of times): no step
+            break
         h_prop = ctl[CTL_H]
         h, last, cut = _cap(h_prop, t, h_cfl, drive, t_ramp, t_stop, opt)
         res[6] = -1.0
