@@ -13,10 +13,10 @@ from helpers import CLOSURES, COMPRESSIBLE_SOLIDS, sphere_energy_error
 
 
 def _cfg(drive="impulsive", N=24, k=5, skip=True, inert=False, length=2e-3, dx=20e-6, t_end=None,
-         params=None, **kw):
+         params=None, scheme="explicit", **kw):
     return config_from_dict({"params": params or {}, "piston": {"u_p": 85.6, "drive": drive},
                              "grid": {"length": length, "dx": dx},
-                             "run": {} if t_end is None else {"t_end": t_end},
+                             "run": {"scheme": scheme, **({} if t_end is None else {"t_end": t_end})},
                              "spheres": {"N": N, "substeps": k, "skip": skip, "inert": inert, **kw},
                              "output": {"frame_every": 1e-6}})
 
@@ -26,12 +26,16 @@ CASES = [("A", "murnaghan", 1, False, False), ("A", "murnaghan", 7, True, False)
     [(c, so, 7, True, False) for c in CLOSURES for so in COMPRESSIBLE_SOLIDS if (c, so) != ("A", "murnaghan")]
 
 
+@pytest.mark.parametrize("scheme", ["explicit", "implicit"])
 @pytest.mark.parametrize("closure,solid,k,skip,inert", CASES)
-def test_sphere_energy_equals_bulk_thermal_energy(closure, solid, k, skip, inert):
+def test_sphere_energy_equals_bulk_thermal_energy(closure, solid, k, skip, inert, scheme):
     """Checked after every sphere step of an impulsive start (the face
     cells ignite and are frozen, the wave heats the spheres behind it);
-    every registered closure and compressible solid."""
-    cfg = _cfg(k=k, skip=skip, inert=inert, params={"closure": closure, "solid": solid})
+    every registered closure and compressible solid, both schemes (the
+    implicit one: one sphere step per accepted bulk step, k unused)."""
+    if scheme == "implicit" and k == 1:
+        pytest.skip("k is the explicit scheme's: the same implicit case as k = 7")
+    cfg = _cfg(k=k, skip=skip, inert=inert, params={"closure": closure, "solid": solid}, scheme=scheme)
     worst, b, s, e_th = sphere_energy_error(cfg, 4e-6)
     assert worst <= 1e-6, worst
     assert np.max(e_th) > 1000.0                    # the wave has heated the bed
@@ -43,8 +47,10 @@ def test_sphere_energy_equals_bulk_thermal_energy(closure, solid, k, skip, inert
     assert np.max(np.abs(e_th - b.e_diss - b.e_num)) <= 1e-6
 
 
-def test_outputs_and_averages():
-    ds, summ, b = simulate(_cfg(drive="ramp", N=16, k=10, length=3e-3, t_end=3e-6, stop="never"))
+@pytest.mark.parametrize("scheme", ["explicit", "implicit"])
+def test_outputs_and_averages(scheme):
+    ds, summ, b = simulate(_cfg(drive="ramp", N=16, k=10, length=3e-3, t_end=3e-6, stop="never", scheme=scheme))
+    assert ds.attrs["scheme"] == scheme and 'scheme = "' + scheme + '"' in ds.attrs["config"]
     for v in ("T", "lam", "r_c", "S_hat", "T_hat_max", "T_hat_peak", "e_num", "e_uniform"):
         assert ds[v].dims == ("time", "cell") and ds[v].attrs["units"]
     assert ds["T_hat"].dims == ("time", "cell", "r") and ds["lam_hat"].dims == ("time", "cell", "r")

@@ -17,11 +17,12 @@ STEADY_THRESHOLD = 85.79          # steady solver, Murnaghan, N = 100 (85.792)
 BRACKET = (85.74, 85.84)
 
 
-def _base(dx, k=20, skip=True, length=8e-3):
+def _base(dx, k=20, skip=True, length=8e-3, scheme="explicit"):
     """8 mm bed, front to 4.8 mm: the cells 1-2.5 mm from the piston have
     passed their ignition window (ignition comes ~2.7 us after the front)."""
     return {"piston": {"drive": "steady-history"}, "grid": {"length": length, "dx": dx},
-            "run": {"front_fraction": 0.6}, "spheres": {"N": 100, "substeps": k, "skip": skip}}
+            "run": {"front_fraction": 0.6, "scheme": scheme},
+            "spheres": {"N": 100, "substeps": k, "skip": skip}}
 
 
 @pytest.fixture(scope="module")
@@ -41,6 +42,15 @@ def test_transient_threshold_20um(threshold_20um, steady_threshold):
     r = threshold_20um
     assert r.u_p_hi - r.u_p_lo <= 0.005
     assert abs(r.u_p_threshold - steady_threshold) <= 0.05, (r.u_p_threshold, steady_threshold)
+
+
+def test_implicit_threshold_20um(steady_threshold):
+    """The implicit scheme (issue 13): the tube threshold beyond 1 mm at
+    dx = 20 um is the steady one within 0.02 m/s (explicit: 0.05 m/s)."""
+    r = threshold(_base(20e-6, scheme="implicit"), *BRACKET, tol=0.005, x_min=1e-3)
+    assert r.u_p_hi - r.u_p_lo <= 0.005
+    assert abs(r.u_p_threshold - STEADY_THRESHOLD) <= 0.02, r.u_p_threshold
+    assert abs(r.u_p_threshold - steady_threshold) <= 0.02, (r.u_p_threshold, steady_threshold)
 
 
 @pytest.mark.slow
