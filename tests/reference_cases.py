@@ -25,12 +25,16 @@ DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 # attributes that depend on the machine, the clock or the file name
 VOLATILE = ("history", "wall_time", "cell_updates_per_s", "sphere_node_updates_per_s", "output",
             "restart_file", "compile_time", "run_time", "source", "config")
+# attributes added after the reference files were written, with the value a
+# file without them stands for (issue 13: the bulk scheme; these cases pin
+# the explicit one)
+ADDED = {"scheme": "explicit"}
 
 BULK = {
     "params": {"phi0": 0.655},
     "piston": {"u_p": 85.6, "drive": "ramp", "t_ramp": 2e-6},
     "grid": {"length": 2.0e-3, "dx": 2.0e-5},
-    "run": {"t_end": 3.0e-6},
+    "run": {"t_end": 3.0e-6, "scheme": "explicit"},
     "spheres": {"enabled": False},
     "output": {"frame_every": 1.0e-6},
 }

@@ -34,6 +34,8 @@ CASES = list(rc.NAMES)
 def _same_attrs(a: dict, b: dict, where: str):
     keys = (set(a) | set(b)) - set(rc.VOLATILE)
     for k in sorted(keys):
+        if k in rc.ADDED and k not in a and where in ("/", "."):
+            a = dict(a, **{k: rc.ADDED[k]})      # a reference file older than the attribute
         assert k in a and k in b, f"{where}: attribute {k!r} only in one file"
         va, vb = a[k], b[k]
         if isinstance(va, (float, np.floating)) and np.isnan(va):
