@@ -42,15 +42,18 @@ def _cfg(tmp_path, name, t_end, text=SMALL):
     return str(f)
 
 
-def test_restart_is_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("scheme", ["explicit", "implicit"])
+def test_restart_is_bit_for_bit(tmp_path, scheme):
+    text = SMALL.replace("[run]\n", f'[run]\nscheme = "{scheme}"\n')
     straight = str(tmp_path / "a.nc")
-    assert main(["run", _cfg(tmp_path, "a.toml", 2e-6), "-q", "-o", straight]) == 0
+    assert main(["run", _cfg(tmp_path, "a.toml", 2e-6, text), "-q", "-o", straight]) == 0
     part = str(tmp_path / "b.nc")
-    assert main(["run", _cfg(tmp_path, "b.toml", 1e-6), "-q", "-o", part]) == 0
+    assert main(["run", _cfg(tmp_path, "b.toml", 1e-6, text), "-q", "-o", part]) == 0
     assert os.path.isfile(part + ".restart.nc")
     with xr.open_dataset(part) as ds:
         assert ds.sizes["time"] == 5
-    assert main(["run", _cfg(tmp_path, "b2.toml", 2e-6), "-q", "-o", part,
+        assert ds.attrs["scheme"] == scheme
+    assert main(["run", _cfg(tmp_path, "b2.toml", 2e-6, text), "-q", "-o", part,
                  "--restart", part + ".restart.nc"]) == 0
     with xr.open_dataset(straight) as a, xr.open_dataset(part) as b:
         assert a.sizes == b.sizes and a.sizes["time"] == 9
