@@ -236,7 +236,11 @@ def transient_summary(s: dict) -> str:
                      f"P_s {s['P_s_f_steady'] / 1e6:.4f} MPa)")
     return "\n".join(lines + [
         f"front at {s['x_front'] * 1e3:.3f} mm, t = {s['t_end'] * 1e6:.3f} us; {s['cells']} cells, "
-        f"{s['steps']} steps, wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
+        f"{s['steps']} steps ({s.get('scheme', 'explicit')} scheme"
+        + (f", {s['newton_per_stage']:.2f} Newton increments per stage, {s['reject_error']} error / "
+           f"{s['reject_energy']} energy / {s['reject_newton']} Newton rejections, energy residual "
+           f"{s['energy_residual']:+.1e}" if s.get("scheme") == "implicit" and "newton_per_stage" in s else "")
+        + f"), wall {s['wall_time']:.2f} s ({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s)",
         f"output: {s['output']}" + (f" (restart file {s['restart_file']})" if s.get("restart_file") else ""),
     ])
 
@@ -254,8 +258,9 @@ def _ignition_lines(s: dict) -> list:
     us, mm = 1e6, 1e3
     kind = "inert" if s.get("inert") else "reactive"
     out = [f"hot-spot spheres: N = {s['sphere_N']}, {kind}, {s['sphere_steps']} sphere steps "
-           f"({s['sphere_substeps']} hydro steps each), "
-           f"{s['sphere_node_updates_per_s'] / 1e6:.1f} M node-updates/s"]
+           + ("(one per implicit bulk step), " if s.get("scheme") == "implicit" else
+              f"({s['sphere_substeps']} hydro steps each), ")
+           + f"{s['sphere_node_updates_per_s'] / 1e6:.1f} M node-updates/s"]
     if s.get("first_ignition_zone", "none") == "none":
         out.append("no ignition")
     else:
