@@ -17,6 +17,12 @@ inside ``sphere_chunk`` (Spheres.kernel_time), on all threads and, run
 again, on one core like the C loop. Targets: reactive reference run
 <= 20 s on 2 cores; kernel >= 50 % of the C loop.
 
+``--schemes`` (issue 13): the reactive reference run (runs/hmx_piston_85p6.toml,
+spheres on, ``spheres.stop = "never"``, until the front reaches 15 mm) with
+the explicit and the implicit scheme in one process, compile excluded, and
+the bulk alone (spheres off) with both; targets: implicit <= 1.5 s on 2
+cores and >= 5x faster than explicit.
+
 ``--reference``: wall time of the bulk reference run alone
 (runs/hmx_piston_85p6.toml with ``spheres.enabled=false``, compile
 excluded; target <= 7 s on 2 cores), then, on its end state (every cell
@@ -51,6 +57,8 @@ def main():
                     help="delete Numba's cache of meso_ddt.transient first (it does not see edits of imported modules)")
     ap.add_argument("--coupled", action="store_true", help="benchmark the reference run with spheres")
     ap.add_argument("--reference", action="store_true", help="benchmark the bulk reference run (no spheres)")
+    ap.add_argument("--schemes", action="store_true",
+                    help="reactive reference run with the explicit and the implicit scheme")
     ap.add_argument("--repeat", type=int, default=3, help="runs (with --reference)")
     ap.add_argument("--inert", action="store_true")
     ap.add_argument("--substeps", type=int, default=None)
@@ -62,6 +70,8 @@ def main():
         here = os.path.join(os.path.dirname(__file__), "..", "meso_ddt")
         for f in glob.glob(os.path.join(here, "**", "__pycache__", "*.nb[ic]"), recursive=True):
             os.remove(f)
+    if a.schemes:
+        return schemes(a)
     if a.coupled:
         return coupled(a)
     if a.reference:
@@ -211,6 +221,40 @@ def reference(a):
     full, hydro = per_cell(True), per_cell(False)
     print(f"end state: step {full:.1f} ns/cell-update, hydro alone (compaction off) {hydro:.1f} "
           f"ns/cell-update, source steps {full - hydro:.1f} ns/cell-update")
+
+
+def schemes(a):
+    """The reactive reference run (front to 15 mm) with both schemes, and
+    the bulk alone with both, compile excluded; best of ``--repeat``."""
+    import numba
+
+    from meso_ddt.transient import load_config
+    ref = _ref_path()
+    sets = ["spheres.stop=never", "output.profiles=false", "output.frame_every=1.0"]
+    t0 = time.perf_counter()
+    for sc in ("explicit", "implicit"):
+        _run(load_config(ref, sets + [f"run.scheme={sc}", "grid.length=1e-3", "run.t_end=2e-7"]))
+    print(f"compile/load: {time.perf_counter() - t0:.2f} s; threads {numba.get_num_threads()}")
+    rows = {}
+    for what, extra in (("reactive", []), ("bulk alone", ["spheres.enabled=false"])):
+        for sc in ("explicit", "implicit"):
+            walls = []
+            for _ in range(max(1, a.repeat if sc == "implicit" else min(a.repeat, 1))):
+                r, w = _run(load_config(ref, sets + extra + [f"run.scheme={sc}"]))
+                walls.append(w)
+            s = r.summary
+            rows[(what, sc)] = min(walls)
+            info = (f", {s['newton_per_stage']:.2f} Newton/stage, rejections {s['reject_error']} error "
+                    f"{s['reject_energy']} energy {s['reject_newton']} Newton, energy residual "
+                    f"{s['energy_residual']:+.1e}" if sc == "implicit" else "")
+            ign = (f"; first ignition cell {s['first_ignition_cell']} at {s['first_ignition_time'] * 1e6:.3f} us "
+                   f"({s['first_ignition_zone']}), {s['ignited']} ignited" if "ignited" in s else "")
+            print(f"{what:10s} {sc:8s}: wall {' '.join(f'{w:.2f}' for w in walls)} s; front {s['x_front'] * 1e3:.2f} mm "
+                  f"at {s['t_end'] * 1e6:.2f} us; {s['steps']} bulk steps{info}; D/D_s - 1 = "
+                  f"{s['D_rel_error']:+.2e}{ign}")
+        e, i = rows[(what, "explicit")], rows[(what, "implicit")]
+        print(f"{what:10s}: implicit {i:.2f} s, explicit {e:.2f} s: {e / i:.1f}x"
+              + ("  (targets: implicit <= 1.5 s on 2 cores, >= 5x)" if what == "reactive" else ""))
 
 
 def coupled(a):
