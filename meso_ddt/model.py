@@ -114,8 +114,9 @@ def _warm_steady(model):
 
 
 def _warm_transient(model):
-    from .transient.stepper import warm
-    warm(model)
+    from .transient import implicit, stepper
+    stepper.warm(model)
+    implicit.warm(model)
 
 
 _WARMERS = {"steady": _warm_steady, "transient": _warm_transient}

@@ -25,6 +25,14 @@ the chunk's length ``h`` with the driver every solver uses
   thermal pressure, so is the mechanics; bulk ``T`` and ``lam`` are the
   sphere's volume averages (Eqs. 17-18).
 
+With the implicit bulk scheme (:mod:`~meso_ddt.transient.implicit`,
+``run.scheme = "implicit"``) the spheres take one step per accepted bulk
+step instead: the bulk's TR-BDF2 has the sphere's stage fraction, so the
+dissipation over the stage and the step (the bulk's own quadrature of
+Eq. 5) and ``sigma`` at the start, the stage and the end are exact, with
+no interpolation; the deposits are as above, so the energy identity holds
+the same way.
+
 Cells are skipped (state ``S_SKIP``) until their cumulative dissipation
 exceeds ``SP_SKIP_E`` (J/kg): such a sphere is uniform and unforced, so
 the little it receives is added uniformly (it stays uniform). A sphere
