@@ -29,7 +29,7 @@ def inert_runs():
     out = {}
     for dx in (20e-6, 10e-6):
         cfg = {"piston": {"u_p": U_P, "drive": "steady-history"}, "grid": {"length": 12e-3, "dx": dx},
-               "run": {"front_fraction": 0.75},
+               "run": {"front_fraction": 0.75, "scheme": "explicit"},    # the implicit: below
                "spheres": {"N": 100, "inert": True, "substeps": 20},
                "output": {"frame_every": 1.0, "profiles": False}}
         _, s, b = simulate(cfg, keep_frames=False, drive_table=tab)

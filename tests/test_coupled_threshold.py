@@ -81,7 +81,7 @@ def test_substeps_and_skipping_keep_the_peak():
     peaks = {}
     for k, skip in ((1, False), (20, True), (50, True)):
         cfg = {"piston": {"u_p": 85.6, "drive": "steady-history"}, "grid": {"length": 6e-3, "dx": 20e-6},
-               "run": {"front_fraction": 0.6},
+               "run": {"front_fraction": 0.6, "scheme": "explicit"},
                "spheres": {"N": 100, "inert": True, "substeps": k, "skip": skip},
                "output": {"frame_every": 1.0, "profiles": False}}
         _, s, b = simulate(cfg, keep_frames=False, drive_table=tab)

@@ -22,7 +22,7 @@ EPS = np.finfo(float).eps
 def small(piston):
     """A bulk-only 2 mm bed, dx = 20 um, 3 us (past the 2 us ramp)."""
     return {"piston": piston, "grid": {"length": 2e-3, "dx": 2e-5},
-            "run": {"t_end": 3e-6, "front_fraction": 1.0}, "spheres": {"enabled": False},
+            "run": {"t_end": 3e-6, "front_fraction": 1.0, "scheme": "explicit"}, "spheres": {"enabled": False},
             "output": {"frame_every": 1e-6}}
 
 

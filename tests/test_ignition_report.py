@@ -54,7 +54,9 @@ def test_newton_failure_in_a_coupled_run_is_a_solver_failure(tmp_path, monkeypat
 
     monkeypatch.setattr(spheres.Spheres, "advance_chunk", one_iteration)
     out = str(tmp_path / "fail.nc")
-    assert main(["run", _toml(tmp_path, IMPULSIVE), "-q", "-o", out]) == 1
+    # the explicit scheme's source step (the implicit one's hard failure: test_implicit.py)
+    cfg = dict(IMPULSIVE, run=dict(IMPULSIVE["run"], scheme="explicit"))
+    assert main(["run", _toml(tmp_path, cfg), "-q", "-o", out]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     m = re.search(r"solver failure: compaction source step: Newton did not converge in cell (\d+) "
@@ -73,7 +75,7 @@ def steady_history_run(request):
     3 mm; no stop at ignition."""
     u = request.param
     cfg = {"params": {"solid": "murnaghan"}, "piston": {"u_p": u, "drive": "steady-history"},
-           "grid": {"length": 6e-3, "dx": 20e-6}, "run": {"front_fraction": 0.5},
+           "grid": {"length": 6e-3, "dx": 20e-6}, "run": {"front_fraction": 0.5, "scheme": "explicit"},
            "spheres": {"N": 20, "stop": "never"}, "output": {"frame_every": 1.0, "profiles": False}}
     r = TubeRun(cfg, keep_frames=False, drive_table=steady_history(u, P))
     r.run()

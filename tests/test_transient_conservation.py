@@ -21,7 +21,8 @@ M = MODEL.m
 
 def _bulk(drive, order=2, equilibrium=True, length=2e-3, dx=10e-6):
     cfg = config_from_dict({"piston": {"u_p": 85.6, "drive": drive}, "grid": {"length": length, "dx": dx},
-                            "run": {"order": order, "equilibrium_phi_tilde": equilibrium}})
+                            "run": {"order": order, "equilibrium_phi_tilde": equilibrium,
+                                    "scheme": "explicit"}})     # the implicit one: test_implicit.py
     return initial_bulk(cfg)
 
 

@@ -38,7 +38,7 @@ def steady(request):
 def _cfg(drive, dx, length, ff, closure="A", **run):
     return {"params": {"closure": closure},
             "piston": {"u_p": U_P, "drive": drive}, "grid": {"length": length, "dx": dx},
-            "run": {"front_fraction": ff, **run}, "output": {"frame_every": 1.0},
+            "run": {"front_fraction": ff, "scheme": "explicit", **run}, "output": {"frame_every": 1.0},
             "spheres": {"enabled": False}}     # bulk only (the spheres: test_coupled_*)
 
 

@@ -22,10 +22,11 @@ Sections (SI units)::
                "superbee", default "vanleer"), equilibrium_phi_tilde (true:
                phi_tilde = max(phi_tilde, f(phi)); false: Eq. 3 with finite
                params.mu_tilde), compaction (true; false freezes phi), scheme
-               ("explicit": MUSCL-Hancock with Strang-split compaction at the
-               CFL step, meso_ddt.transient.stepper; "implicit": TR-BDF2 with
-               the compaction relaxation in the same Newton solve and
-               adaptive large steps, meso_ddt.transient.implicit)
+               ("implicit", the default: TR-BDF2 with the compaction
+               relaxation in the same Newton solve and adaptive large steps,
+               meso_ddt.transient.implicit; "explicit": MUSCL-Hancock with
+               Strang-split compaction at the CFL step,
+               meso_ddt.transient.stepper, the reference)
     [implicit] the implicit scheme's step control (used with scheme =
                "implicit"): rtol_w (3e-3: Eq. 5 integral per step, relative
                to h times the largest rate so far), atol_phi (3e-7: phi per
@@ -116,7 +117,7 @@ class RunOptions:
     equilibrium_phi_tilde: bool = _flag("phi_tilde = max(phi_tilde, f(phi))", True)
     compaction: bool = _flag("compaction on (false freezes phi)", True)
     scheme: str = field(Spec(long_name="time integration of the bulk", kind="choice", choices=SCHEMES,
-                             default="explicit"))
+                             default="implicit"))
 
 
 @dataclass(frozen=True)
@@ -201,7 +202,7 @@ class RunConfig:
     profiles: bool = True
     checkpoint_every: float | None = None
     table: str | None = None
-    scheme: str = "explicit"
+    scheme: str = "implicit"
     implicit: dict = dc_field(default_factory=dict)
     data: dict = dc_field(default_factory=dict, compare=False, repr=False)
 
