@@ -10,7 +10,10 @@ Modules, one job each: ``state`` (named rows), ``riemann`` (acoustic
 solver), ``muscl`` (limiters), ``boundaries`` (piston and wall faces),
 ``drives`` (drive tables), ``relaxation`` (SDIRK2 source step, Eqs. 2, 3,
 5), ``hydro`` (hydro step, Eq. 1), ``stepper`` (Strang step and chunk
-kernel, Bulk), ``spheres`` (every cell's sphere), ``zones`` (ignition log),
+kernel, Bulk: ``run.scheme = "explicit"``), ``implicit`` (TR-BDF2 with the
+compaction relaxation in one Newton solve, adaptive large steps,
+ImplicitBulk: ``run.scheme = "implicit"``, the default), ``steady_compare``
+(measurements against the steady wave), ``spheres`` (every cell's sphere), ``zones`` (ignition log),
 ``fields`` and ``writer`` (frames), ``checkpoint`` (restart files),
 ``tuberun`` (the run), ``threshold`` (tube threshold), ``config``.
 """
