@@ -231,7 +231,6 @@ def _map(ax, fig, ds, var, scale, label, cmap="inferno", log=False, n_xi=600, n_
     r_max = core_radius(ds)
     rf = np.linspace(0.0, r_max, n_r)
     z = _on_r(ds, _on_xi(ds, ds[var].values * scale, grid), rf).T
-    kw = {}
     if log:
         cm = mpl.colormaps[cmap].with_extremes(under="white", bad="white")
         vmax = float(np.nanmax(z))
