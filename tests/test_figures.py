@@ -19,7 +19,7 @@ from matplotlib.collections import QuadMesh
 from matplotlib.colors import LogNorm, to_rgba
 
 from meso_ddt import plotting as P
-from meso_ddt.output import write_netcdf
+from meso_ddt.output import result, write_netcdf
 from helpers import TINY_TUBE
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -297,7 +297,7 @@ def test_transient_run_figure(files):
     texts = legend_texts(a)
     assert "compaction front" in texts
     first = [t for t in texts if t.startswith("first ignition: cell")]
-    assert first and f"cell {int(ds.attrs['first_ignition_cell'])}," in first[0]
+    assert first and f"cell {int(result(ds, 'first_ignition_cell'))}," in first[0]
     # the maps are interpolated between the frames: more rows than frames
     assert mesh(a).get_array().shape[0] > 2 * ds.sizes["time"]
     # the hot-spot colours are those of the spheres not ignited

@@ -26,6 +26,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from ..output import result
+
 
 class SteadyReference:
     """The steady wave for ``u_p`` (m/s) and ``params`` from
@@ -36,12 +38,11 @@ class SteadyReference:
     def __init__(self, u_p, params):
         from ..steady import solve
         ds = solve(u_p, params=params, inert=True, N=8, h_max=1e-8, t_obs=60e-6)
-        t = np.asarray(ds.t.values, dtype=float)
-        e = np.asarray(ds.e_diss.values, dtype=float)
-        keep = np.concatenate([[True], np.diff(t) > 0.0])
-        self.t, self.e = t[keep], e[keep]
+        # the file holds accepted steps only: t_particle strictly increases
+        self.t = np.asarray(ds.t_particle.values, dtype=float)
+        self.e = np.asarray(ds.e_diss.values, dtype=float)
         self.total = float(self.e[-1])
-        self.D = float(ds.attrs["D"])
+        self.D = float(result(ds, "D"))
         self.spline = CubicSpline(self.t, self.e)
         self.t_half = float(self._crossing(self.t, self.e, 0.5 * self.total))
         self.ds = ds
