@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 
 from meso_ddt.cli import main
-from meso_ddt.transient import spheres, stepper, tuberun
+from meso_ddt.transient import spheres, tuberun
 
 CONFIG = """
 [params]
@@ -61,35 +61,45 @@ CASES = {
 BULK_ONLY = {"T"}
 
 
-def _poisoned(monkeypatch, poison, bulk_only):
-    """Poison the state after every chunk past T_POISON (a state that stays
-    bad: the spheres are checked in full at frame times only)."""
-    cls, meth = (stepper.Bulk, "advance") if bulk_only else (spheres.Spheres, "advance_chunk")
-    orig = getattr(cls, meth)
-
+def _poisoning(orig, poison, bulk_only):
+    """``orig`` (a bulk's advance or the spheres' advance_chunk) followed by
+    ``poison`` after every chunk past T_POISON: a state that stays bad (the
+    spheres are checked in full at frame times only)."""
     def advance(self, *args):
         out = orig(self, *args)
         b = self if bulk_only else args[0]
         if b.t > T_POISON:
             poison(None if bulk_only else self, b)
         return out
+    return advance
 
-    monkeypatch.setattr(cls, meth, advance)
+
+def _poisoned(monkeypatch, run, poison, bulk_only):
+    """Poison ``run`` through the advance method of its own bulk scheme
+    (explicit or implicit) or of its spheres."""
+    obj, meth = (run.bulk, "advance") if bulk_only else (run.spheres, "advance_chunk")
+    monkeypatch.setattr(type(obj), meth, _poisoning(getattr(type(obj), meth), poison, bulk_only))
 
 
-def _config(tmp_path, bulk_only):
+def _config(tmp_path, bulk_only, scheme=None):
+    text = CONFIG.replace("[spheres]\n", "[spheres]\nenabled = false\n") if bulk_only else CONFIG
+    if scheme:
+        text = text.replace("[run]\n", f"[run]\nscheme = {scheme!r}\n")
     cfg = tmp_path / "h.toml"
-    cfg.write_text(CONFIG.replace("[spheres]\n", "[spheres]\nenabled = false\n") if bulk_only else CONFIG)
+    cfg.write_text(text)
     return str(cfg)
 
 
+@pytest.mark.parametrize("scheme", sorted(tuberun.SCHEMES))
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypatch, name):
+def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypatch, name, scheme):
     poison, head, allowed = CASES[name]
-    _poisoned(monkeypatch, poison, name in BULK_ONLY)
     out = str(tmp_path / "h.nc")
+    run = tuberun.TubeRun(_config(tmp_path, name in BULK_ONLY, scheme), output=out, keep_frames=False)
+    assert run.cfg.scheme == scheme
+    _poisoned(monkeypatch, run, poison, name in BULK_ONLY)
     with pytest.raises(tuberun.HealthError) as e:
-        tuberun.TubeRun(_config(tmp_path, name in BULK_ONLY), output=out, keep_frames=False).run()
+        run.run()
     msg = str(e.value)
     assert msg.startswith(head), msg
     assert allowed in msg and " at t = " in msg and ", step " in msg
@@ -103,7 +113,7 @@ def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypa
 
 
 def test_the_cli_reports_a_health_stop_in_one_line_exit_1(tmp_path, monkeypatch, capsys):
-    _poisoned(monkeypatch, _poison_phi, False)
+    monkeypatch.setattr(spheres.Spheres, "advance_chunk", _poisoning(spheres.Spheres.advance_chunk, _poison_phi, False))
     assert main(["run", _config(tmp_path, False), "-q", "-o", str(tmp_path / "h.nc")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "phi = 1.2 in cell 7" in err[0], err
