@@ -64,17 +64,8 @@ def files(tmp_path_factory):
     (d / "run.toml").write_text(RUN)
     out["transient"] = str(d / "run.nc")
     TubeRun(str(d / "run.toml"), output=out["transient"], keep_frames=False).run()
-    if _has_distributed():
-        out.update(_study_files(d))
+    out.update(_study_files(d))         # dask.distributed is a dependency: no skip
     return out
-
-
-def _has_distributed():
-    try:
-        import distributed  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def _study_files(d):
@@ -98,8 +89,6 @@ def _study_files(d):
 
 
 def _need(files, kind):
-    if kind not in files:
-        pytest.skip("dask.distributed is not installed")
     return files[kind]
 
 
