@@ -339,17 +339,18 @@ def write_netcdf(ds: xr.Dataset, path: str) -> str:
     return path
 
 
-def check_writable(path: str) -> str | None:
-    """A one-line message if ``path`` cannot be written, else None."""
+def check_writable(path: str, ending: str = ".nc") -> str | None:
+    """A one-line message if ``path`` cannot be written, else None
+    (``ending``: what the message says the file name ends in)."""
     d = os.path.dirname(os.path.abspath(path)) or "."
     if os.path.isdir(path):
-        return f"output = {path!r} is a directory: must be a file path ending in .nc"
+        return f"output = {path!r} is a directory: must be a file path ending in {ending}"
     if not os.path.isdir(d):
         return f"output = {path!r}: directory {d!r} does not exist"
     if not os.access(d, os.W_OK):
         return f"output = {path!r}: directory {d!r} is not writable"
     if os.path.exists(path) and not os.path.isfile(path):
-        return f"output = {path!r} exists and is not a regular file: must be a file path ending in .nc"
+        return f"output = {path!r} exists and is not a regular file: must be a file path ending in {ending}"
     if os.path.exists(path) and not os.access(path, os.W_OK):
         return f"output = {path!r} exists and is not writable"
     return None

@@ -767,7 +767,7 @@ def _check_output(output) -> str:
         raise ParameterError([f"output = {output!r}: the figure file must end in "
                               f"{', '.join(FORMATS)}"])
     from .output import check_writable
-    msg = check_writable(output)
+    msg = check_writable(output, ext)
     if msg:
         raise ParameterError([msg])
     return output

@@ -1,6 +1,8 @@
 """Figures: `plot_file` for each file kind, the paper's figure functions."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -192,3 +194,13 @@ def test_fig7_closures_draws_one_curve_per_file(tmp_path):
     assert len(visible[1].get_lines()) == 4                   # 2 files x 2 values of PY_over_Y
     assert r"($\mu$m)" in visible[1].get_xlabel()
     assert is_png(P.save(fig, str(tmp_path / "f7c.png")))
+
+
+def test_an_unwritable_figure_path_names_the_figure_ending(tmp_path, capsys):
+    from meso_ddt.cli import main
+    d = tmp_path / "fig.png"
+    d.mkdir()
+    ref = os.path.join(os.path.dirname(__file__), "data", "ref_steady_inert.nc")
+    assert main(["plot", ref, "-o", str(d)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("is a directory: must be a file path ending in .png"), err
