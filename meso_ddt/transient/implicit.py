@@ -773,6 +773,21 @@ def thermal_energy(V, u, E, phi, pt, m, out):
 
 
 @njit(cache=True)
+def store_fsal(fs, wk, r_g, r_h):
+    """Keep the last stage's rates as the next step's F(y^n) (FSAL): the
+    face states and the Eq. 5 rate from their scratch rows, the Eq. 2 and
+    Eq. 3 rates from rows ``r_g``, ``r_h``."""
+    N = fs.shape[1] - 1
+    for j in range(N + 1):
+        fs[FS_PF, j] = wk[R_PF, j]
+        fs[FS_UF, j] = wk[R_UF, j]
+    for i in range(N):
+        fs[FS_G, i] = wk[r_g, i]
+        fs[FS_H, i] = wk[r_h, i]
+        fs[FS_W, i] = wk[R_W, i]
+
+
+@njit(cache=True)
 def init_fsal(V, u, phi, pt, fs, t, wk, m, mu_c, mu_t, equilibrium, compaction, limiter, slopes, s, tab,
               u_wall):
     """F(y) at the state (t, V, u, phi, pt) into ``fs`` (faces P*, u*; cells
@@ -784,13 +799,7 @@ def init_fsal(V, u, phi, pt, fs, t, wk, m, mu_c, mu_t, equilibrium, compaction, 
         wk[R_PT0, i] = pt[i]
     eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction)
     eval_faces(u, wk, piston_velocity(t, s, tab), u_wall, limiter, slopes)
-    for j in range(N + 1):
-        fs[FS_PF, j] = wk[R_PF, j]
-        fs[FS_UF, j] = wk[R_UF, j]
-    for i in range(N):
-        fs[FS_G, i] = wk[R_G, i]
-        fs[FS_H, i] = wk[R_H, i]
-        fs[FS_W, i] = wk[R_W, i]
+    store_fsal(fs, wk, R_G, R_H)
 
 
 @njit(cache=True)
@@ -1091,13 +1100,8 @@ def advance(q, xf, fs, ctl, acc, wk, res, t, t_stop, max_steps, s, tab, m, opt):
             else:
                 acc[ACC_WALL_IMPULSE] += Pw
                 acc[ACC_WALL_WORK] += Ww
-        for j in range(N + 1):
-            fs[FS_PF, j] = wk[R_PF, j]
-            fs[FS_UF, j] = wk[R_UF, j]
+        store_fsal(fs, wk, R_G2, R_H2)
         for i in range(N):
-            fs[FS_G, i] = wk[R_G2, i]
-            fs[FS_H, i] = wk[R_H2, i]
-            fs[FS_W, i] = wk[R_W, i]
             e_diss[i] += de_step[i]
             e_num[i] += (eth[i] - wk[R_ETH0, i]) - de_step[i]
             # Eq. 12 over each stage with the stage's mean rho_s
