@@ -56,6 +56,29 @@ substeps = 10
 """
 
 
+# a 2 mm coupled tube, 100 cells, frames every 0.25 us, run to t_end
+# (format it): for the restart, crash and health tests
+SMALL_COUPLED = """
+[params]
+phi0 = 0.655
+[piston]
+u_p = 85.6
+drive = "ramp"
+t_ramp = 2e-6
+[grid]
+length = 2.0e-3
+dx = 2.0e-5
+[run]
+t_end = {t_end}
+[spheres]
+N = 20
+substeps = 5
+stop = "never"
+[output]
+frame_every = 2.5e-7
+"""
+
+
 def loopback_cluster(n_workers):
     """A LocalCluster as the package starts one (meso_ddt.studies.cluster):
     processes of one single-threaded worker each, on 127.0.0.1 only."""

@@ -8,25 +8,9 @@ import xarray as xr
 from meso_ddt.cli import main
 from meso_ddt.transient import spheres, tuberun
 
-CONFIG = """
-[params]
-phi0 = 0.655
-[piston]
-u_p = 85.6
-drive = "ramp"
-t_ramp = 2e-6
-[grid]
-length = 2.0e-3
-dx = 2.0e-5
-[run]
-t_end = 2e-6
-[spheres]
-N = 20
-substeps = 5
-stop = "never"
-[output]
-frame_every = 2.5e-7
-"""
+from helpers import SMALL_COUPLED
+
+CONFIG = SMALL_COUPLED.format(t_end=2e-6)
 
 T_POISON = 6e-7          # after the frame at 0.5 us: frames 0, 0.25, 0.5 us are good
 

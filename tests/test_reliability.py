@@ -15,26 +15,9 @@ import xarray as xr
 from meso_ddt.cli import main
 from meso_ddt.output import scalars
 
-SMALL = """
-[params]
-phi0 = 0.655
-[piston]
-u_p = 85.6
-drive = "ramp"
-t_ramp = 2e-6
-[grid]
-length = 2.0e-3
-dx = 2.0e-5
-[run]
-t_end = {t_end}
-[spheres]
-N = 20
-substeps = 5
-stop = "never"
-[output]
-frame_every = 2.5e-7
-checkpoint_every = 1.0e-6
-"""
+from helpers import SMALL_COUPLED
+
+SMALL = SMALL_COUPLED + "checkpoint_every = 1.0e-6\n"
 
 
 def _cfg(tmp_path, name, t_end, text=SMALL):
