@@ -18,17 +18,20 @@ computation itself: text (``status``, ``message``, zone names) and costs
 before this rule), or all scalars at once with :func:`scalars`.
 
 Coordinates: steady files ``xi`` (m, ``axis = "X"``, strictly
-decreasing: accepted steps only) and ``r``; transient files ``time``
-(float seconds since piston impact, ``axis = "T"``, units ``s``: no
-reference date, so ``xr.open_dataset(path)`` gives float seconds and no
-``decode_times=False`` is needed), ``cell`` and ``r``, with ``x(time,
-cell)`` an auxiliary coordinate (``coordinates`` attribute of every
-field), and the radial profiles on their own, coarser ``profile_time``
-(s). CF asks a T axis for a reference date ("s since ..."), which
-xarray would decode to datetimes; the files keep seconds since impact,
-the one departure the CF checker reports (:data:`TIME_CAVEAT`).
+decreasing: accepted steps only) and ``r``; transient files ``t_frame``
+(s since piston impact: the paper's t at each frame), ``cell`` (the
+Lagrangian cell index from the piston, ``axis = "X"``) and ``r``, with
+``x(t_frame, cell)`` an auxiliary coordinate (``coordinates`` attribute
+of every field), and the radial profiles on their own, coarser
+``t_profile`` (s). The time since impact has no reference date, while CF
+gives a time coordinate (one named ``time``, or with ``axis = "T"`` or
+``standard_name = "time"``) units "s since <date>", which xarray decodes
+to datetimes: so the frame time is ``t_frame``, plain seconds with none
+of those (not ``t``, which would differ from the bulk ``T`` only in
+case), ``xr.open_dataset(path)`` gives float seconds (no
+``decode_times`` needed), and the CF checker reports no error.
 
-Streaming of transient frames (unlimited ``time``) lives beside the
+Streaming of transient frames (unlimited ``t_frame``) lives beside the
 transient solver; it takes its attributes from :data:`VAR_ATTRS` and
 :func:`global_attrs` so that every file speaks the same schema.
 """
@@ -53,8 +56,8 @@ VAR_ATTRS = {
     # coordinates
     "xi": ("m", "position in the wave frame (only differences are physical)"),
     "t_particle": ("s", "particle time since the start of the path"),
-    "time": ("s", "time since piston impact"),
-    "profile_time": ("s", "time since piston impact of the radial profiles"),
+    "t_frame": ("s", "time since piston impact"),
+    "t_profile": ("s", "time since piston impact of the radial profiles"),
     "x": ("m", "position of the cell centre"),
     "r": ("m", "radial position in the localization sphere"),
     "cell": ("1", "Lagrangian cell index from the piston"),
@@ -190,7 +193,7 @@ COUNTS = ("n_solves", "n_runs", "n_ignited_cells", "ignition_cell", "first_ignit
           "n_ignited_face", "n_ignited_startup", "n_ignited_steady", "round", "run", "cell")
 FILL_INT = -1
 # CF axes of the coordinates (cf_xarray's ds.cf.axes finds them)
-AXES = {"xi": "X", "time": "T"}
+AXES = {"xi": "X", "cell": "X"}
 
 # the scalar results, by file kind: 0-d variables (the rule above); every
 # other scalar of a computation is a setting or its record (attributes)
@@ -212,11 +215,6 @@ RESULTS = {
 # scalars a transient file does not repeat as a result: its time series holds them
 NOT_RESULTS = ("x_front",)
 
-# what the CF checker (compliance-checker --test=cf:1.11) reports on a
-# transient file, and only there: ``time`` is seconds since impact, not a
-# calendar time with a reference date (see the module docstring)
-TIME_CAVEAT = ("time does not have correct time units",
-               "Coordinate variable 'time' should have standard_name='time'")
 
 
 def var_attrs(name: str, kind: str | None = None) -> dict:

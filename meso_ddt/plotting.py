@@ -665,7 +665,7 @@ def _hot_spot_scale(T, ignited):
 def fig_transient(ds, cells=None) -> Figure:
     """x-t diagrams of phi and P, the hot-spot map T_hat_max(x, t) and the
     hot-spot history (max T_hat over the bed, and at a few cells) of a
-    transient file (dims time, cell; x(time, cell)). The maps are
+    transient file (dims t_frame, cell; x(t_frame, cell)). The maps are
     interpolated linearly in time between the frames; the compaction
     front (x_front) is dashed, the piston face solid. Ignited spheres
     (``sphere_state`` 2) are left out of the hot-spot map and history,
@@ -680,7 +680,7 @@ def fig_transient(ds, cells=None) -> Figure:
     if "sphere_state" in ds and "T_hat_max" in ds:
         ignited = ds["sphere_state"].values == 2
         ds = ds.assign(T_hat_max=ds["T_hat_max"].where(~ignited))
-    t = ds["time"].values * US
+    t = ds["t_frame"].values * US
     x = ds["x"].values * MM
     fig, ax = _fig(2, 2, w=4.8, h=3.4)
     marks = _ignition_marks(ds, x, t)
@@ -796,12 +796,12 @@ def file_kind(path: str) -> str:
             return ds.attrs["meso_ddt_kind"]
         if "xi" in ds.dims:
             return "steady"
-        if "time" in ds.dims and "cell" in ds.dims:
+        if "t_frame" in ds.dims and "cell" in ds.dims:
             return "transient"
         if "u_p_threshold" in ds.attrs:
             return "threshold"
     raise ParameterError([f"file = {path!r} is not a meso_ddt steady, transient or sweep file "
-                          f"(no xi or time/cell dimensions, no sweep groups)"])
+                          f"(no xi or t_frame/cell dimensions, no sweep groups)"])
 
 
 def figure_for_file(path: str) -> Figure:

@@ -62,7 +62,7 @@ def main():
         r = TubeRun(load_config(ref, sets), keep_frames=True)
         ds = r.run()
         s, b = r.summary, r
-        f = ds.isel(time=-1)
+        f = ds.isel(t_frame=-1)
         xt = f["x"].values - float(f["x_front"])
         runs[drive] = (xt, f, s, b)
         print(f"transient, {drive} drive ({cfg0.drive if drive == 'default' else drive}"

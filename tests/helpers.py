@@ -116,13 +116,6 @@ def cf_errors(path) -> list[str]:
     return out
 
 
-def cf_errors_beyond_time(path) -> list[str]:
-    """:func:`cf_errors` less the findings on a transient file's ``time``
-    (seconds since impact, no reference date: meso_ddt.output.TIME_CAVEAT)."""
-    from meso_ddt.output import TIME_CAVEAT
-    return [m for m in cf_errors(path) if not m.startswith(TIME_CAVEAT)]
-
-
 def group_as_file(path, group, out) -> str:
     """Copy one group of a netCDF4 file (a sweep) to a file of its own, the
     root's global attributes with the group's, every variable as stored

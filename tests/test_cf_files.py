@@ -18,8 +18,8 @@ import pytest
 import xarray as xr
 
 import reference_cases as rc
-from helpers import cf_errors, cf_errors_beyond_time, group_as_file
-from meso_ddt.output import RESULTS, TIME_CAVEAT, scalars
+from helpers import cf_errors, group_as_file
+from meso_ddt.output import RESULTS, scalars
 
 STEADY = ("steady_inert", "steady_murnaghan_reactive", "threshold")
 TRANSIENT = tuple(rc.TRANSIENT) + ("restart",)
@@ -35,12 +35,11 @@ def test_steady_and_threshold_files_have_no_cf_errors(name):
 
 
 @pytest.mark.parametrize("name", TRANSIENT)
-def test_transient_files_have_no_cf_errors_but_the_time_units(name):
-    """Transient files: nothing but the documented departure, ``time`` in
-    seconds since impact without a reference date (output.TIME_CAVEAT)."""
-    errs = cf_errors(_ref(name))
-    assert cf_errors_beyond_time(_ref(name)) == [], errs
-    assert all(m.startswith(TIME_CAVEAT) for m in errs)
+def test_transient_files_have_no_cf_errors(name):
+    """Transient files, the restart file among them: ``t_frame`` is plain seconds
+    since impact, no CF time coordinate (which would need a reference
+    date), so the checker has nothing to report."""
+    assert cf_errors(_ref(name)) == []
 
 
 def test_each_sweep_group_has_no_cf_errors(tmp_path):
@@ -103,17 +102,17 @@ def test_transient_axes_coordinates_and_flags():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     with xr.open_dataset(_ref("coupled_reactive")) as ds:          # no decode_times=False needed
-        assert ds.time.dtype == np.float64 and ds.time.attrs["units"] == "s"
-        assert ds.cf.axes["T"] == ["time"]
-        assert "x" in ds.coords and ds.x.dims == ("time", "cell")
+        assert ds.t_frame.dtype == np.float64 and ds.t_frame.attrs["units"] == "s"     # not datetimes
+        assert ds.cf.axes == {"X": ["cell"]}
+        assert "x" in ds.coords and ds.x.dims == ("t_frame", "cell")
         assert ds.T_hat_max.encoding["coordinates"] == "x"
-        ds.T_hat_max.plot(x="x", y="time")
+        ds.T_hat_max.plot(x="x", y="t_frame")
         plt.close("all")
         s = ds.sphere_state
         assert s.dtype == np.int8 and list(s.attrs["flag_values"]) == [0, 1, 2]
         assert s.attrs["flag_meanings"] == "skipped active ignited"
         assert set(np.unique(s.values)) <= {0, 1, 2}
-        assert ds.T_hat.dims == ("profile_time", "cell", "r") and ds.profile_time.attrs["units"] == "s"
+        assert ds.T_hat.dims == ("t_profile", "cell", "r") and ds.t_profile.attrs["units"] == "s"
         assert int(ds.ignited) in (0, 1) and ds.ignited.dtype == np.int8
 
 
@@ -128,13 +127,13 @@ def test_profiles_have_their_own_cadence_and_the_restart_file_says_internal(tmp_
     run = TubeRun(cfg, output=out)
     mem = run.run()
     with xr.open_dataset(out) as f:
-        np.testing.assert_allclose(f.time.values, [0, 0.25e-6, 0.5e-6, 0.75e-6, 1.0e-6], rtol=0, atol=1e-12)
-        assert f.sizes["profile_time"] == 3
-        assert set(f.profile_time.values) <= set(f.time.values)
-        at = f.sel(time=f.profile_time.values)
+        np.testing.assert_allclose(f.t_frame.values, [0, 0.25e-6, 0.5e-6, 0.75e-6, 1.0e-6], rtol=0, atol=1e-12)
+        assert f.sizes["t_profile"] == 3
+        assert set(f.t_profile.values) <= set(f.t_frame.values)
+        at = f.sel(t_frame=f.t_profile.values)
         w = run.spheres.grid.w
         np.testing.assert_allclose(f.T_hat.values.astype(float) @ w, at["T"].values, rtol=1e-6)
-        for v in ("T_hat", "lam_hat", "profile_time", "sphere_state", "T_hat_max"):
+        for v in ("T_hat", "lam_hat", "t_profile", "sphere_state", "T_hat_max"):
             np.testing.assert_array_equal(f[v].values, mem[v].values.astype(f[v].dtype), err_msg=v)
         assert scalars(f)["t_end"] == scalars(mem)["t_end"]
     with netCDF4.Dataset(out + ".restart.nc") as nc:

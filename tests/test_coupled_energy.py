@@ -53,10 +53,10 @@ def test_outputs_and_averages(scheme):
     ds, summ, b = simulate(_cfg(drive="ramp", N=16, k=10, length=3e-3, t_end=3e-6, stop="never", scheme=scheme))
     assert ds.attrs["scheme"] == scheme and 'scheme = "' + scheme + '"' in ds.attrs["config"]
     for v in ("T", "lam", "r_c", "S_hat", "T_hat_max", "T_hat_peak", "e_num", "e_uniform"):
-        assert ds[v].dims == ("time", "cell") and ds[v].attrs["units"]
-    assert ds["T_hat"].dims == ("profile_time", "cell", "r") and ds["lam_hat"].dims == ("profile_time", "cell", "r")
-    assert ds.sizes["profile_time"] == 4          # every 1 us (output.profile_every), frames every 1 us
-    at = ds.sel(time=ds.profile_time.values)     # the frames that carry the profiles
+        assert ds[v].dims == ("t_frame", "cell") and ds[v].attrs["units"]
+    assert ds["T_hat"].dims == ("t_profile", "cell", "r") and ds["lam_hat"].dims == ("t_profile", "cell", "r")
+    assert ds.sizes["t_profile"] == 4          # every 1 us (output.profile_every), frames every 1 us
+    at = ds.sel(t_frame=ds.t_profile.values)     # the frames that carry the profiles
     w = b.spheres.grid.w
     assert np.allclose(at["T"].values, ds["T_hat"].values @ w, rtol=0, atol=1e-9)
     assert np.allclose(at["lam"].values, ds["lam_hat"].values @ w, rtol=0, atol=1e-12)

@@ -288,7 +288,7 @@ def test_transient_run_figure(files):
     first = [t for t in texts if t.startswith("first ignition: cell")]
     assert first and f"cell {int(result(ds, 'first_ignition_cell'))}," in first[0]
     # the maps are interpolated between the frames: more rows than frames
-    assert mesh(a).get_array().shape[0] > 2 * ds.sizes["time"]
+    assert mesh(a).get_array().shape[0] > 2 * ds.sizes["t_frame"]
     # the hot-spot colours are those of the spheres not ignited
     ign = ds["sphere_state"].values == 2
     soon = np.vstack([ign[1:], np.zeros_like(ign[:1])])               # ignites by the next frame
@@ -333,15 +333,15 @@ def as_new_schema(ds, results):
     """``ds`` as the file schema after issue 12 §1 writes it: scalar
     results as 0-d variables (not global attributes), the steady particle
     time as ``t_particle``, the transient radial profiles on their own
-    ``profile_time`` and ``sphere_state`` as int8 flags."""
+    ``t_profile`` and ``sphere_state`` as int8 flags."""
     ds = ds.copy()
     for name in results:
         if name in ds.attrs and name not in ds.variables:
             ds[name] = ((), ds.attrs.pop(name))
     if "t" in ds and "xi" in ds.dims:
         ds = ds.rename({"t": "t_particle"})
-    if "T_hat" in ds and "time" in ds["T_hat"].dims:
-        prof = ds[["T_hat", "lam_hat"]].isel(time=slice(None, None, 2)).rename({"time": "profile_time"})
+    if "T_hat" in ds and "t_frame" in ds["T_hat"].dims:
+        prof = ds[["T_hat", "lam_hat"]].isel(t_frame=slice(None, None, 2)).rename({"t_frame": "t_profile"})
         ds = ds.drop_vars(["T_hat", "lam_hat"]).merge(prof)
     if "sphere_state" in ds:
         ds["sphere_state"] = ds["sphere_state"].astype(np.int8)

@@ -91,7 +91,7 @@ def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypa
     t_bad = float(msg.split(" at t = ")[1].split(" s,")[0])
     assert t_bad > T_POISON
     with xr.open_dataset(out) as ds:
-        assert ds.sizes["time"] >= 3 and float(ds.time[-1]) <= t_bad
+        assert ds.sizes["t_frame"] >= 3 and float(ds.t_frame[-1]) <= t_bad
         assert np.all(ds.phi.values < 1.0) and np.all(ds.T.values > 0.0)
         assert "HealthError" in ds.attrs["status"]
 

@@ -65,7 +65,7 @@ def test_newton_failure_in_a_coupled_run_is_a_solver_failure(tmp_path, monkeypat
     assert m, err
     assert 0 <= int(m.group(1)) < 50 and float(m.group(2)) > 0.6e-6 and int(m.group(3)) > 0
     with xr.open_dataset(out) as ds:
-        assert list(ds.time.values) == [0.0, 0.5e-6]          # the last good frame is kept
+        assert list(ds.t_frame.values) == [0.0, 0.5e-6]          # the last good frame is kept
         assert np.isfinite(ds.phi.values).all()
         assert ds.attrs["status"].startswith("stopped: SolverFailure: compaction source step")
 

@@ -40,19 +40,19 @@ def synthetic_transient(path, n_t=12, n_cell=40, n_r=8, with_hot=True):
     s = 0.5 * (1 + np.tanh((x_front[:, None] - x0[None, :]) / 5e-4))   # 1 behind the front
     x = x0[None, :] + u_p * np.maximum(t[:, None] - x0[None, :] / D, 0.0)
     data = {
-        "x": (("time", "cell"), x),
-        "phi": (("time", "cell"), 0.655 + (0.92 - 0.655) * s),
-        "u": (("time", "cell"), u_p * s),
-        "P": (("time", "cell"), 31.7e6 * s),
-        "T": (("time", "cell"), 300.0 + 2.4 * s),
-        "x_front": ("time", x_front),
+        "x": (("t_frame", "cell"), x),
+        "phi": (("t_frame", "cell"), 0.655 + (0.92 - 0.655) * s),
+        "u": (("t_frame", "cell"), u_p * s),
+        "P": (("t_frame", "cell"), 31.7e6 * s),
+        "T": (("t_frame", "cell"), 300.0 + 2.4 * s),
+        "x_front": ("t_frame", x_front),
     }
     if with_hot:
         Tmax = 300.0 + 430.0 * s * np.exp(-((x_front[:, None] - x0[None, :]) / 1e-3) ** 2)
-        data["T_hat_max"] = (("time", "cell"), Tmax)
+        data["T_hat_max"] = (("t_frame", "cell"), Tmax)
         r = (np.arange(n_r) + 0.5) * 13.76e-6 / n_r
-        data["T_hat"] = (("time", "cell", "r"), 300.0 + (Tmax[..., None] - 300.0) * np.exp(-r / 2e-6))
-    coords = {"time": t, "cell": np.arange(n_cell, dtype=np.int32)}
+        data["T_hat"] = (("t_frame", "cell", "r"), 300.0 + (Tmax[..., None] - 300.0) * np.exp(-r / 2e-6))
+    coords = {"t_frame": t, "cell": np.arange(n_cell, dtype=np.int32)}
     if with_hot:
         coords["r"] = r
     ds = xr.Dataset(data, coords=coords)

@@ -35,12 +35,12 @@ def test_restart_is_bit_for_bit(tmp_path, scheme):
     assert main(["run", _cfg(tmp_path, "b.toml", 1e-6, text), "-q", "-o", part]) == 0
     assert os.path.isfile(part + ".restart.nc")
     with xr.open_dataset(part) as ds:
-        assert ds.sizes["time"] == 5
+        assert ds.sizes["t_frame"] == 5
         assert ds.attrs["scheme"] == scheme
     assert main(["run", _cfg(tmp_path, "b2.toml", 2e-6, text), "-q", "-o", part,
                  "--restart", part + ".restart.nc"]) == 0
     with xr.open_dataset(straight) as a, xr.open_dataset(part) as b:
-        assert a.sizes == b.sizes and a.sizes["time"] == 9
+        assert a.sizes == b.sizes and a.sizes["t_frame"] == 9
         for name in list(a.variables):
             np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
         for k in ("ignited", "steps", "D_measured", "wave_formed", "sphere_steps"):
@@ -73,7 +73,7 @@ def test_nan_stops_the_run_and_keeps_the_last_good_frame(tmp_path, monkeypatch):
     msg = str(e.value)
     assert msg.startswith("phi = nan in cell 7 at t = ") and ", step " in msg
     with xr.open_dataset(out) as ds:
-        assert ds.sizes["time"] == 3                     # frames at 0, 0.25, 0.5 us
+        assert ds.sizes["t_frame"] == 3                     # frames at 0, 0.25, 0.5 us
         assert np.all(np.isfinite(ds.phi.values))
         assert "HealthError" in ds.attrs["status"]
 
@@ -117,7 +117,7 @@ def test_signal_writes_a_final_frame_and_closes(tmp_path, sig):
     assert p.returncode == 130, "".join(err)
     assert "Traceback" not in "".join(err)
     with xr.open_dataset(out) as ds:
-        t = ds.time.values
+        t = ds.t_frame.values
         assert t.size >= 5 and np.all(np.diff(t) > 0)
         regular = np.isclose(t / 2.5e-7, np.round(t / 2.5e-7), rtol=0, atol=1e-6)
         assert np.all(regular[:-1])
@@ -134,5 +134,5 @@ def test_kill_9_leaves_a_readable_file(tmp_path):
     p.kill()
     p.wait(60)
     with xr.open_dataset(out) as ds:
-        assert ds.sizes["time"] >= 4
+        assert ds.sizes["t_frame"] >= 4
         assert np.all(np.isfinite(ds.phi.values))

@@ -87,17 +87,17 @@ def test_streamed_netcdf_and_summary(tmp_path):
         assert k in s
     assert s["cells"] == 100 and s["output"] == str(out)
     with netCDF4.Dataset(out) as nc:
-        assert nc.dimensions["time"].isunlimited()
+        assert nc.dimensions["t_frame"].isunlimited()
         assert len(nc.dimensions["cell"]) == 50
-        nt = len(nc.dimensions["time"])
+        nt = len(nc.dimensions["t_frame"])
         assert nt == s["frames"] >= 3
         for v in ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num"):
-            assert nc[v].dimensions == ("time", "cell")
+            assert nc[v].dimensions == ("t_frame", "cell")
             assert nc[v].units and nc[v].long_name
-        assert "_FillValue" not in nc["time"].ncattrs() and "_FillValue" not in nc["cell"].ncattrs()
+        assert "_FillValue" not in nc["t_frame"].ncattrs() and "_FillValue" not in nc["cell"].ncattrs()
         assert nc.getncattr("u_p") == 85.6 and nc["ignited"][...] == 0       # a setting, a result
         assert nc.getncattr("Conventions") == "CF-1.11" and "[piston]" in nc.getncattr("config")
-        t = nc["time"][:]
+        t = nc["t_frame"][:]
         assert np.all(np.diff(t) > 0) and t[0] == 0.0
         # T = T0 + e_th/c_v with e_th = e_diss + e_num (no other heat source)
         T = nc["T"][-1, :]
@@ -110,6 +110,6 @@ def test_streamed_netcdf_and_summary(tmp_path):
 def test_run_returns_dataset():
     ds = run({"piston": {"u_p": 85.6, "drive": "impulsive"}, "grid": {"length": 1e-3, "dx": 2e-5},
               "run": {"t_end": 1e-6}, "output": {"frame_every": 0.5e-6}, "spheres": {"enabled": False}})
-    assert ds.sizes["time"] == 3 and ds.sizes["cell"] == 50
-    assert ds["x"].dims == ("time", "cell") and int(ds.ignited) == 0
-    assert float(ds.time[-1]) == 1e-6
+    assert ds.sizes["t_frame"] == 3 and ds.sizes["cell"] == 50
+    assert ds["x"].dims == ("t_frame", "cell") and int(ds.ignited) == 0
+    assert float(ds.t_frame[-1]) == 1e-6

@@ -53,13 +53,13 @@ Sections (SI units)::
                x_startup (m, none by default: if set, zones by initial
                distance instead), newton_tol (1e-10)
     [output]   frame_every (s, default 2e-7: the cadence of the scalar and
-               per-cell fields, on ``time``), profile_every (s, default 1e-6:
+               per-cell fields, on ``t_frame``), profile_every (s, default 1e-6:
                the cadence of the radial profiles T_hat, lam_hat, on
-               ``profile_time``; they are written with the first frame and the
+               ``t_profile``; they are written with the first frame and the
                first frame at or after each multiple, so a profile_every
                below frame_every gives them every frame), cell_stride
                (default 1; also the stride of the profiles), profiles (true:
-               write T_hat(profile_time, cell, r) and lam_hat),
+               write T_hat(t_profile, cell, r) and lam_hat),
                checkpoint_every (s of simulated time between restart files
                OUTPUT.restart.nc; none by default)
 
@@ -173,7 +173,7 @@ class Output:
     frame_every: float = field(Spec("s", "time between frames", 0.0, default=2e-7))
     profile_every: float = field(Spec("s", "time between frames of the radial profiles", 0.0, default=1e-6))
     cell_stride: int = field(Spec("1", "cells between written cells", 1, None, False, kind="int", default=1))
-    profiles: bool = _flag("write T_hat(time, cell, r) and lam_hat", True)
+    profiles: bool = _flag("write T_hat(t_frame, cell, r) and lam_hat", True)
     checkpoint_every: float = field(Spec("s", "simulated time between restart files", 0.0, optional=True,
                                          default=None))
 

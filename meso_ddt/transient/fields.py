@@ -47,9 +47,9 @@ def sphere_fields(s, b, params) -> dict:
 
 def frames_dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FIELDS, r=None) -> xr.Dataset:
     """The frames kept in memory, ``[(t, fields, scalars), ...]``, as a
-    Dataset on ``time``, ``cell`` (and ``profile_time``, ``r``: the frames
+    Dataset on ``t_frame``, ``cell`` (and ``t_profile``, ``r``: the frames
     whose fields hold the profiles), in the schema of the streamed file
-    (:mod:`meso_ddt.transient.writer`): ``x(time, cell)`` a coordinate,
+    (:mod:`meso_ddt.transient.writer`): ``x(t_frame, cell)`` a coordinate,
     the :data:`CELL_VARS` on ``cell`` from the last frame, the scalar
     results (of ``info_attrs`` and ``summary``) as 0-d variables."""
     kind = "transient"
@@ -59,24 +59,24 @@ def frames_dataset(frames, cells, info_attrs, toml_text, summary, fields=CELL_FI
     for name in fields:
         if name == "x":
             continue
-        data[name] = (("time", "cell"), np.array([f[1][name] for f in frames]).astype(dtype_of(name)), at(name))
+        data[name] = (("t_frame", "cell"), np.array([f[1][name] for f in frames]).astype(dtype_of(name)), at(name))
     coords_r = {}
     if r is not None:
         prof = [f for f in frames if PROFILE_FIELDS[0] in f[1]]
         for name in PROFILE_FIELDS:
-            data[name] = (("profile_time", "cell", "r"), np.array([f[1][name] for f in prof]), at(name))
-        coords_r = {"profile_time": ("profile_time", np.array([f[0] for f in prof]), at("profile_time")),
+            data[name] = (("t_profile", "cell", "r"), np.array([f[1][name] for f in prof]), at(name))
+        coords_r = {"t_profile": ("t_profile", np.array([f[0] for f in prof]), at("t_profile")),
                     "r": ("r", np.asarray(r), at("r"))}
     for name in FRAME_SCALARS:
-        data[name] = (("time",), np.array([f[2][name] for f in frames]), at(name))
+        data[name] = (("t_frame",), np.array([f[2][name] for f in frames]), at(name))
     for name in CELL_VARS:
         data[name] = (("cell",), np.asarray(frames[-1][1][name]), at(name))
     scal = {**info_attrs, **{k: v for k, v in summary.items()
                              if isinstance(v, (int, float, str)) and k not in ("u_p", "output")}}
     results, settings = split_results(scal, kind)
     data.update(scalar_vars(results, kind))
-    ds = xr.Dataset(data, coords={"time": ("time", t, at("time")), "cell": ("cell", cells, at("cell")),
-                                  "x": (("time", "cell"), np.array([f[1]["x"] for f in frames]), at("x")),
+    ds = xr.Dataset(data, coords={"t_frame": ("t_frame", t, at("t_frame")), "cell": ("cell", cells, at("cell")),
+                                  "x": (("t_frame", "cell"), np.array([f[1]["x"] for f in frames]), at("x")),
                                   **coords_r})
     ds.attrs.update(global_attrs("meso_ddt transient compaction run", toml_text))
     ds.attrs.update(settings)

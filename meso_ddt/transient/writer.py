@@ -1,13 +1,13 @@
 """Streaming netCDF4 writer for transient frames (DESIGN 6).
 
-Dimensions ``time`` (unlimited) and ``cell``; ``x(time, cell)``, an
-auxiliary coordinate (every field on ``(time, cell)`` names it in its
+Dimensions ``t_frame`` (unlimited) and ``cell``; ``x(t_frame, cell)``, an
+auxiliary coordinate (every field on ``(t_frame, cell)`` names it in its
 ``coordinates``), and the cell fields (``phi``, ``phi_tilde``, ``rho``,
 ``u``, ``P``, ``P_s``, ``beta``, ``T``, ``e_diss``, ``e_num`` and the
 spheres' per-cell outputs; ``sphere_state`` an int8 flag) on
-``(time, cell)``; per-frame scalars (``x_front``, ``x_piston``,
-``u_piston``, ``P_piston``) on ``time``. The radial profiles ``T_hat``,
-``lam_hat`` are on ``(profile_time, cell, r)``, ``profile_time``
+``(t_frame, cell)``; per-frame scalars (``x_front``, ``x_piston``,
+``u_piston``, ``P_piston``) on ``t_frame``. The radial profiles ``T_hat``,
+``lam_hat`` are on ``(t_profile, cell, r)``, ``t_profile``
 (unlimited) a coarser cadence of their own. Each frame is appended and the
 file is synced, so a run that stops leaves every frame written so far
 readable. The per-cell variables (``t_arr(cell)``, the front arrival
@@ -46,25 +46,25 @@ class FrameWriter:
         for k, v in {**global_attrs(title, config_toml), **settings}.items():
             nc.setncattr(k, nc_attr(v))
         n = len(cell_index)
-        nc.createDimension("time", None)
+        nc.createDimension("t_frame", None)
         nc.createDimension("cell", n)
-        self._coord("time", "f8", ("time",))
+        self._coord("t_frame", "f8", ("t_frame",))
         self._coord("cell", "i4", ("cell",))[:] = np.asarray(cell_index, dtype=np.int32)
         if r is not None:
-            nc.createDimension("profile_time", None)
+            nc.createDimension("t_profile", None)
             nc.createDimension("r", len(r))
-            self._coord("profile_time", "f8", ("profile_time",))
+            self._coord("t_profile", "f8", ("t_profile",))
             self._coord("r", "f8", ("r",))[:] = np.asarray(r)
             for name in PROFILE_FIELDS:
-                v = nc.createVariable(name, "f4", ("profile_time", "cell", "r"), chunksizes=(1, n, len(r)),
+                v = nc.createVariable(name, "f4", ("t_profile", "cell", "r"), chunksizes=(1, n, len(r)),
                                       zlib=True, complevel=1)
                 v.setncatts(var_attrs(name, KIND))
         for name in self.fields:
-            v = nc.createVariable(name, dtype_of(name), ("time", "cell"), chunksizes=(1, n),
+            v = nc.createVariable(name, dtype_of(name), ("t_frame", "cell"), chunksizes=(1, n),
                                   zlib=True, complevel=1, shuffle=True)     # lossless: half the size
             v.setncatts(var_attrs(name, KIND) if name == "x" else {**var_attrs(name, KIND), "coordinates": "x"})
         for name in FRAME_SCALARS:
-            nc.createVariable(name, "f8", ("time",)).setncatts(var_attrs(name, KIND))
+            nc.createVariable(name, "f8", ("t_frame",)).setncatts(var_attrs(name, KIND))
         for name in CELL_VARS:
             nc.createVariable(name, "f8", ("cell",)).setncatts(var_attrs(name, KIND))
         self._results(results)
@@ -89,13 +89,14 @@ class FrameWriter:
         """Continue an existing file (restart): frames from index ``k`` on
         (profile frames from ``kp`` on) are (re)written, earlier ones kept."""
         self.nc = netCDF4.Dataset(self.path, "a")
-        have = len(self.nc.dimensions["time"])
-        have_p = len(self.nc.dimensions["profile_time"]) if "profile_time" in self.nc.dimensions else 0
+        dims = self.nc.dimensions
+        have = len(dims["t_frame"]) if "t_frame" in dims else -1       # -1: not a file of this layout
+        have_p = len(dims["t_profile"]) if "t_profile" in dims else 0
         missing = [f for f in self.fields + self.profiles + CELL_VARS if f not in self.nc.variables]
         if have < k or (self.profiles and have_p < kp) or len(self.nc.dimensions["cell"]) != n_cells or missing:
             self.nc.close()
             raise ValueError(f"output = {self.path!r} does not hold the {k} frames of the run being "
-                             f"restarted (it has {have}; cells or variables differ: {missing})")
+                             f"restarted (it has {have if have >= 0 else 'no'} frames; cells or variables differ: {missing})")
         self.k = k
         self.kp = kp
 
@@ -103,11 +104,11 @@ class FrameWriter:
         """Append the frame at time ``t`` (s): ``fields`` per cell (with the
         profiles, if this frame writes them), ``scalars`` per frame."""
         k = self.k
-        self.nc["time"][k] = t
+        self.nc["t_frame"][k] = t
         for name in self.fields:
             self.nc[name][k, :] = fields[name]
         if self.profiles and PROFILE_FIELDS[0] in fields:
-            self.nc["profile_time"][self.kp] = t
+            self.nc["t_profile"][self.kp] = t
             for name in self.profiles:
                 self.nc[name][self.kp, :, :] = fields[name]
             self.kp += 1
