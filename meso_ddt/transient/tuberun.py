@@ -137,6 +137,20 @@ def end_state_behind(b: Bulk, x_front):
     return float(b.phi[sel].mean()), float(b.P_s()[sel].mean())
 
 
+# the bulk fields a chunk's health check reads, with their allowed open
+# ranges (lo < value < hi; None: no bound, finite only)
+BULK_RANGES = (("phi", 0.0, 1.0), ("phi_tilde", 0.0, 1.0), ("V", 0.0, None), ("u", None, None),
+               ("E", None, None))
+
+
+def in_range(a, lo=None, hi=None) -> bool:
+    """Whether every entry of ``a`` is finite and inside (lo, hi), from its
+    min and max alone (a NaN makes both NaN, and NaN fails every test): the
+    fast test of every chunk; :func:`bad_value` finds the entry."""
+    a_min, a_max = a.min(), a.max()
+    return bool(a_min > (-np.inf if lo is None else lo) and a_max < (np.inf if hi is None else hi))
+
+
 def bad_value(name, a, t, steps, lo=None, hi=None, cells=None):
     """Message for the first non-finite or out-of-range entry of ``a``
     (allowed: lo < a < hi where given), else None."""
@@ -398,14 +412,13 @@ class TubeRun:
         or inf anywhere in a sphere reaches both; the sphere step itself
         refuses T_hat <= 0), and in full where those are bad."""
         b, sph = self.bulk, self.spheres
-        for name, a, lo, hi in (("phi", b.phi, 0.0, 1.0), ("phi_tilde", b.phi_tilde, 0.0, 1.0),
-                                ("V", b.V, 0.0, None), ("u", b.u, None, None), ("E", b.E, None, None)):
-            msg = bad_value(name, a, b.t, b.steps, lo, hi)
-            if msg:
-                return msg
+        for name, lo, hi in BULK_RANGES:
+            a = getattr(b, name)
+            if not in_range(a, lo, hi):
+                return bad_value(name, a, b.t, b.steps, lo, hi)
         if sph is not None:
             c = sph.cells
-            if full or not np.isfinite(c[:, D_TAVG]).all() or not np.isfinite(c[:, D_TMAX]).all():
+            if full or not in_range(c[:, D_TAVG]) or not in_range(c[:, D_TMAX]):
                 return bad_value("T_hat", sph.T, b.t, b.steps, lo=0.0)
         return None
 
