@@ -70,13 +70,16 @@ def test_newton_failure_in_a_coupled_run_is_a_solver_failure(tmp_path, monkeypat
         assert ds.attrs["status"].startswith("stopped: SolverFailure: compaction source step")
 
 
-@pytest.fixture(scope="module", params=[95.0, 110.0])
+@pytest.fixture(scope="module", params=[(95.0, "explicit"), (110.0, "explicit"), (95.0, "implicit"),
+                                        (110.0, "implicit")], ids=lambda p: f"{p[0]:g}-{p[1]}")
 def steady_history_run(request):
     """Steady-history drive on a 6 mm bed (dx = 20 um, N = 20), front to
-    3 mm; no stop at ignition."""
-    u = request.param
+    3 mm; no stop at ignition; both bulk schemes (the implicit one's
+    mid-level front forms with 2e-3 of speed deviation in its first
+    WINDOW/2, which the zones leave out: zones.IgnitionLog.events)."""
+    u, scheme = request.param
     cfg = {"params": {"solid": "murnaghan"}, "piston": {"u_p": u, "drive": "steady-history"},
-           "grid": {"length": 6e-3, "dx": 20e-6}, "run": {"front_fraction": 0.5, "scheme": "explicit"},
+           "grid": {"length": 6e-3, "dx": 20e-6}, "run": {"front_fraction": 0.5, "scheme": scheme},
            "spheres": {"N": 20, "stop": "never"}, "output": {"frame_every": 1.0, "profiles": False}}
     r = TubeRun(cfg, keep_frames=False, drive_table=steady_history(u, P))
     r.run()

@@ -28,9 +28,18 @@ its position over a window of ``WINDOW`` seconds centred on each sample
 (one-sided at the ends, :func:`local_speed`). It is sampled after every
 chunk, but only while that front is inside the bed: before some cell
 reaches the mid-level there is no such front, and its speed is unknown,
-not unsteady. A hot spot whose interval from ``t_arr`` to its event holds
-no sample of ``D`` (it ignited before the mid-level front entered the bed)
-cannot be shown to be the steady wave's: it is start-up.
+not unsteady. Nor is it known in the first ``WINDOW / 2`` after that
+front entered the bed: the window cannot be centred there, and half a
+window fits the front's formation alone (the mid-level crossing moving
+in from the first cell; a steady-history drive at 110 m/s gives 2e-3 of
+it with the implicit scheme, 6e-4 with the explicit one, against 1e-5 a
+window later), so the zones and ``t_steady`` leave those samples out
+(the local speed at an ignition, below, takes them). A hot spot whose interval
+from ``t_arr`` to its event holds no sample of ``D`` (it ignited before
+the mid-level front was in the bed for ``WINDOW / 2``) cannot be shown to
+be the steady wave's: it is start-up. At the end of the history the
+window stays one-sided: the wave is formed there, and its latest speed is
+wanted.
 
 The foot is not used for ``D(t)``: it is a sensitive level, slow to
 settle (steady-history drive at 95 m/s: 3.6e-3 fast near the piston,
@@ -238,21 +247,26 @@ class IgnitionLog:
         self.hist_x.append(x_front)
         self.hist_in.append(bool(phi.max() >= self.phi_mid))
 
-    def events(self):
+    def events(self, formed=True):
         """The wave's speed samples while the mid-level front is inside the
-        bed: (times s, deviations |D/D_steady - 1|, front positions m,
-        local speeds D m/s) (module docstring)."""
+        bed (with ``formed``, from ``WINDOW / 2`` after it entered: the
+        samples the wave's steadiness is judged on): (times s, deviations
+        |D/D_steady - 1|, front positions m, local speeds D m/s) (module
+        docstring)."""
         t, x = np.asarray(self.hist_t), np.asarray(self.hist_x)
         inside = np.asarray(self.hist_in, dtype=bool)
         t, x = t[inside], x[inside]
         D = local_speed(t, x)
+        if formed and t.size:
+            known = t >= t[0] + 0.5 * WINDOW
+            t, x, D = t[known], x[known], D[known]
         return t, deviation(D, self.D_s), x, D
 
     def local_speed_at(self, c, t_ev):
         """(D_local m/s, level) of an ignition of cell ``c`` at ``t_ev`` (s):
         the mid-level front's ``D(t)`` at the sample nearest ``t_ev`` if one
         lies within WINDOW / 2, else the foot's speed across cell ``c``."""
-        t, _, _, D = self.events()
+        t, _, _, D = self.events(formed=False)
         if t.size:
             k = int(np.argmin(np.abs(t - t_ev)))
             if abs(t[k] - t_ev) <= 0.5 * WINDOW and np.isfinite(D[k]):
