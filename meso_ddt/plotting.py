@@ -438,11 +438,10 @@ def _param_value(name, value):
 def sweep_baseline(ds):
     """The baseline value (SI) of each of a sweep's parameters: the sweep's
     ``baseline`` Params changes over the defaults ({} where unknown)."""
-    import json
-
     from .params import DEFAULT
+    from .tomlio import embedded
     try:
-        base = DEFAULT.replace(**json.loads(ds.attrs.get("baseline", "{}") or "{}"))
+        base = DEFAULT.replace(**embedded(ds.attrs.get("baseline", "")))
     except Exception:  # noqa: BLE001 - a figure does not fail on it
         return {}
     return {d: float(getattr(base, d)) for d in ds["u_p_threshold"].dims if hasattr(base, d)}

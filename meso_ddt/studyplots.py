@@ -3,12 +3,11 @@ run-to-ignition map ("Pop plot") of a transient sweep and the runs of a
 tube-threshold search. SI in the files, mm/us/m s-1 on the axes."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from .output import result
 from .spec import ParameterError
+from .tomlio import embedded
 
 ZONE_STYLE = {"face": ("tab:red", "s"), "start-up": ("tab:orange", "^"), "steady-wave": ("tab:blue", "o")}
 # a swept run setting: (axis label, scale from SI)
@@ -58,7 +57,7 @@ def pop_plot(sweeps: dict):
         steady = None
         if dim == "u_p":
             try:
-                steady = _steady_threshold(json.loads(ds.attrs["settings"]).get("base", {}))
+                steady = _steady_threshold(embedded(ds.attrs["settings"]).get("base", {}))
             except Exception:  # noqa: BLE001 - the figure does not need it
                 steady = None
         for z, (c, m) in ZONE_STYLE.items():

@@ -8,6 +8,7 @@ key in the file's text and appends `` (line N)``.
 """
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 
@@ -78,6 +79,25 @@ def dumps(doc: dict) -> str:
 
 def loads(text: str) -> dict:
     return tomllib.loads(text)
+
+
+def sorted_doc(d):
+    """``d`` with its keys sorted, recursively: one text per document."""
+    if isinstance(d, dict):
+        return {k: sorted_doc(d[k]) for k in sorted(d)}
+    return d
+
+
+def embedded(text: str) -> dict:
+    """A settings attribute of an output file (TOML, the one encoding of
+    embedded settings) as a document; the JSON that files written before
+    held is read too; {} for none."""
+    if not text:
+        return {}
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        return json.loads(text)
 
 
 def params_toml(params, **sections) -> str:

@@ -50,6 +50,21 @@ def test_each_sweep_group_has_no_cf_errors(tmp_path):
         assert cf_errors(group_as_file(_ref("sweep"), g, tmp_path / f"{g}.nc")) == [], g
 
 
+def test_sweep_groups_embed_their_settings_as_toml():
+    """One encoding of embedded settings, TOML: the root's ``config`` and
+    each group's ``settings`` (parameters, baseline changes, solver) and
+    ``baseline``."""
+    import tomllib
+    with netCDF4.Dataset(_ref("sweep")) as nc:
+        root = tomllib.loads(nc.getncattr("config"))
+        assert root["title"] == nc.getncattr("title")
+        for g in nc.groups.values():
+            doc = tomllib.loads(g.getncattr("settings"))
+            assert doc["parameters"] == g.getncattr("parameters").split()
+            assert tomllib.loads(g.getncattr("baseline")) == doc["params"]
+            assert doc["solver"]["N"] == g.getncattr("N")
+
+
 def test_sweep_counts_are_integers_with_a_fill_value():
     with netCDF4.Dataset(_ref("sweep")) as nc:
         for g in nc.groups.values():

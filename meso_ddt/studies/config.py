@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import json
 import re
 from dataclasses import dataclass, field
 
@@ -62,12 +61,12 @@ class SweepSpec:
         return ch
 
     def settings(self, solver: dict, base: dict | None = None) -> str:
-        """Everything the results depend on besides the swept values (JSON;
-        with the base run configuration of a transient sweep)."""
+        """Everything the results depend on besides the swept values (TOML,
+        keys sorted; with the base run configuration of a transient sweep)."""
         doc = {"params": self.params, "solver": solver, "parameters": list(self.axes)}
         if base is not None:
             doc["base"] = base
-        return json.dumps(doc, sort_keys=True)
+        return tomlio.dumps(tomlio.sorted_doc(doc))
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
         ds = empty_dataset(spec, cfg.solver, cfg.base)
         if spec.name in kept:
             prev = kept.pop(spec.name)
-            if prev.attrs.get("settings") != ds.attrs["settings"]:
+            if tomlio.embedded(prev.attrs.get("settings", "")) != tomlio.embedded(ds.attrs["settings"]):
                 raise ParameterError([
                     f"output = {output!r}: sweep {spec.name!r} there was computed with other "
                     f"settings (baseline, solver or parameters): remove the file or choose another -o"])

@@ -3,7 +3,6 @@ file (netCDF4, one group per sweep) and its text summary."""
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import os
 from typing import TYPE_CHECKING
@@ -13,6 +12,7 @@ import xarray as xr
 
 from ..output import FILL_INT, atomic, dtype_of, nc_attr, var_attrs
 from ..params import param_spec
+from ..tomlio import dumps, sorted_doc
 
 if TYPE_CHECKING:
     from .config import SweepSpec
@@ -56,7 +56,7 @@ def empty_dataset(spec: SweepSpec, solver: dict, base: dict | None = None) -> xr
     ds.attrs = {"sweep_name": spec.name, "label": spec.label, "parameters": " ".join(dims),
                 "settings": spec.settings(solver), "N": solver["N"], "tol": solver["tol"],
                 "u_p_ref": solver.get("u_p_ref") or math.nan,
-                "baseline": json.dumps(spec.params, sort_keys=True)}
+                "baseline": dumps(sorted_doc(spec.params))}
     return ds
 
 
@@ -71,7 +71,7 @@ def _empty_transient(spec, solver, base) -> xr.Dataset:
     ds.attrs = {"sweep_name": spec.name, "label": spec.label, "parameters": " ".join(spec.axes),
                 "settings": spec.settings(solver, base), "study": "transient",
                 "threshold": int(bool(solver.get("threshold"))),
-                "baseline": json.dumps(spec.params, sort_keys=True)}
+                "baseline": dumps(sorted_doc(spec.params))}
     return ds
 
 
