@@ -4,7 +4,9 @@ Each case is small (seconds) and exercises one path of the code: the steady
 solver (incompressible inert, Murnaghan reactive), the steady threshold, a
 steady sweep on Dask, transient bulk runs (equilibrium and finite
 ``mu_tilde``, first order, steady-history drive) and coupled runs (reactive
-with ignition and sub-stepping, inert with skipping, a restarted run).
+with ignition and sub-stepping, inert with skipping, a restarted run), with
+the explicit scheme, and the ramp bulk run and the reactive coupled run
+with the implicit one (the default).
 
 ``python tests/reference_cases.py [NAME ...]`` writes the files (all, or
 the named cases only) to ``tests/data/``;
@@ -59,6 +61,10 @@ TRANSIENT = {
     "coupled_inert": _merge(BULK, spheres={"enabled": True, "N": 20, "inert": True, "substeps": 20},
                             output={"frame_every": 1.0e-6, "cell_stride": 2}),
 }
+# the default bulk scheme (issue 13) on the ramp bulk case and the reactive
+# coupled one (its spheres take one step per accepted implicit step)
+TRANSIENT["implicit_bulk_ramp"] = _merge(BULK, run={"scheme": "implicit"})
+TRANSIENT["implicit_coupled_reactive"] = _merge(TRANSIENT["coupled_reactive"], run={"scheme": "implicit"})
 RESTART = _merge(TRANSIENT["coupled_reactive"], output={"checkpoint_every": 0.5e-6})
 
 
