@@ -134,3 +134,26 @@ def group_as_file(path, group, out) -> str:
             w.set_auto_maskandscale(False)
             w[...] = v[...]
     return str(out)
+
+
+def smooth_bulk(n, model, length=1e-3, order=2, limiter="vanleer", compaction=True):
+    """The smooth problem of the order tests (both bulk schemes): a bed of
+    initial length ``length`` (m) in ``n`` cells between walls (u = 0 at
+    both ends), rho_s and phi perturbed by mirror-symmetric cosines (1.5e-3
+    and 0.01), phi_tilde at equilibrium, at rest; an explicit Bulk, not
+    advanced (``ImplicitBulk.from_bulk`` makes it implicit)."""
+    import numpy as np
+
+    from meso_ddt.transient.muscl import LIMITERS
+    from meso_ddt.transient.stepper import Bulk
+    p = model.params
+    dm = 1600.0 * length / n
+    m = (np.arange(n) + 0.5) * dm
+    phi = 0.80 + 0.01 * np.cos(np.pi * m / (n * dm))
+    rs = p.rho_s0 * (1.0 + 1.5e-3 * np.cos(2 * np.pi * m / (n * dm)))
+    pt = model.f(phi)
+    x_f = np.concatenate([[0.0], np.cumsum(dm / (rs * phi))])
+    E = model.e_cold(rs) + model.B(phi, pt)
+    return Bulk.of(1.0 / (rs * phi), np.zeros(n), E, phi, pt, x_f, model, dm=dm, mu_c=p.mu_c,
+                   mu_tilde=p.mu_tilde, cfl=0.8, order=order, limiter=LIMITERS[limiter], compaction=compaction,
+                   equilibrium=True, drive=0, u_p=0.0, u_wall=0.0)

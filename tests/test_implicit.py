@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from exact_riemann import ExactRiemann
-from helpers import CLOSURES
+from helpers import CLOSURES, smooth_bulk
 from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient import implicit as im
@@ -438,18 +438,8 @@ def test_smooth_second_order():
     (2) of the CFL step (step control off: error norm, energy check)."""
     runs = []
     for n in (100, 200, 400, 800):
-        dm = 1600.0 * L_R / n
-        m = (np.arange(n) + 0.5) * dm
-        s = np.cos(np.pi * m / (n * dm))
-        phi = 0.80 + 0.01 * s
-        rs = RS0 * (1.0 + 1.5e-3 * np.cos(2 * np.pi * m / (n * dm)))
-        pt = MODEL.f(phi)
-        x_f = np.concatenate([[0.0], np.cumsum(dm / (rs * phi))])
-        E = MODEL.e_cold(rs) + MODEL.B(phi, pt)
-        b0 = Bulk.of(1.0 / (rs * phi), np.zeros(n), E, phi, pt, x_f, MODEL, dm=dm, mu_c=P.mu_c,
-                     mu_tilde=P.mu_tilde, cfl=0.8, order=2, limiter=LIMITERS["vanleer"], compaction=True,
-                     drive=0, u_p=0.0, u_wall=0.0)
-        b = im.ImplicitBulk.from_bulk(b0, dict(cfl_max=2.0, t_grow=0.0, atol_phi=1.0, rtol_w=1e9, eps_E=1e9))
+        b = im.ImplicitBulk.from_bulk(smooth_bulk(n, MODEL, L_R),
+                                      dict(cfl_max=2.0, t_grow=0.0, atol_phi=1.0, rtol_w=1e9, eps_E=1e9))
         b.advance(2e-7)
         runs.append(b)
     orders = []

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from exact_riemann import ExactRiemann
+from helpers import smooth_bulk
 from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.muscl import LIMITERS
@@ -113,20 +114,10 @@ def test_riemann_l1_convergence(case):
 
 
 def smooth_run(n, order=2, limiter="vanleer", compaction=True, t_end=2.0e-7):
-    """Walls at both ends (u = 0), a smooth cosine perturbation of rho_s and
-    phi, compaction relaxing towards P_s = beta; mirror-symmetric data."""
-    dm = 1600.0 * L / n
-    m = (np.arange(n) + 0.5) * dm
-    s = np.cos(np.pi * m / (n * dm))
-    phi = 0.80 + 0.01 * s
-    rs = RS0 * (1.0 + 1.5e-3 * np.cos(2 * np.pi * m / (n * dm)))
-    pt = MODEL.f(phi)
-    rho = rs * phi
-    x_f = np.concatenate([[0.0], np.cumsum(dm / rho)])
-    E = np.array([_e_cold(r) for r in rs]) + MODEL.B(phi, pt)
-    b = Bulk.of(1.0 / rho, np.zeros(n), E, phi, pt, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde,
-                cfl=0.8, order=order, limiter=LIMITERS[limiter], compaction=compaction, equilibrium=True,
-                drive=0, u_p=0.0, u_wall=0.0)
+    """The smooth problem (helpers.smooth_bulk: walls at both ends, cosine
+    perturbations, compaction relaxing towards P_s = beta), explicit, to
+    ``t_end`` (s)."""
+    b = smooth_bulk(n, MODEL, L, order, limiter, compaction)
     b.advance(t_end)
     return b
 
