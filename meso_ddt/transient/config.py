@@ -173,7 +173,7 @@ class Output:
     frame_every: float = field(Spec("s", "time between frames", 0.0, default=2e-7))
     profile_every: float = field(Spec("s", "time between frames of the radial profiles", 0.0, default=1e-6))
     cell_stride: int = field(Spec("1", "cells between written cells", 1, None, False, kind="int", default=1))
-    profiles: bool = _flag("write T_hat(t_frame, cell, r) and lam_hat", True)
+    profiles: bool = _flag("write T_hat(t_profile, cell, r) and lam_hat", True)
     checkpoint_every: float = field(Spec("s", "simulated time between restart files", 0.0, optional=True,
                                          default=None))
 
