@@ -976,17 +976,16 @@ def try_step(V, u, E, phi, pt, xf, fs, de_step, eth, t, h, dm, wk, m, mu_c, mu_t
     res[1] = R * dm
     res[2] = Dsum * dm
     res[7] = Xsum * dm
+    outcome = ST_OK
     if not (err <= 1.0):
+        outcome = ST_ERR
+    elif R < -opt[OPT_EPS_E] * (Dsum + Xsum):
+        outcome = ST_ENERGY
+    if outcome != ST_OK:
         _restore(V, u, E, phi, pt, xf, wk)
         for i in range(N):
             eth[i] = wk[R_ETH0, i]
-        return ST_ERR
-    if R < -opt[OPT_EPS_E] * (Dsum + Xsum):
-        _restore(V, u, E, phi, pt, xf, wk)
-        for i in range(N):
-            eth[i] = wk[R_ETH0, i]
-        return ST_ENERGY
-    return ST_OK
+    return outcome
 
 
 @njit(cache=True)
