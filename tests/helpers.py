@@ -157,3 +157,16 @@ def smooth_bulk(n, model, length=1e-3, order=2, limiter="vanleer", compaction=Tr
     return Bulk.of(1.0 / (rs * phi), np.zeros(n), E, phi, pt, x_f, model, dm=dm, mu_c=p.mu_c,
                    mu_tilde=p.mu_tilde, cfl=0.8, order=order, limiter=LIMITERS[limiter], compaction=compaction,
                    equilibrium=True, drive=0, u_p=0.0, u_wall=0.0)
+
+
+def assert_conserved(b, vol0, rtol=1e-12):
+    """Conservation of a Bulk ``b`` driven by the piston against a fixed
+    wall, to ``rtol``: the cells' volume is the faces' span (``vol0`` the
+    initial span, m), momentum = piston impulse - wall impulse, energy =
+    piston work (the wall does none) (per unit area, from ``b.acc``)."""
+    import numpy as np
+    assert abs(np.sum(b.V) * b.dm - (b.x_f[-1] - b.x_f[0])) <= rtol * vol0
+    I_p, W_p, I_w, W_w = b.acc[:4]
+    assert W_w == 0.0
+    assert abs(b.momentum() - (I_p - I_w)) <= rtol * I_p
+    assert abs(b.energy() - W_p) <= rtol * W_p

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from exact_riemann import ExactRiemann
-from helpers import CLOSURES, smooth_bulk
+from helpers import CLOSURES, assert_conserved, smooth_bulk
 from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient import implicit as im
@@ -199,11 +199,7 @@ def test_conservation_with_piston(drive, order, equilibrium, closure):
     b.advance(4e-6)
     assert b.acc[st.ACC_H_MAX] > 10 * _h_cfl(b)                            # large steps were taken
     assert b.acc[st.ACC_WALL_IMPULSE] > 0.0                                # the wall was loaded
-    assert abs(np.sum(b.V) * b.dm - (b.x_f[-1] - b.x_f[0])) <= 1e-12 * vol0
-    I_p, W_p, I_w, W_w = b.acc[:4]
-    assert W_w == 0.0
-    assert abs(b.momentum() - (I_p - I_w)) <= 1e-12 * I_p
-    assert abs(b.energy() - W_p) <= 1e-12 * W_p
+    assert_conserved(b, vol0)
     assert np.max(np.abs(_e_th(b) - b.e_diss - b.e_num)) <= 1e-9 * np.max(b.e_diss)
     assert np.all(b.de_step >= 0.0) and np.all(b.de_stage >= 0.0) and np.all(b.de_stage <= b.de_step)
     assert np.all(b.e_diss >= 0.0)

@@ -10,7 +10,7 @@ from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.relaxation import eval_eq, relax_cell
 from meso_ddt.transient.stepper import make_settings
 from meso_ddt.transient.tuberun import initial_bulk
-from helpers import CLOSURES, COMPRESSIBLE_SOLIDS
+from helpers import CLOSURES, COMPRESSIBLE_SOLIDS, assert_conserved
 
 REGISTRY = [(c, so) for c in CLOSURES for so in COMPRESSIBLE_SOLIDS]
 
@@ -38,11 +38,7 @@ def test_conservation_with_piston(drive, order, equilibrium):
     b.advance(4e-6)
     assert b.acc[2] > 0.0                                   # the wall was loaded
     assert b.V.size * b.dm == m0
-    assert abs(np.sum(b.V) * b.dm - (b.x_f[-1] - b.x_f[0])) <= 1e-12 * vol0
-    I_p, W_p, I_w, W_w = b.acc[:4]
-    assert W_w == 0.0
-    assert abs(b.momentum() - (I_p - I_w)) <= 1e-12 * I_p
-    assert abs(b.energy() - W_p) <= 1e-12 * W_p
+    assert_conserved(b, vol0)
     # thermal energy = Eq. 5 dissipation + numerical dissipation, cell by cell
     e_th = b.E - 0.5 * b.u ** 2 - b.e_cold() - MODEL.B(b.phi, b.phi_tilde)
     assert np.max(np.abs(e_th - b.e_diss - b.e_num)) <= 1e-9 * np.max(b.e_diss)
