@@ -151,6 +151,14 @@ def in_range(a, lo=None, hi=None) -> bool:
     return bool(a_min > (-np.inf if lo is None else lo) and a_max < (np.inf if hi is None else hi))
 
 
+def next_multiple(t, every):
+    """The first multiple of ``every`` (s) after ``t`` (s), ``t`` itself
+    counting as reached when within 1e-9 ``every`` below a multiple (sums
+    of steps land there to rounding): the cadence of frames, profiles and
+    restart files."""
+    return (np.floor(t / every + 1e-9) + 1.0) * every
+
+
 def bad_value(name, a, t, steps, lo=None, hi=None, cells=None):
     """Message for the first non-finite or out-of-range entry of ``a``
     (allowed: lo < a < hi where given), else None."""
@@ -308,11 +316,10 @@ class TubeRun:
                         or signals.caught is not None)
                 if self.bulk.t >= self.next_frame or done:
                     self.write_frame()
-                    self.next_frame = (np.floor(self.bulk.t / self.cfg.frame_every + 1e-9) + 1.0) * self.cfg.frame_every
+                    self.next_frame = next_multiple(self.bulk.t, self.cfg.frame_every)
                     if self.ck_path is not None and (self.bulk.t >= self.next_ckpt or
                                                      (done and signals.caught is None)):
-                        ce = self.cfg.checkpoint_every
-                        self.next_ckpt = (np.floor(self.bulk.t / ce + 1e-9) + 1.0) * ce
+                        self.next_ckpt = next_multiple(self.bulk.t, self.cfg.checkpoint_every)
                         self.checkpoint()
                 frac = max(self.x_front / self.x_stop, self.bulk.t / self.t_end if np.isfinite(self.t_end) else 0.0)
                 self.bar.update(frac, f"t = {self.bulk.t * 1e6:9.3f} us  front = {self.x_front * 1e3:8.4f} mm",
@@ -360,7 +367,7 @@ class TubeRun:
         b, pe = self.bulk, self.cfg.profile_every
         due = self.with_profiles and (b.t == 0.0 or b.t >= self.next_profile)
         if due and b.t >= self.next_profile:
-            self.next_profile = (np.floor(b.t / pe + 1e-9) + 1.0) * pe
+            self.next_profile = next_multiple(b.t, pe)
         return due
 
     def write_frame(self):
