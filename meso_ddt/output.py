@@ -232,9 +232,6 @@ def var_attrs(name: str, kind: str | None = None) -> dict:
     return out
 
 
-attrs_for = var_attrs
-
-
 def dtype_of(name: str):
     """Storage type of an output variable: int8 for a flag, int32 for a
     count or cell index, float64 otherwise."""
