@@ -25,6 +25,8 @@ a command prints is marked by an HTML comment just before it::
   output (stdout and stderr together). A single expression without
   ``=>`` serves for both (a block that quotes the output verbatim).
   ``NUM`` stands for a number (``-1.5``, ``+7.14e-03``, ``29 511 408``).
+  A trailing ``@k`` takes the k-th match in the output (``@2``: the second
+  command's line of a block of several).
 * A number passes if the printed value rounds to the quoted one at the
   quoted digits (``85.57`` quoted passes for 85.566 printed, fails for
   85.576). A trailing ``~30%`` allows a relative difference instead (wall
@@ -62,6 +64,7 @@ class Expect:
     quoted: re.Pattern
     printed: re.Pattern
     rel: float | None          # relative tolerance, or None: the quoted digits
+    nth: int                   # which match of ``printed`` in the output (1: the first)
     text: str
 
 
@@ -110,10 +113,15 @@ def parse(path: str) -> list[Block]:
             if t:
                 rel = float(t.group(1)) / 100.0
                 s = s[:t.start()]
+            nth = 1
+            t = re.search(r"\s@(\d+)$", s)
+            if t:
+                nth = int(t.group(1))
+                s = s[:t.start()]
             q, _, p = s.partition("=>")
             quoted = _pattern(q, where)
             printed = _pattern(p if p.strip() else q, where)
-            expects.append(Expect(quoted, printed, rel, s))
+            expects.append(Expect(quoted, printed, rel, nth, s))
         if not commands:
             raise SystemExit(f"{where}: a check block needs at least one '$ command' line")
         blocks.append(Block(path, line, bool(m.group("fast")), commands, expects, region))
@@ -207,10 +215,11 @@ def check_block(b: Block, timeout, cache) -> list[str]:
     for e, q in zip(b.expects, quoted):
         if q is None:
             continue
-        m = e.printed.search(out) or e.printed.search(_normal(out))
+        found = list(e.printed.finditer(out)) or list(e.printed.finditer(_normal(out)))
+        m = found[e.nth - 1] if len(found) >= e.nth else None
         if m is None:
             tail = "\n    ".join(out.rstrip().splitlines()[-8:])
-            problems.append(f"{where}: the output has nothing matching /{e.printed.pattern}/; it ends:\n    {tail}")
+            problems.append(f"{where}: the output has no match {e.nth} of /{e.printed.pattern}/; it ends:\n    {tail}")
             continue
         p = m.group(1)
         ok = agrees(q, p, e.rel)
