@@ -15,7 +15,6 @@ Curves are labelled by each file's closure (its sweeps' ``baseline``
 attribute; closure A when unset) unless ``--labels`` is given.
 """
 import argparse
-import json
 import os
 import sys
 
@@ -26,11 +25,12 @@ import _figcommon  # noqa: F401  (puts the repository on sys.path)
 from meso_ddt.params import DEFAULT
 from meso_ddt.plotting import PARAM_LABELS, fig7_closures, save
 from meso_ddt.studies import open_sweeps
+from meso_ddt.tomlio import embedded
 
 
 def baseline_changes(ds) -> dict:
     """The Params changes of a sweep's baseline (its ``baseline`` attribute)."""
-    return json.loads(ds.attrs.get("baseline", "{}") or "{}")
+    return embedded(ds.attrs.get("baseline", ""))
 
 
 def file_label(sweeps) -> str:
