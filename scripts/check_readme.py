@@ -14,11 +14,13 @@ a command prints is marked by an HTML comment just before it::
   those (the test suite does, ``tests/test_readme.py``), the default runs
   every block.
 * ``$ COMMAND``: one or more shell commands, run one after the other with
-  bash in a scratch directory in which ``runs``, ``scripts`` and
-  ``tests`` are the repository's (so ``runs/fig7.toml`` and
-  ``-o run.nc`` work as in the README); the repository is first on
-  ``PYTHONPATH``. Each command must appear in the block's text, so the
-  command checked is the command shown.
+  bash in one scratch directory for the whole check, in which ``runs``,
+  ``scripts`` and ``tests`` are the repository's (so ``runs/fig7.toml``
+  and ``-o run.nc`` work as in the README, and a block may plot the file
+  an earlier one wrote); the repository is first on ``PYTHONPATH``. A
+  command that ran already (in an earlier block) is not run again. Each
+  command must appear in the block's text, so the command checked is the
+  command shown.
 * ``QUOTED => PRINTED``: two regular expressions, each with one group.
   ``QUOTED`` is searched in the block's text (from the comment to the next
   ``<!-- check`` or ``<!-- /check -->``), ``PRINTED`` in the commands'
@@ -47,6 +49,7 @@ import dataclasses
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -160,34 +163,44 @@ def _normal(s):
     return " ".join(s.split())
 
 
+def _workdir(cache):
+    """The scratch directory of this check, shared by every block (so a
+    command may read what an earlier block's command wrote)."""
+    if "__dir__" not in cache:
+        work = tempfile.mkdtemp(prefix="check_readme_")
+        for name in LINKED:
+            if os.path.exists(os.path.join(ROOT, name)):
+                os.symlink(os.path.join(ROOT, name), os.path.join(work, name))
+        cache["__dir__"] = work
+    return cache["__dir__"]
+
+
 def run_commands(commands, timeout, cache):
-    """(output, failure message or None) of a block's commands, in order."""
-    key = tuple(commands)
-    if key in cache:
-        return cache[key]
-    work = tempfile.mkdtemp(prefix="check_readme_")
-    for name in LINKED:
-        if os.path.exists(os.path.join(ROOT, name)):
-            os.symlink(os.path.join(ROOT, name), os.path.join(work, name))
+    """(output, failure message or None) of a block's commands, in order;
+    a command run before (in another block) is not run again."""
+    work = _workdir(cache)
     env = dict(os.environ)
     env["PYTHONPATH"] = ROOT + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    out, failure = [], None
+    out = []
     for cmd in commands:
-        t0 = time.perf_counter()
-        try:
-            r = subprocess.run(["bash", "-c", cmd], cwd=work, env=env, capture_output=True, text=True,
-                               timeout=timeout)
-        except subprocess.TimeoutExpired:
-            failure = f"`{cmd}` ran past {timeout:g} s"
-            break
-        out.append(r.stdout + r.stderr)
-        print(f"  ran `{cmd}` ({time.perf_counter() - t0:.1f} s, exit {r.returncode})", flush=True)
-        if r.returncode != 0:
-            failure = f"`{cmd}` exited with {r.returncode}:\n" + "\n".join(
-                (r.stdout + r.stderr).rstrip().splitlines()[-15:])
-            break
-    cache[key] = ("".join(out), failure)
-    return cache[key]
+        if cmd not in cache:
+            t0 = time.perf_counter()
+            try:
+                r = subprocess.run(["bash", "-c", cmd], cwd=work, env=env, capture_output=True, text=True,
+                                   timeout=timeout)
+            except subprocess.TimeoutExpired:
+                cache[cmd] = ("", f"`{cmd}` ran past {timeout:g} s")
+            else:
+                text = r.stdout + r.stderr
+                print(f"  ran `{cmd}` ({time.perf_counter() - t0:.1f} s, exit {r.returncode})", flush=True)
+                failure = None if r.returncode == 0 else (
+                    f"`{cmd}` exited with {r.returncode}:\n" + "\n".join(text.rstrip().splitlines()[-15:]))
+                cache[cmd] = (text, failure)
+        text, failure = cache[cmd]
+        out.append(text)
+        if failure:
+            return "".join(out), failure
+    return "".join(out), None
 
 
 def check_block(b: Block, timeout, cache) -> list[str]:
@@ -255,6 +268,8 @@ def main(argv=None) -> int:
     for b in chosen:
         print(f"{os.path.relpath(b.path)}:{b.line}: " + " && ".join(b.commands), flush=True)
         problems += check_block(b, timeout, cache)
+    if "__dir__" in cache:
+        shutil.rmtree(cache["__dir__"], ignore_errors=True)
     n = sum(len(b.expects) for b in chosen)
     print(f"{len(chosen)} blocks, {n} numbers, {time.perf_counter() - t0:.1f} s: "
           + ("all agree" if not problems else f"{len(problems)} problems"))
