@@ -217,7 +217,7 @@ def check_block(b: Block, timeout, cache) -> list[str]:
         if m is None:
             m2 = e.quoted.search(region)
             if m2 is None:
-                problems.append(f"{where}: no quoted number for /{e.quoted.pattern}/ in the block")
+                problems.append(f"{where}: no quoted number for `{e.text}` in the block")
                 quoted.append(None)
                 continue
             m = m2
@@ -232,7 +232,7 @@ def check_block(b: Block, timeout, cache) -> list[str]:
         m = found[e.nth - 1] if len(found) >= e.nth else None
         if m is None:
             tail = "\n    ".join(out.rstrip().splitlines()[-8:])
-            problems.append(f"{where}: the output has no match {e.nth} of /{e.printed.pattern}/; it ends:\n    {tail}")
+            problems.append(f"{where}: the output has no match {e.nth} for `{e.text}`; it ends:\n    {tail}")
             continue
         p = m.group(1)
         ok = agrees(q, p, e.rel)
@@ -240,7 +240,7 @@ def check_block(b: Block, timeout, cache) -> list[str]:
         print(f"  {'ok  ' if ok else 'FAIL'} quoted {q}, printed {p}{tol}")
         if not ok:
             problems.append(f"{where}: the README quotes {q} but `{' && '.join(b.commands)}` prints {p}{tol} "
-                            f"(/{e.printed.pattern}/)")
+                            f"(`{e.text}`)")
     return problems
 
 
