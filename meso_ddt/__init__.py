@@ -1,7 +1,7 @@
 """meso_ddt: compaction-induced hot spots and ignition in granular explosives.
 
 Implements K. A. Gonthier's reactive compaction model (bulk Eqs. 1-3, energy
-localization Eqs. 7-21, steady wave Eqs. 22-25); see ``shared/DESIGN.md``.
+localization Eqs. 7-21, steady wave Eqs. 22-25); see ``docs/index.md``.
 """
 from .params import Params, ParameterError
 

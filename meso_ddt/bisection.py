@@ -44,7 +44,7 @@ class KSection:
 
 def rounds_needed(lo: float, hi: float, tol: float, k: int) -> int:
     """Rounds of a k-section from the bracket width hi - lo to <= tol:
-    ceil(log((hi - lo)/tol)/log(k + 1)) (DESIGN 8)."""
+    ceil(log((hi - lo)/tol)/log(k + 1)) (README, Transient studies)."""
     if hi - lo <= tol:
         return 0
     return max(1, math.ceil(math.log((hi - lo) / tol) / math.log(k + 1) - 1e-12))

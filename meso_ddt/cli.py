@@ -1,4 +1,4 @@
-"""``meso-ddt`` command line (DESIGN 6).
+"""``meso-ddt`` command line (README, "What it computes"; docs/index.md).
 
 Subcommands: ``steady``, ``threshold``, ``run``, ``validate``, ``sweep``, ``plot``.
 Units at this edge: speeds in m/s, lengths in the file are SI. Bad input

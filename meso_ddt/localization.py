@@ -1,4 +1,4 @@
-"""Energy localization geometry (paper Sec. 3.2.2, DESIGN 1.4).
+"""Energy localization geometry (paper Sec. 3.2.2, docs/model.md, section 4).
 
 * grain number density ``n = phi / (4/3 pi R^3)`` (Sec. 3.2.1)
 * localization sites ``n_c = gamma n / 2 = phi / (4/3 pi r_o^3)``

@@ -1,5 +1,5 @@
 """The bulk material as kernels see it: a closure and a solid, one
-definition of every formula the solvers use (DESIGN 1.1-1.3).
+definition of every formula the solvers use (docs/model.md, docs/closures.md, docs/solids.md).
 
 A *model* ``m`` is the tuple ``(closure handle, cp, solid handle, ep)``
 made by :class:`meso_ddt.model.Model`; the functions below take it first.

@@ -1,4 +1,4 @@
-"""Output schema (DESIGN 6): CF-1.11 variable attributes, global attributes,
+"""Output schema (docs/output.md): CF-1.11 variable attributes, global attributes,
 and netCDF writing of finished Datasets.
 
 The rule: **results are variables, settings are attributes.** Every
@@ -101,7 +101,7 @@ VAR_ATTRS = {
     "D": ("m s-1", "compaction wave speed"),
     "phi_f": ("1", "compacted solid volume fraction"),
     "P_s_f": ("Pa", "compacted solid pressure"),
-    # a tube run's ignition record (DESIGN 8) and a tube threshold
+    # a tube run's ignition record (docs/output.md) and a tube threshold
     "run": ("1", "index of the run, in the order run"),
     "round": ("1", "k-section round of the run (0: the bracket check)"),
     "u_p": ("m s-1", "piston speed"),

@@ -32,8 +32,8 @@ class Params:
     grain), ``Pc_over_Y`` (Eq. 10), ``PY_over_Y`` (Eq. 12).
     Bulk: ``phi0`` (initial packing), ``T0``, ``mu_c`` (Eq. 2),
     ``mu_tilde`` (Eq. 3, transient only).
-    Plug-ins: ``closure`` (DESIGN 1.2, default ``"A"``) and ``solid``
-    (DESIGN 1.3, default ``"incompressible"``), and the parameters each
+    Plug-ins: ``closure`` (docs/closures.md, default ``"A"``) and ``solid``
+    (docs/solids.md, default ``"incompressible"``), and the parameters each
     declares (``plugin_values``; read them as attributes).
     """
 

@@ -11,7 +11,7 @@ Plug-ins are modules (protocols in :mod:`meso_ddt.closures` and
 * from Python, :func:`register_closure` / :func:`register_solid`.
 
 Registration checks the module (protocol functions present and
-``@njit``-compiled, parameter names free) and the constraints of DESIGN 1.2
+``@njit``-compiled, parameter names free) and the constraints of docs/closures.md
 (closures) or of a cold curve (solids) on the plug-in's default
 parameters; a plug-in that fails is refused with one line per problem.
 A TOML file or ``--set closure=NAME`` only names a registered plug-in.
@@ -183,7 +183,7 @@ def _register(kind, module, builtin, check) -> Plugin:
 
 def register_closure(module, check: bool = True) -> Plugin:
     """Register a closure module (or its import name); returns its handle.
-    Raises :class:`ParameterError` if it breaks the protocol or DESIGN 1.2."""
+    Raises :class:`ParameterError` if it breaks the protocol or the constraints of docs/closures.md."""
     _load_builtins()
     return _register("closure", module, False, check)
 
@@ -275,7 +275,7 @@ def _default_params(kind, plugin):
 
 
 def check_closure(plugin: Plugin, p=None) -> list:
-    """DESIGN 1.2's constraints for a closure at Params ``p`` (default: the
+    """The constraints of docs/closures.md for a closure at Params ``p`` (default: the
     defaults with this closure); one line per violation."""
     try:
         p = _default_params("closure", plugin) if p is None else p

@@ -1,4 +1,4 @@
-"""Figures of the transient studies (issue 10 §5, DESIGN 8): the tube's
+"""Figures of the transient studies (README, Transient studies): the tube's
 run-to-ignition map ("Pop plot") of a transient sweep and the runs of a
 tube-threshold search. SI in the files, mm/us/m s-1 on the axes."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Bulk closures (plug-ins; DESIGN 1.2).
+"""Bulk closures (plug-ins; docs/closures.md).
 
 A closure says how the granular bed stores and dissipates compaction
 energy. It is a module with ``NAME``, ``DESCRIPTION``, ``PARAMETERS``
@@ -16,7 +16,7 @@ Everything else follows (:mod:`meso_ddt.material`, one definition each):
 ``f = phi - psi_eq``, ``beta = rho_s phi B'(phi - phi_tilde)`` (so Eq. 6,
 ``dB = beta/rho dpsi``, holds by construction), ``beta_eq`` on the
 equilibrium branch, and the derivatives the source step needs. At
-registration every closure must pass DESIGN 1.2's constraints
+registration every closure must pass the constraints of docs/closures.md
 (:func:`meso_ddt.plugins.check_closure`): ``f(phi0) = phi0``,
 ``f <= phi``, ``f' >= 0``, ``B' >= 0``, ``B'`` the derivative of ``B``
 (that is ``beta = rho_s phi dB/dpsi``), ``psi_eq < psi_max``.

@@ -1,4 +1,4 @@
-"""Closure A (DESIGN 1.2): the calibrated bulk closure of meso_ddt.
+"""Closure A (docs/closures.md): the calibrated bulk closure of meso_ddt.
 
 The paper leaves the intragranular stress ``beta`` and the equilibrium
 no-load volume fraction ``f`` to its Ref. [9]; closure A is the

@@ -1,4 +1,4 @@
-"""Closure B: an exponential crush curve (DESIGN 1.2, candidate "E"), the
+"""Closure B: an exponential crush curve (docs/closures.md, candidate "E"), the
 second built-in closure and the worked example of a closure plug-in.
 
 Form
@@ -17,8 +17,8 @@ finite slope ``g'(0) = a/(e^a - 1)``, so part of the very first
 compaction is irreversible, and it steepens exponentially towards the
 compacted state instead of as a power.
 
-DESIGN 1.2's constraints
-------------------------
+The constraints of docs/closures.md
+-----------------------------------
 * ``f(phi0) = phi0``: ``g(0) = 0``.
 * ``f <= phi``: ``g >= 0``.
 * ``f' >= 0``: ``f' = 1 - psi_star a e^(a x)/((e^a - 1)(1 - phi0))`` is
@@ -46,7 +46,7 @@ Three numbers fix the three constants:
 
 Steps 1-2 are closed form for a given ``a``; step 3 is Newton on ``a``
 (``python scripts/calibrate_closure_b.py``). The defaults below are
-DESIGN 1.2's candidate "E": ``K`` and ``psi_star`` are steps 1-2 at
+the candidate "E" of docs/closures.md: ``K`` and ``psi_star`` are steps 1-2 at
 ``a = 2.5387`` exactly, and that ``a`` gives a peak ``S_hat`` of
 0.5208 GW/cm3, the paper's 0.52 to its two digits. The peak moves only
 0.0145 GW/cm3 per unit of ``a``, so the paper's digits fix ``a`` to about

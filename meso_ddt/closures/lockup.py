@@ -1,4 +1,4 @@
-"""The logarithmic lock-up energy shared by closures A and B (DESIGN 1.2).
+"""The logarithmic lock-up energy shared by closures A and B (docs/closures.md).
 
 With ``psi = phi - phi_tilde`` and ``y = psi/psi_star``::
 

@@ -1,4 +1,4 @@
-"""Solid equations of state (plug-ins; DESIGN 1.3).
+"""Solid equations of state (plug-ins; docs/solids.md).
 
 A solid is a module with ``NAME``, ``DESCRIPTION``, ``COMPRESSIBLE``
 (True if it has a cold curve, which the transient solver needs),

@@ -1,4 +1,4 @@
-"""Murnaghan solid (DESIGN 1.3): a barotropic cold curve, no thermal
+"""Murnaghan solid (docs/solids.md): a barotropic cold curve, no thermal
 pressure, so mechanics and heat decouple exactly as in the paper::
 
     P_s    = (K0/n) ((rho_s/rho_s0)**n - 1)                                   [Pa]

@@ -1,4 +1,4 @@
-"""Steady wave-frame solver (paper Eqs. 22-25, DESIGN 2).
+"""Steady wave-frame solver (paper Eqs. 22-25, docs/model.md, section 7).
 
 * :func:`end_state` - jump conditions: D, phi_f, P_s (both EOS)
 * :func:`solve` - bulk wave + one hot-spot sphere along a particle path

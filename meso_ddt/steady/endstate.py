@@ -1,4 +1,4 @@
-"""Jump conditions of the steady compaction wave (DESIGN 2).
+"""Jump conditions of the steady compaction wave (docs/model.md, section 7).
 
 Wave moving right at speed ``D`` into the bed at rest (``phi0``, ``P = 0``,
 ``rho_0 = rho_s0 phi0``), piston speed ``u_p``. Mass, momentum, and the

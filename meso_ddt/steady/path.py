@@ -1,4 +1,4 @@
-"""Numba kernels of the steady wave-frame solver (paper Eqs. 22-25, DESIGN 2).
+"""Numba kernels of the steady wave-frame solver (paper Eqs. 22-25, docs/model.md, section 7).
 
 A particle is followed through the steady wave in its own time ``t``
 (``dxi = v dt``, ``v = u - D``). The bulk reduces to one ODE for ``phi``

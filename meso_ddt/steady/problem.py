@@ -1,6 +1,6 @@
 """What a steady solve is, whichever path solves it: options, the problem
 set-up (end state, grid, boundary vector), status messages and the
-Dataset built from the records (DESIGN 2, 6). Shared by the Numba path
+Dataset built from the records (docs/model.md, section 7; docs/output.md). Shared by the Numba path
 (:mod:`~meso_ddt.steady.solver`) and the method of lines
 (:mod:`~meso_ddt.steady.mol`), so neither imports the other's module.
 """

@@ -1,6 +1,6 @@
 """Steady wave-frame solver: orchestration of the Numba particle-path kernel
 (:mod:`meso_ddt.steady.path`) and the SciPy method-of-lines path
-(:mod:`meso_ddt.steady.mol`), returning ``xarray.Dataset``s (DESIGN 2, 6).
+(:mod:`meso_ddt.steady.mol`), returning ``xarray.Dataset``s (docs/model.md, section 7; docs/output.md).
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int 
     hot-spot sphere followed along a particle path (paper Eqs. 22-25).
 
     Returns an ``xarray.Dataset`` on ``xi`` (m, wave frame; only differences
-    are physical) and ``r`` (m) in the schema of DESIGN 6, with attributes
+    are physical) and ``r`` (m) in the schema of docs/output.md, with attributes
     ``status`` (0 done, 1/2 ignited, <0 failure), ``message``, ``ignited``,
     the end state (``D``, ``phi_f``, ``P_s_f``) and peaks (``T_hat_peak``,
     ``S_hat_peak``...). ``method`` is ``"numba"`` (adaptive TR-BDF2, exact
@@ -64,7 +64,7 @@ def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int 
 
 
 def ignites(u_p: float, params: Params, N: int = 100, method: str = "numba", **opts) -> bool:
-    """True if the steady wave at ``u_p`` ignites its hot spot (DESIGN 1.6)."""
+    """True if the steady wave at ``u_p`` ignites its hot spot (docs/model.md, section 6)."""
     if method == "scipy":
         ds = solve(u_p, params, inert=False, N=N, method="scipy", record=False, **opts)
         from ..output import result

@@ -1,4 +1,4 @@
-"""Ignition threshold piston speed by bisection (DESIGN 1.6)."""
+"""Ignition threshold piston speed by bisection (docs/model.md, section 6)."""
 from __future__ import annotations
 
 import time

@@ -1,5 +1,5 @@
 """Parameter studies: steady ignition thresholds and sensitivity sweeps on
-``dask.distributed`` (DESIGN 6; the paper's Fig. 7).
+``dask.distributed`` (the paper's Fig. 7; README, Sweeps (Fig. 7) on Dask).
 
 A sweep config (TOML) holds one or more named sweeps; each varies one
 parameter, or a grid of several, around a baseline::
@@ -43,7 +43,7 @@ dimensions named as the swept ``Params`` fields):
     numbers it did not reach are NaN.
 
 File layout: one netCDF4 group per sweep (``xarray.open_datatree(path)``,
-or :func:`open_sweeps`), the CF global attributes (DESIGN 6) on the root,
+or :func:`open_sweeps`), the CF global attributes (docs/output.md) on the root,
 with ``meso_ddt_kind = "sweep"``.
 
 Resume: results are written while the sweep runs (atomically, tmp file +

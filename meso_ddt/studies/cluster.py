@@ -10,7 +10,7 @@ from ..spec import ParameterError
 # it on 127.0.0.1 on a free port (not 8787, which another cluster may hold)
 LOCAL_SCHEDULER_KWARGS = {"dashboard_address": "127.0.0.1:0"}
 # one run at a time per worker process, single-threaded: set before Numba
-# is imported in the worker (DESIGN 8); a LocalCluster has a process per core
+# is imported in the worker (README, Transient studies); a LocalCluster has a process per core
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1"}
 
 

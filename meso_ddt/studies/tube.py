@@ -1,4 +1,4 @@
-"""The tube's ignition threshold on Dask (DESIGN 8, issue 10 §2):
+"""The tube's ignition threshold on Dask (README, Transient studies; docs/model.md, section 8):
 ``meso-ddt tube-threshold CONFIG.toml [--set ...] [--lo U --hi U] [--tol 0.05]
 [--x-min X] [--workers W | --scheduler ADDRESS] -o FILE.nc``.
 

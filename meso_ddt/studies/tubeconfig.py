@@ -1,4 +1,4 @@
-"""Sweeps of transient tube runs (issue 10 §3, DESIGN 8): the same sweep
+"""Sweeps of transient tube runs (README, Transient studies; docs/output.md): the same sweep
 file format as the steady sweeps, with a ``base`` run configuration::
 
     title = "Pop plot of the reference tube"
