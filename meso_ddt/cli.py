@@ -46,9 +46,9 @@ def _params(sets, solid=None):
     return DEFAULT.replace(**changes)
 
 
-def _check_output(path):
+def _check_output(path, probe=True):
     from .output import check_writable
-    msg = check_writable(path)
+    msg = check_writable(path, probe=probe)
     if msg:
         raise ParameterError([msg])
 
@@ -162,6 +162,8 @@ def cmd_run(a):
     if a.output:
         _check_output(a.output)
     cfg = load_config(a.config, a.set or [])
+    if a.output and cfg.checkpoint_every is not None:
+        _check_output(f"{a.output}.restart.nc", probe=False)     # the restart file beside it
     p = cfg.params
     summary = run_from_toml(cfg, (), a.output, progress=not a.quiet, restart=a.restart)
     print(f"model: {p.solid} solid, closure {p.closure} (steady values below are for this pair)")
@@ -376,9 +378,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from . import ioerrors
+    argv = sys.argv[1:] if argv is None else [str(x) for x in argv]
     try:
         a = build_parser().parse_args(argv)
         return a.func(a)
+    except ioerrors.WriteFailure as e:      # a full disk, a refused write: not a solver failure
+        print(f"meso-ddt: error: {ioerrors.failure_line(e, argv)}", file=sys.stderr)
+        return EXIT_FAILURE
     except ParameterError as e:
         for msg in e.errors:
             print(f"meso-ddt: error: {msg}", file=sys.stderr)
@@ -396,7 +403,7 @@ def main(argv=None) -> int:
               f"(set MESO_DDT_TRACEBACK=1 for the traceback)", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt as e:
-        print(f"meso-ddt: interrupted{': ' + str(e) if str(e) else ''}", file=sys.stderr)
+        print(f"meso-ddt: {ioerrors.interrupted_line(e, argv)}", file=sys.stderr)
         return 130
 
 

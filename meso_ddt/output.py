@@ -334,9 +334,12 @@ def write_netcdf(ds: xr.Dataset, path: str) -> str:
     return path
 
 
-def check_writable(path: str, ending: str = ".nc") -> str | None:
+def check_writable(path: str, ending: str = ".nc", probe: bool = True) -> str | None:
     """A one-line message if ``path`` cannot be written, else None
-    (``ending``: what the message says the file name ends in)."""
+    (``ending``: what the message says the file name ends in). With
+    ``probe`` a real block is written beside ``path`` and removed
+    (:func:`meso_ddt.ioerrors.probe`), so a full disk or a directory the
+    OS refuses (``/proc``) is found before any work."""
     d = os.path.dirname(os.path.abspath(path)) or "."
     if os.path.isdir(path):
         return f"output = {path!r} is a directory: must be a file path ending in {ending}"
@@ -348,4 +351,9 @@ def check_writable(path: str, ending: str = ".nc") -> str | None:
         return f"output = {path!r} exists and is not a regular file: must be a file path ending in {ending}"
     if os.path.exists(path) and not os.access(path, os.W_OK):
         return f"output = {path!r} exists and is not writable"
+    if probe:
+        from .ioerrors import probe as write_probe
+        msg = write_probe(path)
+        if msg:
+            return f"{msg} (found before the run: nothing was computed)"
     return None

@@ -2,7 +2,10 @@
 tls://) or on a LocalCluster listening on 127.0.0.1 only."""
 from __future__ import annotations
 
+import contextlib
 import os
+import shlex
+import signal
 
 from ..spec import ParameterError
 
@@ -46,12 +49,12 @@ def connect(scheduler, n_workers, security=None):
     ``scheduler`` may be ``tcp://`` or ``tls://`` (with ``security``, see
     :func:`make_security`). The default LocalCluster listens on 127.0.0.1
     only."""
-    from dask.distributed import Client, LocalCluster
     if security is not None and not (scheduler or "").startswith("tls://"):
         raise ParameterError([f"scheduler = {scheduler!r}: TLS certificates need a tls:// address"])
     if (scheduler or "").startswith("tls://") and security is None:
         raise ParameterError([f"scheduler = {scheduler!r}: a tls:// address needs --tls-ca and --tls-cert"])
     if scheduler:
+        from dask.distributed import Client
         try:
             client = Client(scheduler, timeout="10s", security=security)
         except Exception as e:  # noqa: BLE001
@@ -64,7 +67,63 @@ def connect(scheduler, n_workers, security=None):
             raise ParameterError([f"scheduler = {scheduler!r} has no workers"]) from None
         return client, None
     n = n_workers or os.cpu_count() or 2
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None,
-                           scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)
-    return Client(cluster), cluster
+    cluster = client = None
+    try:
+        with workers_deaf_to_sigint():
+            from dask.distributed import Client, LocalCluster
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None,
+                                   scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)
+            client = Client(cluster)
+    except BaseException:           # Ctrl-C while Dask starts: nothing left running
+        for obj in (client, cluster):
+            if obj is not None:
+                _close(obj)
+        raise
+    return client, cluster
+
+
+def _close(obj) -> None:
+    try:
+        obj.close()
+    except Exception:  # noqa: BLE001 - shutting down after Ctrl-C
+        pass
+
+
+@contextlib.contextmanager
+def workers_deaf_to_sigint():
+    """Start Dask's worker processes deaf to SIGINT, and hold a Ctrl-C that
+    comes meanwhile until the block ends (then KeyboardInterrupt).
+
+    A terminal's Ctrl-C goes to the whole process group: the workers would
+    each print a KeyboardInterrupt traceback. Here they are spawned
+    through a small shell wrapper that ignores SIGINT before it starts the
+    interpreter (an ignored signal stays ignored across ``exec``, and
+    Python leaves it so), so only this process acts on Ctrl-C: it cancels
+    the work, keeps what is done and closes the cluster. In a thread other
+    than the main one (where signal handlers cannot be set) nothing is
+    changed."""
+    import multiprocessing.spawn as mp_spawn
+    import sys
+    import tempfile
+    import threading
+    if threading.current_thread() is not threading.main_thread() or os.name != "posix":
+        yield
+        return
+    caught = []
+    old_handler = signal.signal(signal.SIGINT, lambda *_: caught.append(1))
+    old_exe = mp_spawn.get_executable()
+    python = os.fsdecode(old_exe or sys.executable)
+    with tempfile.TemporaryDirectory(prefix="meso_ddt-") as d:
+        exe = os.path.join(d, "python")
+        with open(exe, "w") as f:
+            f.write(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(python)} \"$@\"\n")
+        os.chmod(exe, 0o700)
+        mp_spawn.set_executable(exe)
+        try:
+            yield
+        finally:
+            mp_spawn.set_executable(old_exe)
+            signal.signal(signal.SIGINT, old_handler)
+    if caught:
+        raise KeyboardInterrupt("while the cluster started")

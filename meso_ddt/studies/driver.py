@@ -1,10 +1,15 @@
 """The sweep run loop: submit the points not done, gather results as they
-complete, write the file every ``checkpoint_interval`` seconds and when
-the run ends, fails or is interrupted."""
+complete, write the file (atomically) when the first point finishes, then
+at most every ``checkpoint_interval`` seconds, and when the run ends,
+fails or is interrupted. A failed write is an
+:class:`~meso_ddt.ioerrors.WriteFailure` saying how many points the file
+on disk keeps; Ctrl-C an :class:`~meso_ddt.ioerrors.Interrupted` saying
+how many are kept and how many are left (a rerun computes only those)."""
 from __future__ import annotations
 
 import itertools
 import os
+import sys
 import time
 import uuid
 
@@ -12,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from .. import tomlio
+from ..ioerrors import WRITE_ERRORS, Interrupted, failure
 from ..output import check_writable, global_attrs
 from ..progress import Progress
 from ..spec import ParameterError
@@ -96,10 +102,12 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
         return a
 
     done0, failed0 = counts()
+    saver = _Saver(output, lambda: write_sweeps(output, root_attrs(), sweeps), done0, cfg.checkpoint_interval)
     bar = Progress("sweep", progress)
     bar.update(*_progress(done0, failed0, n_total), force=True)
     own_client = own_cluster = None
     futures = []
+    interrupted = None
     try:
         if todo:
             if client is None:
@@ -116,7 +124,6 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                 keys[fut.key] = (spec, idx)
             from dask.distributed import as_completed
             done, failed = done0, failed0
-            last_write = time.perf_counter()
             for fut in as_completed(futures):
                 spec, idx = keys[fut.key]
                 res = fut.result()
@@ -133,24 +140,75 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                 bar.update(*_progress(done, failed, n_total))
                 if on_result is not None:
                     on_result(spec.name, idx, res)
-                now = time.perf_counter()
-                if now - last_write >= cfg.checkpoint_interval:
-                    write_sweeps(output, root_attrs(), sweeps)
-                    last_write = time.perf_counter()
+                saver.maybe(done, first=state["computed"] == 1)
+    except KeyboardInterrupt as e:
+        interrupted = e
     finally:
         if futures and client is not None:
             try:
                 client.cancel([f for f in futures if not f.done()])
             except Exception:  # noqa: BLE001
                 pass
-        write_sweeps(output, root_attrs(), sweeps)
         d, f = counts()
+        lost = saver.final(d)
         bar.update(*_progress(d, f, n_total), force=True)
         bar.close()
-        if own_client is not None:
-            own_client.close()
-        if own_cluster is not None:
-            own_cluster.close()
+        close_quietly(own_client, own_cluster)
+    if lost is not None:
+        lost.kept = (f"{saver.on_disk} of {n_total} points are kept in {output}, "
+                     f"{n_total - saver.on_disk} would be computed by a rerun")
+        raise lost
+    if interrupted is not None:
+        raise Interrupted(f"{d} of {n_total} points kept in {output} ({state['computed']} computed now), "
+                          f"{n_total - d} to compute") from None
     tree = xr.DataTree.from_dict({"/": xr.Dataset(attrs=root_attrs()),
                                   **{f"/{k}": v for k, v in sweeps.items()}})
     return tree
+
+
+class _Saver:
+    """Writes the sweep file (``write()``) when the first point finishes,
+    then at most every ``interval`` s (wall clock), and at the end. A
+    failed write during the sweep is reported once on stderr and retried
+    at the next cadence (the results stay in memory); ``on_disk`` is the
+    number of points done in the file last written."""
+
+    def __init__(self, path, write, on_disk, interval):
+        self.path, self.write, self.on_disk, self.interval = path, write, on_disk, interval
+        self.last = time.perf_counter()
+        self.warned = False
+
+    def _try(self, done):
+        try:
+            self.write()
+        except WRITE_ERRORS as e:
+            return failure(e, self.path)
+        self.on_disk = done
+        self.last = time.perf_counter()
+        return None
+
+    def maybe(self, done, first=False):
+        """Write if the first point just finished or the cadence is due."""
+        if not (first or time.perf_counter() - self.last >= self.interval):
+            return
+        err = self._try(done)
+        if err is not None and not self.warned:
+            self.warned = True
+            print(f"meso-ddt: warning: {err.headline()}; {self.on_disk} points kept there; computing on, "
+                  f"the write is retried every {self.interval:g} s", file=sys.stderr)
+
+    def final(self, done):
+        """The last write: None, or the WriteFailure if it failed."""
+        return self._try(done)
+
+
+def close_quietly(client, cluster):
+    """Close a client and the cluster we started (either may be None),
+    whatever state an interrupt left them in."""
+    for obj in (client, cluster):
+        if obj is None:
+            continue
+        try:
+            obj.close()
+        except Exception:  # noqa: BLE001 - shutting down after an error or Ctrl-C
+            pass

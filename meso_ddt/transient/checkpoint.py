@@ -104,6 +104,35 @@ def _get_group(group) -> dict:
     return out
 
 
+def nbytes(objects: dict) -> int:
+    """Bytes of the arrays a checkpoint of ``objects`` holds (about the
+    file's size: what a write needs on disk)."""
+    return sum(v.nbytes for obj in objects.values() if obj is not None
+               for v in state_of(obj).values() if isinstance(v, np.ndarray))
+
+
+def config_differences(old: dict, new: dict, prefix: str = "") -> list[str]:
+    """``section.key: OLD -> NEW`` for every key whose value differs
+    between two config dicts (TOML layout; a missing key shows as
+    ``(unset)``), sorted."""
+    out = []
+    for k in sorted(set(old) | set(new), key=str):
+        a, b = old.get(k, _UNSET), new.get(k, _UNSET)
+        name = f"{prefix}{k}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += config_differences(a, b, name + ".")
+        elif a != b:
+            out.append(f"{name}: {_shown(a)} -> {_shown(b)}")
+    return out
+
+
+_UNSET = object()
+
+
+def _shown(v) -> str:
+    return "(unset)" if v is _UNSET else repr(v)
+
+
 def save(path: str, objects: dict, loop: dict, config_toml: str) -> str:
     """Write a checkpoint: ``objects`` {group name: solver object}, ``loop``
     {name: scalar, array or JSON-able value}."""

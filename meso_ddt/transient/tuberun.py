@@ -29,6 +29,7 @@ import numpy as np
 from .. import localization as loc
 from .._numba import CompileTimer
 from ..model import model_for
+from ..ioerrors import WRITE_ERRORS, Interrupted, failure
 from ..output import check_writable
 from ..params import ParameterError
 from ..progress import Progress
@@ -390,19 +391,65 @@ class TubeRun:
         if bad:
             raise HealthError(bad)
         if self.writer is not None:
-            self.writer.write(b.t, f, sc)
+            try:
+                self.writer.write(b.t, f, sc)
+            except WRITE_ERRORS as e:
+                raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values())) from None
+            self._t_kept = b.t
         if self.keep_frames:
             self.frames.append((b.t, f, sc))
 
+    # what the files on disk hold (the last frame written, the restart
+    # file's time) and where a resumed run started (steps, node updates)
+    _t_kept = None
+    _ck_time = None
+    _steps0 = 0
+    _nodes0 = 0
+
+    def kept_text(self) -> str:
+        """What the output and the restart file hold now (one clause)."""
+        k = self.writer.k if self.writer is not None else self._frames_closed
+        text = (f"kept: {k} frames (t = 0 to {self._t_kept * 1e6:.4g} us) in {self.output}"
+                if self._t_kept is not None else f"kept: no frames in {self.output}")
+        if self._ck_time is not None:
+            return text + f" and the restart file {self.ck_path} (t = {self._ck_time * 1e6:.4g} us)"
+        if self.ck_path is None:
+            return text + "; no restart file (set output.checkpoint_every to write one): a rerun starts at t = 0"
+        return text + "; no restart file written yet: a rerun starts at t = 0"
+
+    _frames_closed = 0
+
+    def _write_failed(self, exc, path, need=0):
+        """The :class:`~meso_ddt.ioerrors.WriteFailure` of a failed write of
+        ``path`` (``need``: bytes the write wanted): says what the files
+        keep; the output is closed (its frames so far stay readable)."""
+        err = failure(exc, path, self.bulk.t, need=need)
+        w, self.writer = self.writer, None
+        if w is not None:
+            self._frames_closed = w.k
+            try:
+                w.close({"status": f"stopped: {err.headline()}"})
+            except WRITE_ERRORS:
+                pass
+        err.kept = self.kept_text()
+        err.restart = self.ck_path if self._ck_time is not None else None
+        return err
+
     def checkpoint(self):
         """Write the restart file (every array and scalar of the Bulk and the
-        Spheres, and the loop's state)."""
-        from .checkpoint import save
+        Spheres, and the loop's state), atomically: a failed write keeps the
+        previous restart file."""
+        from .checkpoint import nbytes, save
         loop = {"next_frame": self.next_frame, "next_ckpt": self.next_ckpt, "next_profile": self.next_profile,
                 "frames_written": self.writer.k if self.writer is not None else 0,
                 "profiles_written": self.writer.kp if self.writer is not None else 0}
         loop.update(self.log.state())
-        save(self.ck_path, {"bulk": self.bulk, "spheres": self.spheres}, loop, self.toml_text)
+        objects = {"bulk": self.bulk, "spheres": self.spheres}
+        try:
+            save(self.ck_path, objects, loop, self.toml_text)
+        except WRITE_ERRORS as e:
+            raise self._write_failed(e, self.ck_path, nbytes(objects)) from None
+        self._ck_time = self.bulk.t
 
     def _resume(self):
         from .checkpoint import restore
@@ -412,6 +459,9 @@ class TubeRun:
             restore(self.spheres, groups["spheres"])
         self.next_frame, self.next_ckpt, self.next_profile = loop["next_frame"], loop["next_ckpt"], loop["next_profile"]
         self.log.restore(loop)
+        self._t_kept = self._ck_time = self.bulk.t
+        self._steps0 = self.bulk.steps         # the rates count the resumed part only
+        self._nodes0 = self.spheres.node_updates if self.spheres is not None else 0
 
     def _health(self, full=True):
         """First problem of the state after a chunk, or None. Without ``full``
@@ -439,6 +489,7 @@ class TubeRun:
         D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front) if formed else float("nan")
         wall = self.wall
         work = wall - self.compile_time         # update rates leave the compile out
+        steps = b.steps - self._steps0          # ... and, after a restart, the part before it
         s = {
             "output": None if self.output is None else os.path.abspath(self.output),
             "u_p": cfg.u_p, "drive": cfg.drive, "wave_formed": int(formed),
@@ -446,7 +497,7 @@ class TubeRun:
             "phi_f": phi_f, "phi_f_steady": es.phi_f, "P_s_f": P_s_f, "P_s_f_steady": es.P_s_f,
             "x_front": float(x_front), "t_end": b.t, "wall_time": wall,
             "compile_time": self.compile_time, "cells": cfg.n_cells,
-            "steps": b.steps, "cell_updates_per_s": cfg.n_cells * b.steps / work if work > 0 else float("nan"),
+            "steps": b.steps, "cell_updates_per_s": cfg.n_cells * steps / work if work > 0 else float("nan"),
             "frames": len(self.frames) if self.keep_frames else (self.writer.k if self.writer else 0),
             "newton_max_iterations": int(b.acc[st.ACC_NEWTON_MAX]),
             "piston_impulse": float(b.acc[st.ACC_PISTON_IMPULSE]), "piston_work": float(b.acc[st.ACC_PISTON_WORK]),
@@ -458,7 +509,7 @@ class TubeRun:
             s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
-                      "sphere_node_updates_per_s": sph.node_updates / work if work > 0 else float("nan"),
+                      "sphere_node_updates_per_s": (sph.node_updates - self._nodes0) / work if work > 0 else float("nan"),
                       "inert": int(sph.z == 0.0)})
             self.info["ignited"] = s["ignited"]
         s["front_history"] = (hist_t, hist_x)
@@ -470,8 +521,9 @@ class TubeRun:
             self.writer.close({k: v for k, v in s.items()
                                if isinstance(v, (int, float, str)) and v is not None and k not in ("u_p", "output")})
         if caught is not None:
-            raise KeyboardInterrupt(f"{caught}: stopped at t = {b.t:.6e} s after {b.steps} steps; "
-                                    f"{s['frames']} frames in {self.output}")
+            restart = self.ck_path if self._ck_time is not None else None
+            raise Interrupted(f"{caught}: stopped at t = {b.t * 1e6:.4g} us after {b.steps} steps; "
+                              f"{self.kept_text()}", restart, resumable=restart is not None)
         if not self.keep_frames:
             return None
         return frames_dataset(self.frames, self.cells, self.info, self.toml_text, s, self.fields,
@@ -502,8 +554,11 @@ def _read_restart(path, cfg, output):
         for d in (old, new):
             d.get(s_, {}).pop(k, None)
     if old != new:
+        from .checkpoint import config_differences
         raise ParameterError([f"restart = {str(path)!r} was written by another configuration "
-                              f"(only run.t_end and run.front_fraction may change on restart)"])
+                              f"(only run.t_end and run.front_fraction may change on restart); "
+                              f"differing keys (restart file -> now): "
+                              + "; ".join(config_differences(old, new))])
     if output is None or not os.path.isfile(output):
         raise ParameterError([f"output = {output!r}: a restart appends to the output file of the "
                               f"interrupted run, which must exist"])

@@ -1,0 +1,180 @@
+"""A full disk or a failing write (ENOSPC simulated at each write: frame,
+restart file, sweep file) is reported as what it is, keeps what was
+written and resumes from it; every command refuses an unwritable output
+before any work (docs/reliability.md)."""
+import errno
+import os
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from meso_ddt.cli import main
+from meso_ddt.output import scalars
+
+from helpers import SMALL_COUPLED
+
+SMALL = SMALL_COUPLED + "checkpoint_every = 1.0e-6\n"
+ENOSPC = OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def _cfg(tmp_path, name, t_end, text=SMALL):
+    f = tmp_path / name
+    f.write_text(text.format(t_end=t_end))
+    return str(f)
+
+
+def _fail_on_call(monkeypatch, owner, name, n, exc=ENOSPC):
+    """Make ``owner.name`` raise ``exc`` on its ``n``-th call (1-based) and after."""
+    orig = getattr(owner, name)
+    calls = [0]
+
+    def wrapped(*a, **kw):
+        calls[0] += 1
+        if calls[0] >= n:
+            raise exc
+        return orig(*a, **kw)
+
+    monkeypatch.setattr(owner, name, wrapped)
+    return calls
+
+
+def _same_files(a_path, b_path):
+    with xr.open_dataset(a_path) as a, xr.open_dataset(b_path) as b:
+        assert a.sizes == b.sizes
+        for name in list(a.variables):
+            np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+        for k in ("ignited", "steps", "D_measured", "wave_formed", "sphere_steps"):
+            np.testing.assert_equal(scalars(a)[k], scalars(b)[k], err_msg=k)
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    """The uninterrupted run to 2 us (9 frames)."""
+    d = tmp_path_factory.mktemp("straight")
+    out = str(d / "a.nc")
+    assert main(["run", _cfg(d, "a.toml", 2e-6), "-q", "-o", out]) == 0
+    return out
+
+
+def test_full_disk_at_a_frame_keeps_frames_and_restart_file_and_resumes(tmp_path, capsys, monkeypatch,
+                                                                        straight):
+    from meso_ddt.transient import writer
+    cfg = _cfg(tmp_path, "b.toml", 2e-6)
+    out = str(tmp_path / "b.nc")
+    with monkeypatch.context() as m:
+        _fail_on_call(m, writer.FrameWriter, "write", 8)     # frame 7 (t = 1.75 us) fails
+        assert main(["run", cfg, "-q", "-o", out]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and "solver failure" not in err
+    assert err.startswith(f"meso-ddt: error: no space left on device writing {out} at t = 1.75 us; "
+                          f"kept: 7 frames (t = 0 to 1.5 us) in {out} and the restart file "
+                          f"{out}.restart.nc (t = 1 us); to go on, free space")
+    assert err.rstrip().endswith(f"run: meso-ddt run {cfg} -q -o {out} --restart {out}.restart.nc")
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["t_frame"] == 7 and np.all(np.isfinite(ds.phi.values))
+        assert ds.attrs["status"].startswith("stopped: no space left on device")
+    with xr.open_dataset(out + ".restart.nc") as ds:    # the restart file opens too
+        assert "internal state dump" in ds.attrs["comment"]
+    assert main(["run", cfg, "-q", "-o", out, "--restart", out + ".restart.nc"]) == 0
+    _same_files(straight, out)
+
+
+def test_full_disk_at_the_restart_file_keeps_the_previous_one(tmp_path, capsys, monkeypatch, straight):
+    from meso_ddt.transient import checkpoint
+    cfg = _cfg(tmp_path, "c.toml", 2e-6)
+    out = str(tmp_path / "c.nc")
+    saves, orig_save, orig_put = [0], checkpoint.save, checkpoint._put
+
+    def save(*a, **kw):
+        saves[0] += 1
+        return orig_save(*a, **kw)
+
+    def put(group, name, value):                # the disk fills inside the second restart file
+        if saves[0] == 2 and name == "T":
+            raise ENOSPC
+        return orig_put(group, name, value)
+
+    monkeypatch.setattr(checkpoint, "save", save)
+    monkeypatch.setattr(checkpoint, "_put", put)
+    assert main(["run", cfg, "-q", "-o", out]) == 1
+    monkeypatch.undo()
+    assert saves[0] == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"meso-ddt: error: no space left on device writing {out}.restart.nc at t = 2 us; "
+                          f"kept: 9 frames (t = 0 to 2 us) in {out} and the restart file {out}.restart.nc "
+                          f"(t = 1 us)")
+    assert not [f for f in os.listdir(tmp_path) if ".part" in f]    # no half-written file left
+    from meso_ddt.transient.checkpoint import load
+    groups, loop, _ = load(out + ".restart.nc")                     # the good one, intact
+    assert groups["bulk"]["t"] == pytest.approx(1e-6) and loop["frames_written"] == 5
+    assert main(["run", cfg, "-q", "-o", out, "--restart", out + ".restart.nc"]) == 0
+    _same_files(straight, out)
+
+
+def test_a_netcdf_error_on_a_full_disk_is_mapped_to_enospc(tmp_path, capsys, monkeypatch):
+    """netCDF reports a full disk as RuntimeError("NetCDF: HDF error"):
+    the free space tells what it was."""
+    import shutil
+    from collections import namedtuple
+
+    from meso_ddt.transient import writer
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda d: usage(3 << 20, 3 << 20, 4096))
+    _fail_on_call(monkeypatch, writer.FrameWriter, "write", 3, RuntimeError("NetCDF: HDF error"))
+    out = str(tmp_path / "d.nc")
+    cfg = _cfg(tmp_path, "d.toml", 2e-6, SMALL_COUPLED)
+    assert main(["run", cfg, "-q", "-o", out]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"meso-ddt: error: no space left on device writing {out} at t = 0.5 us; "
+                          f"kept: 2 frames (t = 0 to 0.25 us) in {out}; no restart file "
+                          f"(set output.checkpoint_every to write one): a rerun starts at t = 0")
+
+
+def test_interrupted_run_names_its_restart_file_and_the_resume_command(tmp_path, capsys, monkeypatch):
+    from meso_ddt.transient import tuberun
+    cfg = _cfg(tmp_path, "e.toml", 2e-6)
+    out = str(tmp_path / "e.nc")
+    orig = tuberun.TubeRun.step_chunk
+
+    def ctrl_c_late(self):
+        r = orig(self)
+        if self.bulk.t > 1.6e-6:
+            import signal
+            signal.raise_signal(signal.SIGINT)
+        return r
+
+    monkeypatch.setattr(tuberun.TubeRun, "step_chunk", ctrl_c_late)
+    assert main(["run", cfg, "-q", "-o", out]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("meso-ddt: interrupted: SIGINT: stopped at t = ")
+    assert f"and the restart file {out}.restart.nc (t = 1 us)" in err
+    assert err.rstrip().endswith(f"to go on, run: meso-ddt run {cfg} -q -o {out} --restart {out}.restart.nc")
+
+
+def test_refused_restart_lists_the_keys_that_differ(tmp_path, capsys):
+    part = str(tmp_path / "b.nc")
+    assert main(["run", _cfg(tmp_path, "b.toml", 5e-7), "-q", "-o", part]) == 0
+    other = _cfg(tmp_path, "c.toml", 2e-6, SMALL.replace("u_p = 85.6", "u_p = 90.0"))
+    assert main(["run", other, "-q", "-o", part, "--restart", part + ".restart.nc", "--set",
+                 "spheres.substeps=4"]) == 2
+    err = capsys.readouterr().err
+    assert "another configuration" in err
+    assert "piston.u_p: 85.6 -> 90.0" in err and "spheres.substeps: 5 -> 4" in err
+    assert "t_end" not in err.split("differing keys")[1]
+
+
+def test_rates_after_a_restart_count_the_resumed_part(tmp_path):
+    from meso_ddt.transient.tuberun import TubeRun
+    part = str(tmp_path / "r.nc")
+    TubeRun(_cfg(tmp_path, "r1.toml", 1e-6), output=part, keep_frames=False).run()
+    r = TubeRun(_cfg(tmp_path, "r2.toml", 2e-6), output=part, keep_frames=False, restart=part + ".restart.nc")
+    r.run()
+    s = r.summary
+    work = s["wall_time"] - s["compile_time"]
+    resumed = s["steps"] - r._steps0
+    assert 0 < r._steps0 < s["steps"]
+    assert s["cell_updates_per_s"] == pytest.approx(s["cells"] * resumed / work, rel=1e-12)
+    assert s["sphere_node_updates_per_s"] == pytest.approx((s["sphere_node_updates"] - r._nodes0) / work,
+                                                           rel=1e-12)
