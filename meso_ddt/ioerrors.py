@@ -62,9 +62,12 @@ def errno_of(exc: BaseException, path: str, need: int = 0) -> int:
     one), else ENOSPC if the file system holds less free space than
     :data:`LOW_SPACE_BYTES` or ``need`` (bytes, what the write wanted to
     add), EACCES if the directory is not writable, else EIO."""
-    e = getattr(exc, "errno", None)
-    if isinstance(e, int) and e > 0:
-        return e
+    seen = exc
+    while seen is not None:             # the exception, or the OS error it was raised from
+        e = getattr(seen, "errno", None)
+        if isinstance(e, int) and e > 0:
+            return e
+        seen = seen.__cause__ or seen.__context__
     d = _directory(path)
     try:
         if shutil.disk_usage(d).free < max(LOW_SPACE_BYTES, need):

@@ -178,3 +178,72 @@ def test_rates_after_a_restart_count_the_resumed_part(tmp_path):
     assert s["cell_updates_per_s"] == pytest.approx(s["cells"] * resumed / work, rel=1e-12)
     assert s["sphere_node_updates_per_s"] == pytest.approx((s["sphere_node_updates"] - r._nodes0) / work,
                                                            rel=1e-12)
+
+
+# -- sweeps -------------------------------------------------------------------
+
+SWEEP = """{top}
+[solver]
+N = 50
+tol = 0.05
+[[sweep]]
+name = "g"
+values.gamma = [4, 8, 12]
+"""
+
+
+@pytest.fixture(scope="module")
+def address():
+    from helpers import loopback_cluster
+    cluster = loopback_cluster(2)
+    yield cluster.scheduler_address
+    cluster.close()
+
+
+def _sweep_cfg(tmp_path, top="", name="s.toml", text=SWEEP):
+    f = tmp_path / name
+    f.write_text(text.format(top=top))
+    return str(f)
+
+
+def test_sweep_file_write_fails_keeps_what_was_written_and_a_rerun_computes_the_rest(tmp_path, capsys,
+                                                                                     monkeypatch, address):
+    """The first finished point is written at once (the cadence is long
+    here); every later write fails: the message says what is on disk."""
+    from meso_ddt.studies import driver, open_sweeps, run_sweeps
+    cfg = _sweep_cfg(tmp_path, "checkpoint_interval = 1000.0")
+    out = str(tmp_path / "s.nc")
+    with monkeypatch.context() as m:
+        _fail_on_call(m, driver, "write_sweeps", 2)
+        assert main(["sweep", cfg, "--scheduler", address, "-q", "-o", out]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "solver failure" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"meso-ddt: error: no space left on device writing {out}; 1 of 3 points are "
+                           f"kept in {out}, 2 would be computed by a rerun; to go on, free space")
+    assert last.endswith(f"run: meso-ddt sweep {cfg} --scheduler {address} -q -o {out}")
+    part = open_sweeps(out)
+    assert part["/"].attrs["n_done"] == 1
+    assert int(np.isfinite(part["g"]["u_p_threshold"].values).sum()) == 1
+    tree = run_sweeps(cfg, out, scheduler=address, progress=False)
+    assert tree.attrs["n_computed"] == 2 and tree.attrs["n_done"] == 3
+
+
+def test_a_failed_write_during_the_sweep_is_retried(tmp_path, capsys, monkeypatch, address):
+    from meso_ddt.studies import driver, open_sweeps
+    cfg = _sweep_cfg(tmp_path, "checkpoint_interval = 0.0")
+    out = str(tmp_path / "r.nc")
+    calls = [0]
+    orig = driver.write_sweeps
+
+    def flaky(*a, **kw):            # the second write fails, the disk is freed after
+        calls[0] += 1
+        if calls[0] == 2:
+            raise ENOSPC
+        return orig(*a, **kw)
+
+    monkeypatch.setattr(driver, "write_sweeps", flaky)
+    assert main(["sweep", cfg, "--scheduler", address, "-q", "-o", out]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning: no space left on device writing") == 1
+    assert open_sweeps(out)["/"].attrs["n_done"] == 3

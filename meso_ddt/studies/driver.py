@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import sys
 import time
 import uuid
 
@@ -17,14 +16,14 @@ import numpy as np
 import xarray as xr
 
 from .. import tomlio
-from ..ioerrors import WRITE_ERRORS, Interrupted, failure
+from ..ioerrors import Interrupted
 from ..output import check_writable, global_attrs
 from ..progress import Progress
 from ..spec import ParameterError
 from .cluster import connect
 from .config import load_config
-from .store import (KIND, empty_dataset, is_sweep_file, merge_old, open_sweeps, point_done, result_vars,
-                    write_sweeps)
+from .store import (KIND, PeriodicWriter, empty_dataset, is_sweep_file, merge_old, open_sweeps, point_done,
+                    result_vars, write_sweeps)
 from .worker import compute, warm_worker
 
 
@@ -102,7 +101,8 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
         return a
 
     done0, failed0 = counts()
-    saver = _Saver(output, lambda: write_sweeps(output, root_attrs(), sweeps), done0, cfg.checkpoint_interval)
+    saver = PeriodicWriter(output, lambda: write_sweeps(output, root_attrs(), sweeps), done0,
+                           cfg.checkpoint_interval, "points")
     bar = Progress("sweep", progress)
     bar.update(*_progress(done0, failed0, n_total), force=True)
     own_client = own_cluster = None
@@ -164,42 +164,6 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
     tree = xr.DataTree.from_dict({"/": xr.Dataset(attrs=root_attrs()),
                                   **{f"/{k}": v for k, v in sweeps.items()}})
     return tree
-
-
-class _Saver:
-    """Writes the sweep file (``write()``) when the first point finishes,
-    then at most every ``interval`` s (wall clock), and at the end. A
-    failed write during the sweep is reported once on stderr and retried
-    at the next cadence (the results stay in memory); ``on_disk`` is the
-    number of points done in the file last written."""
-
-    def __init__(self, path, write, on_disk, interval):
-        self.path, self.write, self.on_disk, self.interval = path, write, on_disk, interval
-        self.last = time.perf_counter()
-        self.warned = False
-
-    def _try(self, done):
-        try:
-            self.write()
-        except WRITE_ERRORS as e:
-            return failure(e, self.path)
-        self.on_disk = done
-        self.last = time.perf_counter()
-        return None
-
-    def maybe(self, done, first=False):
-        """Write if the first point just finished or the cadence is due."""
-        if not (first or time.perf_counter() - self.last >= self.interval):
-            return
-        err = self._try(done)
-        if err is not None and not self.warned:
-            self.warned = True
-            print(f"meso-ddt: warning: {err.headline()}; {self.on_disk} points kept there; computing on, "
-                  f"the write is retried every {self.interval:g} s", file=sys.stderr)
-
-    def final(self, done):
-        """The last write: None, or the WriteFailure if it failed."""
-        return self._try(done)
 
 
 def close_quietly(client, cluster):

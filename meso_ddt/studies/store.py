@@ -5,11 +5,14 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import sys
+import time
 from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
 
+from ..ioerrors import WRITE_ERRORS, failure
 from ..output import FILL_INT, atomic, dtype_of, nc_attr, var_attrs
 from ..params import param_spec
 from ..tomlio import dumps, sorted_doc
@@ -219,3 +222,40 @@ def _fmt_param(name, v):
     if sp is not None and sp.units == "m":
         return f"{v * 1e6:g}um"
     return f"{v:g}"
+
+
+class PeriodicWriter:
+    """Writes a study's file (``write()``, atomic) when the first result
+    comes, then at most every ``interval`` s (wall clock), and at the end.
+    A failed write during the study is reported once on stderr and retried
+    at the next cadence (the results stay in memory); ``on_disk`` is the
+    number of results (``what``: "points", "runs") in the file last
+    written."""
+
+    def __init__(self, path, write, on_disk, interval, what="points"):
+        self.path, self.write, self.on_disk, self.interval, self.what = path, write, on_disk, interval, what
+        self.last = time.perf_counter()
+        self.warned = False
+
+    def _try(self, done):
+        try:
+            self.write()
+        except WRITE_ERRORS as e:
+            return failure(e, self.path)
+        self.on_disk = done
+        self.last = time.perf_counter()
+        return None
+
+    def maybe(self, done, first=False):
+        """Write if the first point just finished or the cadence is due."""
+        if not (first or time.perf_counter() - self.last >= self.interval):
+            return
+        err = self._try(done)
+        if err is not None and not self.warned:
+            self.warned = True
+            print(f"meso-ddt: warning: {err.headline()}; {self.on_disk} {self.what} kept there; computing on, "
+                  f"the write is retried every {self.interval:g} s", file=sys.stderr)
+
+    def final(self, done):
+        """The last write: None, or the WriteFailure if it failed."""
+        return self._try(done)

@@ -15,8 +15,11 @@ The file (:func:`to_dataset`): 0-d ``u_p_threshold``, ``u_p_lo``,
 ``ignition_zone``, ``u_piston_at_ignition``, ``D_local_over_D_steady``,
 ``wall_time``, ``compile_time`` and ``round`` (0: the bracket check); the drive, the bed
 length, ``dx`` and ``x_min`` as attributes, with the run configuration as
-TOML. It is rewritten after every round, so an interrupted search keeps
-its runs.
+TOML. It is written (atomically) when the first run finishes, then at
+most every :data:`CHECKPOINT_INTERVAL` s as runs finish, and at the end,
+so an interrupted or failed search keeps its runs; a rerun of the same
+command (same config, ``x_min``) takes the runs it finds there and
+computes only the others.
 """
 from __future__ import annotations
 
@@ -28,13 +31,17 @@ import xarray as xr
 
 from .. import tomlio
 from ..bisection import rounds_needed
+from ..ioerrors import Interrupted
 from ..output import check_writable, global_attrs, var_attrs, write_netcdf
 from ..progress import Progress
 from ..spec import ParameterError
 from ..transient.threshold import IGNITION_KEYS, run_record, threshold
 from .cluster import connect, single_thread
+from .driver import close_quietly
+from .store import PeriodicWriter
 
 KIND = "tube_threshold"
+CHECKPOINT_INTERVAL = 5.0       # s (wall clock) between writes of the file while runs finish
 RUN_VARS = ("u_p", "ignited") + IGNITION_KEYS + ("wall_time", "compile_time", "round")
 
 
@@ -82,18 +89,56 @@ def to_dataset(cfg, x_min, tol, runs, result=None, message="", workers=1) -> xr.
 
 class _DaskMap:
     """``map_runs`` of :func:`meso_ddt.transient.threshold.threshold` on a
-    Dask client: the speeds of a round at once."""
+    Dask client: the speeds of a round at once; a speed found in ``cache``
+    (runs of an earlier search of the same config, {u_p: record}) is not
+    run again. ``on_run(record)`` is called as each run finishes."""
 
-    def __init__(self, client, base, x_min, rounds):
+    def __init__(self, client, base, x_min, rounds, cache=None, on_run=None):
         self.client, self.base, self.x_min, self.rounds = client, base, x_min, rounds
+        self.cache, self.on_run = dict(cache or {}), on_run
 
     def __call__(self, speeds):
-        futs = [self.client.submit(tube_point, self.base, float(u), self.x_min, pure=False) for u in speeds]
-        recs = self.client.gather(futs)
-        for r in recs:
-            r["round"] = self.rounds[0]
+        from dask.distributed import as_completed
+        recs = {float(u): self.cache[float(u)] for u in speeds if float(u) in self.cache}
+        futs = {self.client.submit(tube_point, self.base, float(u), self.x_min, pure=False): float(u)
+                for u in speeds if float(u) not in recs}
+        for u in recs:
+            self._done(recs[u])
+        for fut in as_completed(list(futs)):
+            recs[futs[fut]] = self._done(fut.result())
         self.rounds[0] += 1
-        return recs
+        return [recs[float(u)] for u in speeds]
+
+    def _done(self, rec):
+        rec["round"] = self.rounds[0]
+        if self.on_run is not None:
+            self.on_run(rec)
+        return rec
+
+
+def cached_runs(output, cfg, x_min) -> dict:
+    """The runs of an earlier search in ``output`` ({u_p: record}) if it is
+    a tube-threshold file of the same config and ``x_min``, else {}: a
+    rerun after a failure or Ctrl-C computes only the runs not there."""
+    import os
+    if output is None or not os.path.isfile(output):
+        return {}
+    try:
+        with xr.open_dataset(output, engine="netcdf4") as ds:
+            ds.load()
+    except (OSError, ValueError, RuntimeError):
+        return {}
+    a = ds.attrs
+    if a.get("meso_ddt_kind") != KIND or a.get("config") != cfg.to_toml() or \
+            float(a.get("x_min", math.nan)) != float(x_min):
+        return {}
+    out = {}
+    for i in range(ds.sizes.get("run", 0)):
+        rec = {k: ds[k].values[i].item() for k in RUN_VARS if k in ds}
+        rec["ignited"] = bool(rec["ignited"])
+        rec["ignition_zone"] = str(rec.get("ignition_zone", ""))
+        out[float(rec["u_p"])] = rec
+    return out
 
 
 def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None, workers=None,
@@ -120,52 +165,67 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
         raise ParameterError(errors)
     lo, hi = default_bracket(cfg, lo, hi)
     base = tomlio.loads(cfg.to_toml())
-    own_client = own_cluster = None
+    cache = cached_runs(output, cfg, x_min)
     bar = Progress("tube threshold", progress)
-    rounds = [0]
-    runs = []
-    result = None
-    message = "interrupted"
-    k = 1
+    rounds, runs, state = [0], [], {"result": None, "message": "interrupted", "k": 1}
     t0 = time.perf_counter()
+
+    def dataset(message):
+        ds = to_dataset(cfg, x_min, tol, runs, state["result"], message, state["k"])
+        ds.attrs["wall_time"] = time.perf_counter() - t0
+        return ds
+
+    saver = PeriodicWriter(output, lambda: write_netcdf(dataset(state["message"]), output), 0,
+                           CHECKPOINT_INTERVAL, "runs")
+    own_client = own_cluster = None
+    interrupted = lost = None
     try:
         if client is None:
             own_client, own_cluster = connect(scheduler, workers, security)
             client = own_client
-        k = int(workers) if workers else max(1, len(client.scheduler_info()["workers"]))
+        k = state["k"] = int(workers) if workers else max(1, len(client.scheduler_info()["workers"]))
         n_rounds = 1 + rounds_needed(lo, hi, tol, k)
-        dmap = _DaskMap(client, base, float(x_min), rounds)
 
-        def record(recs):
-            runs.extend(recs)
+        def on_run(rec):
+            runs.append(rec)
+            if output is not None and rec["u_p"] not in cache:
+                state["message"] = "running"
+                saver.maybe(len(runs), first=len(runs) == 1)
+
+        def in_order(recs):             # a round's runs in the order of their speeds
+            runs[len(runs) - len(recs):] = recs
             return recs
 
         def on_round(r):
             bar.update(rounds[0] / n_rounds, f"[{r.lo:.3f}, {r.hi:.3f}] m/s, {len(runs)} runs, "
                                               f"{time.perf_counter() - t0:.0f} s")
-            if output is not None:
-                write_netcdf(to_dataset(cfg, x_min, tol, runs, None, "running", k), output)
 
+        dmap = _DaskMap(client, base, float(x_min), rounds, cache, on_run)
         bar.update(0.0, f"[{lo:g}, {hi:g}] m/s, {k} workers", force=True)
         try:
-            result = threshold(base, lo, hi, tol=tol, x_min=float(x_min), k=k,
-                               map_runs=lambda us: record(dmap(us)), on_round=on_round)
-            message = "converged"
+            state["result"] = threshold(base, lo, hi, tol=tol, x_min=float(x_min), k=k,
+                                        map_runs=lambda us: in_order(dmap(us)), on_round=on_round)
+            state["message"] = "converged"
         except ParameterError as e:
             if getattr(e, "runs", None) is not None:
-                message = "not bracketed: " + "; ".join(e.errors)
+                state["message"] = "not bracketed: " + "; ".join(e.errors)
             raise
+    except KeyboardInterrupt as e:
+        interrupted = e
+        state["message"] = "interrupted"
     finally:
         bar.close()
-        ds = to_dataset(cfg, x_min, tol, runs, result, message, k)
-        ds.attrs["wall_time"] = time.perf_counter() - t0
         if output is not None and runs:
-            write_netcdf(ds, output)
-        if own_client is not None:
-            own_client.close()
-        if own_cluster is not None:
-            own_cluster.close()
-    return ds
+            lost = saver.final(len(runs))
+        close_quietly(own_client, own_cluster)
+    if lost is not None:
+        lost.kept = (f"{saver.on_disk} runs are kept in {output}; a rerun of the same command computes "
+                     f"only the runs not there")
+        raise lost
+    if interrupted is not None:
+        raise Interrupted(f"{len(runs)} runs kept in {output} ({len(runs) - sum(r['u_p'] in cache for r in runs)} "
+                          f"computed now); a rerun computes only the others") from None
+    return dataset(state["message"])
 
 
 def summary_text(ds) -> str:
