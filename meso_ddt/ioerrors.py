@@ -102,7 +102,7 @@ def probe(path: str, n_bytes: int = PROBE_BYTES) -> str | None:
     try:
         left = n_bytes
         while left > 0:
-            left -= os.write(fd, block[:min(left, len(block))])
+            left -= _write_block(fd, block[:min(left, len(block))])
         os.fsync(fd)
     except OSError as e:
         return f"{reason(e.errno)} writing {path}"
@@ -113,6 +113,11 @@ def probe(path: str, n_bytes: int = PROBE_BYTES) -> str | None:
         except OSError:
             pass
     return None
+
+
+def _write_block(fd: int, data: bytes) -> int:
+    """``os.write`` (the probe's one write call; tests make it fail)."""
+    return os.write(fd, data)
 
 
 def resume_command(argv, restart=None) -> str:

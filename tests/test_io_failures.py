@@ -247,3 +247,142 @@ def test_a_failed_write_during_the_sweep_is_retried(tmp_path, capsys, monkeypatc
     err = capsys.readouterr().err
     assert err.count("warning: no space left on device writing") == 1
     assert open_sweeps(out)["/"].attrs["n_done"] == 3
+
+
+# -- the up-front check of every command ----------------------------------------
+
+def _commands(tmp_path, out):
+    run_cfg = _cfg(tmp_path, "u.toml", 2e-6)
+    tube = tmp_path / "tube.toml"
+    from helpers import TINY_TUBE
+    tube.write_text(TINY_TUBE)
+    return {"steady": ["steady", "--inert", "-N", "20", "-o", out],
+            "threshold": ["threshold", "-N", "20", "-o", out],
+            "run": ["run", run_cfg, "-q", "-o", out],
+            "sweep": ["sweep", _sweep_cfg(tmp_path), "-q", "-o", out],
+            "tube-threshold": ["tube-threshold", str(tube), "--lo", "40", "--hi", "80", "-q", "-o", out]}
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Anything that computes fails the test: the refusal must come first."""
+    def boom(*a, **kw):
+        raise AssertionError("computed before the output was checked")
+    for target in ("meso_ddt.steady.solve", "meso_ddt.steady.threshold", "meso_ddt.transient.run_from_toml",
+                   "meso_ddt.studies.driver.connect", "meso_ddt.studies.tube.connect",
+                   "meso_ddt.studies.tube.default_bracket"):
+        monkeypatch.setattr(target, boom)
+
+
+COMMANDS = ("steady", "threshold", "run", "sweep", "tube-threshold")
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_an_unwritable_output_is_refused_before_any_work(command, tmp_path, capsys, no_work):
+    out = "/proc/meso_ddt_test.nc"          # a directory the OS takes no files in, even as root
+    assert main(_commands(tmp_path, out)[command]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"meso-ddt: error: ") and f"writing {out}" in err and "nothing was computed" in err
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_fifo_is_refused_before_any_work(command, tmp_path, capsys, no_work):
+    out = str(tmp_path / "fifo.nc")
+    os.mkfifo(out)
+    assert main(_commands(tmp_path, out)[command]) == 2
+    err = capsys.readouterr().err
+    assert err == f"meso-ddt: error: output = {out!r} exists and is not a regular file: must be a file " \
+                  f"path ending in .nc\n"
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_full_disk_is_found_before_any_work(command, tmp_path, capsys, monkeypatch, no_work):
+    from meso_ddt import ioerrors
+
+    def full(fd, data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(ioerrors, "_write_block", full)
+    out = str(tmp_path / "o.nc")
+    assert main(_commands(tmp_path, out)[command]) == 2
+    assert capsys.readouterr().err == (f"meso-ddt: error: no space left on device writing {out} "
+                                       f"(found before the run: nothing was computed)\n")
+    assert os.listdir(tmp_path) == [p for p in os.listdir(tmp_path) if not p.startswith(".")]   # no probe left
+
+
+def test_the_probe_writes_a_real_block_and_leaves_nothing(tmp_path, monkeypatch):
+    from meso_ddt import ioerrors
+    written = []
+    orig = ioerrors._write_block
+    monkeypatch.setattr(ioerrors, "_write_block", lambda fd, data: written.append(len(data)) or orig(fd, data))
+    assert ioerrors.probe(str(tmp_path / "x.nc")) is None
+    assert sum(written) == ioerrors.PROBE_BYTES >= 1 << 20
+    assert os.listdir(tmp_path) == []
+
+
+def test_the_restart_file_beside_the_output_is_checked_first(tmp_path, capsys, no_work):
+    out = str(tmp_path / "o.nc")
+    os.mkdir(out + ".restart.nc")
+    assert main(["run", _cfg(tmp_path, "w.toml", 2e-6), "-q", "-o", out]) == 2
+    assert capsys.readouterr().err.startswith(f"meso-ddt: error: output = '{out}.restart.nc' is a directory")
+
+
+# -- Ctrl-C to a sweep's process group (a terminal's Ctrl-C) ---------------------
+
+LONG_SWEEP = SWEEP.replace("values.gamma = [4, 8, 12]", "values.gamma = [2, 4, 6, 8, 10, 12]")
+
+
+def _sweep_process(cfg, out, quiet=True):
+    import subprocess
+    import sys
+    return subprocess.Popen([sys.executable, "-m", "meso_ddt.cli", "sweep", cfg, "-o", out]
+                            + (["-q"] if quiet else []), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+
+
+def _ctrl_c(p):
+    import signal
+    os.killpg(p.pid, signal.SIGINT)          # to the whole group, as a terminal sends it
+    out, err = p.communicate(timeout=120)
+    return out, err
+
+
+def test_ctrl_c_to_the_process_group_keeps_every_finished_point(tmp_path):
+    import time
+    from meso_ddt.studies import open_sweeps, run_sweeps
+    cfg = _sweep_cfg(tmp_path, "checkpoint_interval = 0.0", text=LONG_SWEEP)
+    out = str(tmp_path / "i.nc")
+    p = _sweep_process(cfg, out)
+    t0 = time.monotonic()
+    while not os.path.exists(out) and p.poll() is None and time.monotonic() - t0 < 300:
+        time.sleep(0.05)                     # the file appears when the first point finishes
+    assert p.poll() is None, p.communicate()
+    _, err = _ctrl_c(p)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.count("\n") == 1, err
+    kept = open_sweeps(out)["/"].attrs["n_done"]
+    assert 1 <= kept
+    assert err.startswith(f"meso-ddt: interrupted: {kept} of 6 points kept in {out} (")
+    assert err.rstrip().endswith(f"to go on, run: meso-ddt sweep {cfg} -o {out} -q")
+    if kept < 6:
+        tree = run_sweeps(cfg, out, n_workers=1, progress=False)
+        assert tree.attrs["n_computed"] == 6 - kept and tree.attrs["n_done"] == 6
+
+
+def test_ctrl_c_while_dask_starts_is_one_line(tmp_path):
+    import time
+    cfg = _sweep_cfg(tmp_path, text=LONG_SWEEP)
+    out = str(tmp_path / "j.nc")
+    p = _sweep_process(cfg, out, quiet=False)
+    first = p.stderr.readline()              # the progress bar is drawn just before Dask starts
+    assert first.startswith("sweep"), first + p.communicate()[1]
+    time.sleep(0.3)
+    _, err = _ctrl_c(p)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("sweep")]
+    assert len(lines) == 1 and lines[0].startswith("meso-ddt: interrupted: 0 of 6 points kept"), err
+    from meso_ddt.studies import open_sweeps
+    assert not os.path.exists(out) or open_sweeps(out)["/"].attrs["n_done"] == 0

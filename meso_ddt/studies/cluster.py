@@ -3,6 +3,7 @@ tls://) or on a LocalCluster listening on 127.0.0.1 only."""
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import shlex
 import signal
@@ -73,7 +74,8 @@ def connect(scheduler, n_workers, security=None):
             from dask.distributed import Client, LocalCluster
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    host="127.0.0.1", dashboard_address=None,
-                                   scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)
+                                   scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV,
+                                   silence_logs=logging.ERROR)     # no warning per cancelled task on Ctrl-C
             client = Client(cluster)
     except BaseException:           # Ctrl-C while Dask starts: nothing left running
         for obj in (client, cluster):
