@@ -386,3 +386,35 @@ def test_ctrl_c_while_dask_starts_is_one_line(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("meso-ddt: interrupted: 0 of 6 points kept"), err
     from meso_ddt.studies import open_sweeps
     assert not os.path.exists(out) or open_sweeps(out)["/"].attrs["n_done"] == 0
+
+
+# -- the tube threshold -----------------------------------------------------------
+
+def test_tube_threshold_write_fails_keeps_its_runs_and_a_rerun_computes_only_the_others(tmp_path, capsys,
+                                                                                        monkeypatch, address):
+    from helpers import TINY_TUBE
+    from meso_ddt.studies import tube
+    cfg = tmp_path / "tube.toml"
+    cfg.write_text(TINY_TUBE)
+    out = str(tmp_path / "t.nc")
+    args = ["tube-threshold", str(cfg), "--lo", "40", "--hi", "80", "--tol", "10", "--x-min", "5e-4",
+            "--scheduler", address, "-q", "-o", out]
+    with monkeypatch.context() as m:
+        m.setattr(tube, "CHECKPOINT_INTERVAL", 0.0)
+        _fail_on_call(m, tube, "write_netcdf", 2)        # the first run's write works, then the disk is full
+        assert main(args) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "solver failure" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"meso-ddt: error: no space left on device writing {out}; 1 runs are kept in {out}; "
+                           f"a rerun of the same command computes only the runs not there"), err
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["run"] == 1
+        first = {k: ds[k].values[0].item() for k in ("u_p", "wall_time", "ignited")}
+    assert main(args) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["message"] == "converged" and ds.sizes["run"] > 1
+        i = int(np.flatnonzero(ds.u_p.values == first["u_p"])[0])
+        assert ds.wall_time.values[i] == first["wall_time"]         # taken from the file, not run again
+        assert int(ds.ignited.values[i]) == first["ignited"]
+        assert float(ds.u_p_hi - ds.u_p_lo) <= 10.0
