@@ -403,6 +403,7 @@ class TubeRun:
     # file's time) and where a resumed run started (steps, node updates)
     _t_kept = None
     _ck_time = None
+    _frames_closed = 0          # frames in the output when a failed write closed it
     _steps0 = 0
     _nodes0 = 0
 
@@ -416,8 +417,6 @@ class TubeRun:
         if self.ck_path is None:
             return text + "; no restart file (set output.checkpoint_every to write one): a rerun starts at t = 0"
         return text + "; no restart file written yet: a rerun starts at t = 0"
-
-    _frames_closed = 0
 
     def _write_failed(self, exc, path, need=0):
         """The :class:`~meso_ddt.ioerrors.WriteFailure` of a failed write of
@@ -509,7 +508,8 @@ class TubeRun:
             s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
-                      "sphere_node_updates_per_s": (sph.node_updates - self._nodes0) / work if work > 0 else float("nan"),
+                      "sphere_node_updates_per_s":
+                          (sph.node_updates - self._nodes0) / work if work > 0 else float("nan"),
                       "inert": int(sph.z == 0.0)})
             self.info["ignited"] = s["ignited"]
         s["front_history"] = (hist_t, hist_x)
