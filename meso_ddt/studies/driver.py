@@ -100,6 +100,19 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                  n_failed=failed, n_computed=state["computed"])
         return a
 
+    def keep(fut) -> dict:
+        """Store a finished point's result in its Dataset; returns it."""
+        spec, idx = keys.pop(fut.key)
+        res = fut.result()
+        ds = sweeps[spec.name]
+        floats, strings = result_vars(ds)
+        for v in floats + strings:
+            ds[v].values[idx] = res[v]
+        state["computed"] += 1
+        fut.release()
+        return res
+
+    keys = {}
     done0, failed0 = counts()
     saver = PeriodicWriter(output, lambda: write_sweeps(output, root_attrs(), sweeps), done0,
                            cfg.checkpoint_interval, "points")
@@ -115,7 +128,6 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                 client = own_client
             client.run(warm_worker)
             token = uuid.uuid4().hex[:12]
-            keys = {}
             for spec, idx in todo:
                 key = f"meso_ddt-point-{spec.name}-{'-'.join(map(str, idx))}-{token}"
                 fut = client.submit(compute, cfg.kind, cfg.base, spec.point(idx), cfg.solver, key=key,
@@ -126,17 +138,9 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
             done, failed = done0, failed0
             for fut in as_completed(futures):
                 spec, idx = keys[fut.key]
-                res = fut.result()
-                ds = sweeps[spec.name]
-                floats, strings = result_vars(ds)
-                for v in floats:
-                    ds[v].values[idx] = res[v]
-                for v in strings:
-                    ds[v].values[idx] = res[v]
-                state["computed"] += 1
+                res = keep(fut)
                 done += 1
                 failed += bool(res["error"])
-                fut.release()
                 bar.update(*_progress(done, failed, n_total))
                 if on_result is not None:
                     on_result(spec.name, idx, res)
