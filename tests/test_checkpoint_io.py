@@ -53,3 +53,16 @@ def test_not_a_restart_file(tmp_path):
     netCDF4.Dataset(p, "w").close()
     with pytest.raises(ValueError, match="not a meso_ddt restart file"):
         ck.load(str(p))
+
+
+def test_config_differences_name_every_key_old_and_new():
+    old = {"piston": {"u_p": 85.6, "drive": "ramp"}, "run": {"cfl": 0.5}, "grid": {"dx": 1e-5}}
+    new = {"piston": {"u_p": 90.0, "drive": "ramp"}, "run": {}, "grid": {"dx": 1e-5}, "extra": {"a": 1}}
+    assert ck.config_differences(old, new) == ["extra.a: (unset) -> 1", "piston.u_p: 85.6 -> 90.0",
+                                               "run.cfl: 0.5 -> (unset)"]
+    assert ck.config_differences(old, old) == []
+
+
+def test_nbytes_counts_the_arrays_of_a_checkpoint():
+    a = Obj()
+    assert ck.nbytes({"bulk": a, "spheres": None}) == a.V.nbytes + a.T.nbytes + a.state.nbytes

@@ -418,3 +418,38 @@ def test_tube_threshold_write_fails_keeps_its_runs_and_a_rerun_computes_only_the
         assert ds.wall_time.values[i] == first["wall_time"]         # taken from the file, not run again
         assert int(ds.ignited.values[i]) == first["ignited"]
         assert float(ds.u_p_hi - ds.u_p_lo) <= 10.0
+
+
+# -- mapping a failed write back to the OS error -----------------------------------
+
+def test_errno_of_takes_the_carried_errno_then_the_file_system(tmp_path, monkeypatch):
+    import shutil
+    from collections import namedtuple
+
+    from meso_ddt import ioerrors
+    path = str(tmp_path / "x.nc")
+    assert ioerrors.errno_of(OSError(errno.EDQUOT, "quota"), path) == errno.EDQUOT
+    try:                                       # an error raised while handling the OS error
+        try:
+            raise OSError(errno.ENOSPC, "full")
+        except OSError:
+            raise RuntimeError("NetCDF: HDF error")
+    except RuntimeError as e:
+        assert ioerrors.errno_of(e, path) == errno.ENOSPC
+    usage = namedtuple("usage", "total used free")
+    hdf = RuntimeError("NetCDF: HDF error")
+    monkeypatch.setattr(shutil, "disk_usage", lambda d: usage(1 << 40, 1 << 39, 1 << 39))
+    f = ioerrors.failure(hdf, path, t=3.14e-5)
+    assert f.errno == errno.EIO and str(f) == f"input/output error writing {path} at t = 31.4 us " \
+                                              f"(NetCDF: HDF error)"
+    assert ioerrors.errno_of(hdf, path, need=1 << 40) == errno.ENOSPC      # less free than the write needed
+    monkeypatch.setattr(shutil, "disk_usage", lambda d: usage(1 << 30, 1 << 30, 1000))
+    f = ioerrors.failure(hdf, path, t=3.14e-5, kept="kept: 3 frames")
+    assert str(f) == f"no space left on device writing {path} at t = 31.4 us; kept: 3 frames"
+
+
+def test_resume_command_replaces_the_restart_file():
+    from meso_ddt.ioerrors import resume_command
+    assert resume_command(["run", "a b.toml", "-o", "o.nc", "--restart", "old.nc"], "o.nc.restart.nc") == \
+        "meso-ddt run 'a b.toml' -o o.nc --restart o.nc.restart.nc"
+    assert resume_command(["sweep", "s.toml", "-o", "s.nc"]) == "meso-ddt sweep s.toml -o s.nc"

@@ -119,8 +119,9 @@ def config_differences(old: dict, new: dict, prefix: str = "") -> list[str]:
     for k in sorted(set(old) | set(new), key=str):
         a, b = old.get(k, _UNSET), new.get(k, _UNSET)
         name = f"{prefix}{k}"
-        if isinstance(a, dict) and isinstance(b, dict):
-            out += config_differences(a, b, name + ".")
+        if isinstance(a, dict) or isinstance(b, dict):      # a table, or a table on one side only
+            out += config_differences(a if isinstance(a, dict) else {}, b if isinstance(b, dict) else {},
+                                      name + ".")
         elif a != b:
             out.append(f"{name}: {_shown(a)} -> {_shown(b)}")
     return out
