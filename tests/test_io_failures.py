@@ -57,13 +57,32 @@ def straight(tmp_path_factory):
     return out
 
 
-def test_full_disk_at_a_frame_keeps_frames_and_restart_file_and_resumes(tmp_path, capsys, monkeypatch,
+def _fail_after_writing(monkeypatch, n):
+    """FrameWriter.write writes its ``n``-th frame, then raises (as a sync
+    that finds the disk full does: the frame may be in the file, in part)."""
+    from meso_ddt.transient import writer
+    orig, calls = writer.FrameWriter.write, [0]
+
+    def wrapped(self, *a, **kw):
+        calls[0] += 1
+        orig(self, *a, **kw)
+        if calls[0] >= n:
+            raise ENOSPC
+
+    monkeypatch.setattr(writer.FrameWriter, "write", wrapped)
+
+
+@pytest.mark.parametrize("when", ["before", "after"])
+def test_full_disk_at_a_frame_keeps_frames_and_restart_file_and_resumes(when, tmp_path, capsys, monkeypatch,
                                                                         straight):
     from meso_ddt.transient import writer
     cfg = _cfg(tmp_path, "b.toml", 2e-6)
     out = str(tmp_path / "b.nc")
-    with monkeypatch.context() as m:
-        _fail_on_call(m, writer.FrameWriter, "write", 8)     # frame 7 (t = 1.75 us) fails
+    with monkeypatch.context() as m:                     # frame 7 (t = 1.75 us) fails
+        if when == "before":
+            _fail_on_call(m, writer.FrameWriter, "write", 8)
+        else:
+            _fail_after_writing(m, 8)
         assert main(["run", cfg, "-q", "-o", out]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err and "solver failure" not in err
@@ -72,7 +91,8 @@ def test_full_disk_at_a_frame_keeps_frames_and_restart_file_and_resumes(tmp_path
                           f"{out}.restart.nc (t = 1 us); to go on, free space")
     assert err.rstrip().endswith(f"run: meso-ddt run {cfg} -q -o {out} --restart {out}.restart.nc")
     with xr.open_dataset(out) as ds:
-        assert ds.sizes["t_frame"] == 7 and np.all(np.isfinite(ds.phi.values))
+        assert ds.sizes["t_frame"] == (7 if when == "before" else 8)
+        assert np.all(np.isfinite(ds.phi.values[:7]))
         assert ds.attrs["status"].startswith("stopped: no space left on device")
     with xr.open_dataset(out + ".restart.nc") as ds:    # the restart file opens too
         assert "internal state dump" in ds.attrs["comment"]

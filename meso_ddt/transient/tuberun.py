@@ -395,22 +395,21 @@ class TubeRun:
                 self.writer.write(b.t, f, sc)
             except WRITE_ERRORS as e:
                 raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values())) from None
-            self._t_kept = b.t
+            self._t_kept, self._k_kept = b.t, self.writer.k
         if self.keep_frames:
             self.frames.append((b.t, f, sc))
 
     # what the files on disk hold (the last frame written, the restart
     # file's time) and where a resumed run started (steps, node updates)
     _t_kept = None
+    _k_kept = 0                 # frames written whole (a failed write's frame may be in part)
     _ck_time = None
-    _frames_closed = 0          # frames in the output when a failed write closed it
     _steps0 = 0
     _nodes0 = 0
 
     def kept_text(self) -> str:
         """What the output and the restart file hold now (one clause)."""
-        k = self.writer.k if self.writer is not None else self._frames_closed
-        text = (f"kept: {k} frames (t = 0 to {self._t_kept * 1e6:.4g} us) in {self.output}"
+        text = (f"kept: {self._k_kept} frames (t = 0 to {self._t_kept * 1e6:.4g} us) in {self.output}"
                 if self._t_kept is not None else f"kept: no frames in {self.output}")
         if self._ck_time is not None:
             return text + f" and the restart file {self.ck_path} (t = {self._ck_time * 1e6:.4g} us)"
@@ -425,7 +424,6 @@ class TubeRun:
         err = failure(exc, path, self.bulk.t, need=need)
         w, self.writer = self.writer, None
         if w is not None:
-            self._frames_closed = w.k
             try:
                 w.close({"status": f"stopped: {err.headline()}"})
             except WRITE_ERRORS:
@@ -459,6 +457,7 @@ class TubeRun:
         self.next_frame, self.next_ckpt, self.next_profile = loop["next_frame"], loop["next_ckpt"], loop["next_profile"]
         self.log.restore(loop)
         self._t_kept = self._ck_time = self.bulk.t
+        self._k_kept = loop["frames_written"]
         self._steps0 = self.bulk.steps         # the rates count the resumed part only
         self._nodes0 = self.spheres.node_updates if self.spheres is not None else 0
 
