@@ -473,3 +473,23 @@ def test_resume_command_replaces_the_restart_file():
     assert resume_command(["run", "a b.toml", "-o", "o.nc", "--restart", "old.nc"], "o.nc.restart.nc") == \
         "meso-ddt run 'a b.toml' -o o.nc --restart o.nc.restart.nc"
     assert resume_command(["sweep", "s.toml", "-o", "s.nc"]) == "meso-ddt sweep s.toml -o s.nc"
+
+
+def test_full_disk_when_the_summary_is_written_keeps_every_frame(tmp_path, capsys, monkeypatch):
+    from meso_ddt.transient import writer
+    orig, calls = writer.FrameWriter.close, [0]
+
+    def close(self, attrs=None):
+        calls[0] += 1
+        if calls[0] == 1:
+            raise ENOSPC
+        return orig(self, attrs)
+
+    monkeypatch.setattr(writer.FrameWriter, "close", close)
+    out = str(tmp_path / "f.nc")
+    assert main(["run", _cfg(tmp_path, "f.toml", 1e-6), "-q", "-o", out]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"meso-ddt: error: no space left on device writing {out} at t = 1 us; kept: 5 frames "
+                          f"(t = 0 to 1 us) in {out} and the restart file {out}.restart.nc (t = 1 us)")
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["t_frame"] == 5

@@ -517,8 +517,11 @@ class TubeRun:
             s["restart_file"] = os.path.abspath(self.ck_path)
         self.summary = s
         if self.writer is not None:
-            self.writer.close({k: v for k, v in s.items()
-                               if isinstance(v, (int, float, str)) and v is not None and k not in ("u_p", "output")})
+            try:
+                self.writer.close({k: v for k, v in s.items() if isinstance(v, (int, float, str))
+                                   and v is not None and k not in ("u_p", "output")})
+            except WRITE_ERRORS as e:       # the summary did not fit: the frames are all there
+                raise self._write_failed(e, self.output) from None
         if caught is not None:
             restart = self.ck_path if self._ck_time is not None else None
             raise Interrupted(f"{caught}: stopped at t = {b.t * 1e6:.4g} us after {b.steps} steps; "
