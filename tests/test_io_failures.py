@@ -493,3 +493,32 @@ def test_full_disk_when_the_summary_is_written_keeps_every_frame(tmp_path, capsy
                           f"(t = 0 to 1 us) in {out} and the restart file {out}.restart.nc (t = 1 us)")
     with xr.open_dataset(out) as ds:
         assert ds.sizes["t_frame"] == 5
+
+
+def test_ctrl_c_on_a_tube_threshold_keeps_its_runs(tmp_path, capsys, monkeypatch, address):
+    from helpers import TINY_TUBE
+    from meso_ddt.studies import tube
+    cfg = tmp_path / "tube.toml"
+    cfg.write_text(TINY_TUBE)
+    out = str(tmp_path / "c.nc")
+    args = ["tube-threshold", str(cfg), "--lo", "40", "--hi", "80", "--tol", "10", "--x-min", "5e-4",
+            "--scheduler", address, "-q", "-o", out]
+    orig = tube.threshold
+
+    def ctrl_c_after_the_bracket(base, lo, hi, map_runs=None, **kw):
+        map_runs([lo, hi])
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tube, "threshold", ctrl_c_after_the_bracket)
+    assert main(args) == 130
+    err = capsys.readouterr().err
+    assert err == (f"meso-ddt: interrupted: 2 runs kept in {out} (2 computed now); a rerun computes only the "
+                   f"others; to go on, run: meso-ddt {' '.join(args)}\n")
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["run"] == 2 and ds.attrs["message"] == "interrupted"
+        walls = sorted(ds.wall_time.values.tolist())
+    monkeypatch.setattr(tube, "threshold", orig)
+    assert main(args) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["message"] == "converged"
+        assert sorted(ds.wall_time.values[ds["round"].values == 0].tolist()) == walls   # the bracket, not rerun
