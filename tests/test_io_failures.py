@@ -522,3 +522,14 @@ def test_ctrl_c_on_a_tube_threshold_keeps_its_runs(tmp_path, capsys, monkeypatch
     with xr.open_dataset(out) as ds:
         assert ds.attrs["message"] == "converged"
         assert sorted(ds.wall_time.values[ds["round"].values == 0].tolist()) == walls   # the bracket, not rerun
+
+
+def test_the_worker_wrapper_starts_python_deaf_to_sigint(tmp_path):
+    import subprocess
+    import sys
+
+    from meso_ddt.studies.cluster import deaf_python
+    exe = deaf_python(str(tmp_path), sys.executable)
+    r = subprocess.run([exe, "-c", "import signal; print(signal.getsignal(signal.SIGINT))"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.stdout.strip() == "Handlers.SIG_IGN", r.stderr

@@ -104,7 +104,8 @@ def workers_deaf_to_sigint():
     Python leaves it so), so only this process acts on Ctrl-C: it cancels
     the work, keeps what is done and closes the cluster. In a thread other
     than the main one (where signal handlers cannot be set) nothing is
-    changed."""
+    changed; where the temporary directory does not allow executables
+    (a ``noexec`` mount) the workers are started as usual."""
     import multiprocessing.spawn as mp_spawn
     import sys
     import tempfile
@@ -117,11 +118,9 @@ def workers_deaf_to_sigint():
     old_exe = mp_spawn.get_executable()
     python = os.fsdecode(old_exe or sys.executable)
     with tempfile.TemporaryDirectory(prefix="meso_ddt-") as d:
-        exe = os.path.join(d, "python")
-        with open(exe, "w") as f:
-            f.write(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(python)} \"$@\"\n")
-        os.chmod(exe, 0o700)
-        mp_spawn.set_executable(exe)
+        exe = deaf_python(d, python)
+        if exe is not None:
+            mp_spawn.set_executable(exe)
         try:
             yield
         finally:
@@ -129,3 +128,14 @@ def workers_deaf_to_sigint():
             signal.signal(signal.SIGINT, old_handler)
     if caught:
         raise KeyboardInterrupt("while the cluster started")
+
+
+def deaf_python(directory: str, python: str) -> str | None:
+    """Write ``directory/python``, a shell wrapper that starts ``python``
+    with SIGINT ignored; its path, or None where the directory does not
+    allow executables (a ``noexec`` mount)."""
+    exe = os.path.join(directory, "python")
+    with open(exe, "w") as f:
+        f.write(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(python)} \"$@\"\n")
+    os.chmod(exe, 0o700)
+    return exe if os.access(exe, os.X_OK) else None
