@@ -530,6 +530,8 @@ def test_the_worker_wrapper_starts_python_deaf_to_sigint(tmp_path):
 
     from meso_ddt.studies.cluster import deaf_python
     exe = deaf_python(str(tmp_path), sys.executable)
-    r = subprocess.run([exe, "-c", "import signal; print(signal.getsignal(signal.SIGINT))"],
-                       capture_output=True, text=True, timeout=60)
-    assert r.stdout.strip() == "Handlers.SIG_IGN", r.stderr
+    code = "import signal; print(signal.getsignal(signal.SIGINT) == signal.SIG_IGN)"
+    r = subprocess.run([exe, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.stdout.strip() == "True", r.stderr
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.stdout.strip() == "False", r.stderr                     # without the wrapper it hears it
