@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from . import ioerrors
 from .output import OutputError, scalars
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
 
@@ -378,7 +379,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from . import ioerrors
     argv = sys.argv[1:] if argv is None else [str(x) for x in argv]
     try:
         a = build_parser().parse_args(argv)

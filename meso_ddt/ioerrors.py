@@ -148,12 +148,12 @@ def failure_line(e: WriteFailure, argv) -> str:
     return str(e) + (f"; to go on, free space (or fix the cause) and run: {cmd}" if cmd else "")
 
 
-def interrupted_line(e: KeyboardInterrupt, argv, restart=None) -> str:
+def interrupted_line(e: KeyboardInterrupt, argv) -> str:
     """What the command line prints on Ctrl-C: one line, with the command
-    that resumes (``restart``: the run's restart file, or None)."""
+    that resumes where ``e`` is an :class:`Interrupted` that has one."""
     text = " ".join(str(e).split())
-    restart = getattr(e, "restart", restart)
-    cmd = resume_command(argv, restart) if argv is not None and getattr(e, "resumable", False) else None
+    cmd = resume_command(argv, getattr(e, "restart", None)) \
+        if argv is not None and getattr(e, "resumable", False) else None
     return "interrupted" + (f": {text}" if text else "") + (f"; to go on, run: {cmd}" if cmd else "")
 
 
