@@ -148,8 +148,10 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
     ``spheres.x_face`` (4 R if unset); ``lo``/``hi`` (m/s) to 0.8x/1.2x
     the steady threshold. Runs on ``client``, the ``scheduler`` address,
     or a LocalCluster of ``workers`` processes (default one per core) on
-    127.0.0.1. Writes ``output`` (after every round) and returns the
-    Dataset."""
+    127.0.0.1. Writes ``output`` (when the first run finishes, then at
+    most every :data:`CHECKPOINT_INTERVAL` s, and at the end; runs found
+    there from an earlier search of the same config are not run again)
+    and returns the Dataset."""
     from ..transient.tuberun import as_config
     cfg = as_config(config, list(overrides or ()))
     errors = []
@@ -190,7 +192,8 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
             runs.append(rec)
             if output is not None and rec["u_p"] not in cache:
                 state["message"] = "running"
-                saver.maybe(len(runs), first=len(runs) == 1)
+                state["computed"] = state.get("computed", 0) + 1
+                saver.maybe(len(runs), first=state["computed"] == 1)
 
         def in_order(recs):             # a round's runs in the order of their speeds
             runs[len(runs) - len(recs):] = recs
