@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import time
 import uuid
 
 import numpy as np
