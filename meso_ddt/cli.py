@@ -380,6 +380,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else [str(x) for x in argv]
+    a = None
     try:
         a = build_parser().parse_args(argv)
         return a.func(a)
@@ -399,6 +400,10 @@ def main(argv=None) -> int:
     except RuntimeError as e:               # a solver that could not go on: say why, in one line
         if os.environ.get("MESO_DDT_TRACEBACK"):
             raise
+        if ioerrors.is_library_write_error(e) and getattr(a, "output", None):
+            print(f"meso-ddt: error: {ioerrors.failure_line(ioerrors.failure(e, a.output), argv)}",
+                  file=sys.stderr)
+            return EXIT_FAILURE
         print(f"meso-ddt: solver failure: {' '.join(str(e).split())} "
               f"(set MESO_DDT_TRACEBACK=1 for the traceback)", file=sys.stderr)
         return EXIT_FAILURE

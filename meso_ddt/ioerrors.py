@@ -79,6 +79,13 @@ def errno_of(exc: BaseException, path: str, need: int = 0) -> int:
     return errno.EIO
 
 
+def is_library_write_error(exc: BaseException) -> bool:
+    """Whether ``exc`` is netCDF-C's or HDF5's report of a failed I/O
+    operation (``RuntimeError("NetCDF: HDF error")`` and the like), not a
+    solver's."""
+    return isinstance(exc, RuntimeError) and str(exc).lstrip().startswith(("NetCDF:", "HDF"))
+
+
 def failure(exc: BaseException, path: str, t=None, kept: str = "", restart=None, need: int = 0) -> WriteFailure:
     """A :class:`WriteFailure` for ``exc`` raised while writing ``path``
     (``t``: simulated time, s; ``need``: bytes the write wanted to add)."""

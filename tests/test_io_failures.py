@@ -535,3 +535,26 @@ def test_the_worker_wrapper_starts_python_deaf_to_sigint(tmp_path):
     assert r.stdout.strip() == "True", r.stderr
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.stdout.strip() == "False", r.stderr                     # without the wrapper it hears it
+
+
+def test_a_netcdf_error_anywhere_is_a_write_failure_not_a_solver_failure(tmp_path, capsys, monkeypatch):
+    """Where no write handler maps it (the output file opened on a disk that
+    filled since the check), netCDF's RuntimeError still reads as a write
+    failure of the output."""
+    import shutil
+    from collections import namedtuple
+
+    from meso_ddt.transient import tuberun
+
+    def opened_on_a_full_disk(self):
+        raise RuntimeError("NetCDF: HDF error")
+
+    usage = namedtuple("usage", "total used free")
+    out = str(tmp_path / "g.nc")
+    cfg = _cfg(tmp_path, "g.toml", 1e-6)
+    monkeypatch.setattr(tuberun.TubeRun, "_open_writer", opened_on_a_full_disk)
+    monkeypatch.setattr(shutil, "disk_usage", lambda d: usage(1 << 30, 1 << 30, 0))
+    assert main(["run", cfg, "-q", "-o", out]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"meso-ddt: error: no space left on device writing {out}; to go on") and \
+        "solver failure" not in err
