@@ -394,7 +394,11 @@ def main(argv=None) -> int:
     except FileNotFoundError as e:
         print(f"meso-ddt: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_USAGE
-    except OutputError as e:
+    except OutputError as e:                # a result file that could not be written, after the work
+        if getattr(a, "output", None):
+            failed = ioerrors.failure(e.__context__ or e, a.output)
+            print(f"meso-ddt: error: {ioerrors.failure_line(failed, argv)}", file=sys.stderr)
+            return EXIT_FAILURE
         print(f"meso-ddt: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as e:               # a solver that could not go on: say why, in one line

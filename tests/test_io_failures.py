@@ -558,3 +558,16 @@ def test_a_netcdf_error_anywhere_is_a_write_failure_not_a_solver_failure(tmp_pat
     err = capsys.readouterr().err
     assert err.startswith(f"meso-ddt: error: no space left on device writing {out}; to go on") and \
         "solver failure" not in err
+
+
+def test_a_steady_result_that_does_not_fit_is_a_write_failure(tmp_path, capsys, monkeypatch):
+    def full(self, *a, **kw):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", full)
+    out = str(tmp_path / "s.nc")
+    assert main(["steady", "--inert", "-N", "20", "-o", out]) == 1
+    assert capsys.readouterr().err == (f"meso-ddt: error: no space left on device writing {out}; to go on, "
+                                       f"free space (or fix the cause) and run: meso-ddt steady --inert -N 20 "
+                                       f"-o {out}\n")
+    assert not os.listdir(tmp_path)             # nothing half-written left
