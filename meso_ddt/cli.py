@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from . import ioerrors
 from .output import OutputError, scalars
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
 
@@ -46,9 +47,9 @@ def _params(sets, solid=None):
     return DEFAULT.replace(**changes)
 
 
-def _check_output(path):
+def _check_output(path, probe=True):
     from .output import check_writable
-    msg = check_writable(path)
+    msg = check_writable(path, probe=probe)
     if msg:
         raise ParameterError([msg])
 
@@ -162,6 +163,8 @@ def cmd_run(a):
     if a.output:
         _check_output(a.output)
     cfg = load_config(a.config, a.set or [])
+    if a.output and cfg.checkpoint_every is not None:
+        _check_output(f"{a.output}.restart.nc", probe=False)     # the restart file beside it
     p = cfg.params
     summary = run_from_toml(cfg, (), a.output, progress=not a.quiet, restart=a.restart)
     print(f"model: {p.solid} solid, closure {p.closure} (steady values below are for this pair)")
@@ -376,9 +379,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else [str(x) for x in argv]
+    a = None
     try:
         a = build_parser().parse_args(argv)
         return a.func(a)
+    except ioerrors.WriteFailure as e:      # a full disk, a refused write: not a solver failure
+        print(f"meso-ddt: error: {ioerrors.failure_line(e, argv)}", file=sys.stderr)
+        return EXIT_FAILURE
     except ParameterError as e:
         for msg in e.errors:
             print(f"meso-ddt: error: {msg}", file=sys.stderr)
@@ -386,17 +394,25 @@ def main(argv=None) -> int:
     except FileNotFoundError as e:
         print(f"meso-ddt: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_USAGE
-    except OutputError as e:
+    except OutputError as e:                # a result file that could not be written, after the work
+        if getattr(a, "output", None):
+            failed = ioerrors.failure(e.__context__ or e, a.output)
+            print(f"meso-ddt: error: {ioerrors.failure_line(failed, argv)}", file=sys.stderr)
+            return EXIT_FAILURE
         print(f"meso-ddt: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as e:               # a solver that could not go on: say why, in one line
         if os.environ.get("MESO_DDT_TRACEBACK"):
             raise
+        if ioerrors.is_library_write_error(e) and getattr(a, "output", None):
+            print(f"meso-ddt: error: {ioerrors.failure_line(ioerrors.failure(e, a.output), argv)}",
+                  file=sys.stderr)
+            return EXIT_FAILURE
         print(f"meso-ddt: solver failure: {' '.join(str(e).split())} "
               f"(set MESO_DDT_TRACEBACK=1 for the traceback)", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt as e:
-        print(f"meso-ddt: interrupted{': ' + str(e) if str(e) else ''}", file=sys.stderr)
+        print(f"meso-ddt: {ioerrors.interrupted_line(e, argv)}", file=sys.stderr)
         return 130
 
 
