@@ -806,8 +806,8 @@ def file_kind(path: str) -> str:
 def figure_for_file(path: str) -> Figure:
     """The figure ``meso-ddt plot`` draws for a file: a steady file's
     overview, a transient file's x-t diagrams and hot-spot history, a
-    sweep file's Fig. 7 (steady sweeps) or run-to-ignition map (transient
-    sweeps), a tube-threshold file's runs. Raises ParameterError for
+    sweep file's Fig. 7 (steady sweeps), run-to-ignition map (transient
+    sweeps) or ignition map (transient sweeps over two settings each), a tube-threshold file's runs. Raises ParameterError for
     anything else."""
     kind = file_kind(path)
     if kind == "tube_threshold":
@@ -821,6 +821,9 @@ def figure_for_file(path: str) -> Figure:
         from .studies import open_sweeps
         sweeps = open_sweeps(path)
         if any(ds.attrs.get("study") == "transient" for k, ds in sweeps.items() if k != "/"):
+            from .mapplot import ignition_map, is_map
+            if all(is_map(ds) for k, ds in sweeps.items() if k != "/"):    # every sweep over two settings
+                return ignition_map(sweeps)
             from .studyplots import pop_plot
             return pop_plot(sweeps)
         return fig7(sweeps)

@@ -74,9 +74,15 @@ def key_spec(key: str):
     return None if sp is None else (sp, name)
 
 
+# the ramp takes one of the two: a point's value replaces the base's other
+RAMP_KEYS = {"piston.accel": "t_ramp", "piston.t_ramp": "accel"}
+
+
 def set_key(data: dict, key: str, value) -> None:
     section, name = key.split(".", 1)
     data.setdefault(section, {})[name] = value
+    if key in RAMP_KEYS:
+        data[section].pop(RAMP_KEYS[key], None)
 
 
 def _base(doc, path, errors):
