@@ -76,7 +76,8 @@ def _levels(z, n=10):
 
 
 def _is_log(v):
-    return bool(np.all(v > 0) and v.max() >= 10.0 * v.min())
+    """A log axis for positive values spanning a factor of 4 or more."""
+    return bool(np.all(v > 0) and v.max() >= 4.0 * v.min())
 
 
 def _panel(fig, a, f, X, Y, key, scale, label, xlabel, ylabel):

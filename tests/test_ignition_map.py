@@ -1,5 +1,6 @@
 """The ignition map (README, "Transient studies"): a 2-D transient sweep of
-piston speed by ramp acceleration on a small tube. Every map cell is the
+piston speed by ramp acceleration on a small tube whose base gives no
+acceleration (the swept one replaces its ramp time). Every map cell is the
 single run at that speed and acceleration, the hatched region is exactly
 the runs that did not ignite, the file passes the CF checker, and
 ``meso-ddt plot`` draws the map (filled contours, hatched regions)."""
@@ -13,7 +14,7 @@ from meso_ddt.studies import open_sweeps, run_sweeps
 from helpers import TINY_TUBE, cf_errors, group_as_file
 
 BASE = TINY_TUBE + 'x_face = 5.0e-4\nstop = "beyond-face"\n[output]\nframe_every = 1.0\nprofiles = false\n'
-SPEEDS, ACCELS = (40.0, 100.0), (5.0e6, 5.0e7)
+SPEEDS, ACCELS = (60.0, 100.0), (1.0e7, 5.0e7)   # one corner does not ignite, two ignite in the ramp
 SWEEP = f"""
 title = "tiny ignition map"
 base = "base.toml"
@@ -50,7 +51,7 @@ def test_each_map_cell_is_the_single_run(swept):
     ds = open_sweeps(str(out))["map"]
     assert ds["ignited"].dims == ("u_p", "accel") and ds["error"].values.tolist() == [["", ""], ["", ""]]
     f = map_fields(ds)
-    seen = set()
+    seen, ramp = set(), set()
     for i, u in enumerate(SPEEDS):
         for j, a in enumerate(ACCELS):
             s = _single(u, a)
@@ -60,9 +61,10 @@ def test_each_map_cell_is_the_single_run(swept):
                 assert f["x0"][j, i] == s["ignition_x0"] and f["t"][j, i] == s["ignition_time"]
                 assert f["ramp"][j, i] == (s["u_piston_at_ignition"] < u * (1 - 1e-6))
                 assert f["ramp"][j, i] == (s["ignition_time"] < u / a)     # the ramp's end, t_ramp = u_p/accel
+                ramp.add(bool(f["ramp"][j, i]))
             else:
                 assert np.isnan(f["x0"][j, i]) and not f["ramp"][j, i]
-    assert seen == {True, False}            # the map has both regions
+    assert seen == {True, False} and ramp == {True, False}     # the map has every region
 
 
 def test_the_sweep_group_is_a_cf_file(swept, tmp_path):
@@ -80,7 +82,9 @@ def test_plot_draws_the_map_with_contours_and_the_hatched_region(swept):
     assert len(panels) == 2
     for a in panels:
         sets = [c for c in a.collections if isinstance(c, ContourSet)]
-        assert any(c.filled and list(c.hatches) == [None] for c in sets)          # the data
+        data = [c for c in sets if c.filled and list(c.hatches) == [None]]
+        assert len(data) == 1 and sum(len(p.vertices) for p in data[0].get_paths()) > 0   # the data, drawn
+        assert any(c.filled and list(c.hatches) == ["\\\\"] for c in sets)      # ignites in the ramp
         assert any(c.filled and list(c.hatches) == ["//"] for c in sets)          # no ignition
         assert a.get_yscale() == "log" and "acceleration" in a.get_ylabel()
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
