@@ -91,3 +91,16 @@ def test_plot_draws_the_map_with_contours_and_the_hatched_region(swept):
     assert any("no ignition" in t for t in labels)
     png = plot_file(str(out), str(d / "map.png"))
     assert (d / "map.png").stat().st_size > 10_000 and png.endswith("map.png")
+
+
+def test_a_sweep_sets_the_ramp_by_one_key(tmp_path):
+    from meso_ddt.params import ParameterError
+    from meso_ddt.studies import load_config
+    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "both.toml").write_text(SWEEP + '[sweep.set]\n"piston.t_ramp" = 2.0e-6\n')
+    with pytest.raises(ParameterError) as e:
+        load_config(str(tmp_path / "both.toml"))
+    assert any("piston.accel and piston.t_ramp are both set" in m for m in e.value.errors)
+    (tmp_path / "one.toml").write_text(SWEEP)
+    cfg = load_config(str(tmp_path / "one.toml"))
+    assert cfg.sweeps[0].shape == (2, 2) and cfg.sweeps[0].dim_names == ("u_p", "accel")

@@ -133,6 +133,8 @@ def _sweep(i, s, names, errors):
     for key in list(fixed) + list(values):
         if key_spec(key) is None:
             errors.append(f"{where}: {key!r} is not a key of a run configuration (section.key)")
+    if set(RAMP_KEYS) <= set(fixed) | set(values):
+        errors.append(f"{where}: piston.accel and piston.t_ramp are both set: the ramp takes one")
     for key, spec in values.items():
         ks = key_spec(key)
         if ks is None:
