@@ -320,15 +320,13 @@ def write_netcdf(ds: xr.Dataset, path: str) -> str:
     never leaves a half-written file under ``path``."""
     ds = ds.copy()
     ds.attrs = {k: nc_attr(v) for k, v in ds.attrs.items()}
-    encoding = {}
-    for name in ds.variables:
-        if name in ds.coords or name in ds.dims:
-            encoding[name] = {"_FillValue": None}
-        for k, v in list(ds[name].attrs.items()):
-            ds[name].attrs[k] = nc_attr(v)
+    for name, var in ds.variables.items():
+        if name in ds.coords or name in ds.dims:      # beside the variable's own encoding (storage, chunks)
+            var.encoding = {**var.encoding, "_FillValue": None}
+        var.attrs = {k: nc_attr(v) for k, v in var.attrs.items()}
     try:
         with atomic(path) as tmp:
-            ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=encoding)
+            ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
     except (OSError, RuntimeError) as e:      # netCDF reports I/O failures as RuntimeError
         raise OutputError(f"output = {path!r} could not be written: {' '.join(str(e).split())}") from None
     return path

@@ -37,12 +37,13 @@ from . import state as st
 from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
 from .drives import DRIVES, drive_table, full_speed_time
-from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, frames_dataset, sphere_fields
+from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, sphere_fields
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
 from .implicit import ImplicitBulk
 from .stepper import Bulk, front_position
+from .layout import TITLE, frames_dataset
 from .writer import FrameWriter
 from .zones import IgnitionLog, foot_level
 
@@ -289,7 +290,7 @@ class TubeRun:
             return None
         try:
             loop = None if self._restart is None else self._restart[1]
-            return FrameWriter(self.output, self.cells, "meso_ddt transient compaction run", self.toml_text,
+            return FrameWriter(self.output, self.cells, TITLE, self.toml_text,
                                self.info, fields=self.fields,
                                r=self.spheres.grid.r if self.with_profiles else None,
                                append_at=None if loop is None else loop["frames_written"],
@@ -467,8 +468,7 @@ class TubeRun:
             s["restart_file"] = os.path.abspath(self.ck_path)
         self.summary = s
         if self.writer is not None:
-            self.writer.close({k: v for k, v in s.items()
-                               if isinstance(v, (int, float, str)) and v is not None and k not in ("u_p", "output")})
+            self.writer.close(s)
         if caught is not None:
             raise KeyboardInterrupt(f"{caught}: stopped at t = {b.t:.6e} s after {b.steps} steps; "
                                     f"{s['frames']} frames in {self.output}")
