@@ -17,6 +17,7 @@ import numpy as np
 
 from .output import OutputError, scalars
 from .params import DEFAULT, ParameterError, check_value, parse_assignment
+from .records import IgnitionRecord
 
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
@@ -213,21 +214,19 @@ def transient_summary(s: dict) -> str:
     A run that stopped before its wave formed (``wave_formed`` 0) prints no
     wave speed; it gives the local wave speed at the igniting cell instead."""
     lines = []
-    if "ignited" in s and "sphere_N" in s:
-        lines += _ignition_lines(s)
+    rec = IgnitionRecord.decode(s) if "sphere_N" in s else None
+    if rec is not None:
+        lines += _ignition_lines(s, rec)
     if s.get("wave_formed", 1):
         lines.append(f"wave speed D = {s['D_measured']:.4f} m/s (steady {s['D_steady']:.4f}, "
                      f"rel. diff {s['D_rel_error']:+.2e})")
     else:
         text = (f"the wave had not formed when the run stopped (no wave speed measured; "
                 f"steady D {s['D_steady']:.4f} m/s)")
-        pre = ("ignition" if s.get("ignition_zone", "none") != "none" else
-               "first_ignition" if s.get("first_ignition_zone", "none") != "none" else None)
-        if pre is not None:
-            ratio = s["D_local_over_D_steady" if pre == "ignition" else "first_ignition_D_local_over_D_steady"]
-            text += (f"; at the igniting cell {s[f'{pre}_cell']}: local wave speed "
-                     f"{s[f'{pre}_D_local']:.1f} m/s ({_LEVEL.get(s.get(f'{pre}_D_local_level'), '')}"
-                     f"D/D_steady = {ratio:.4f})")
+        g = None if rec is None else rec.beyond_face or rec.anywhere
+        if g is not None:
+            text += (f"; at the igniting cell {g.cell}: local wave speed {g.D_local:.1f} m/s "
+                     f"({_LEVEL.get(g.D_local_level, '')}D/D_steady = {g.D_ratio:.4f})")
         lines.append(text)
     if np.isfinite(s["phi_f"]):
         lines.append(f"end state phi_f = {s['phi_f']:.6f} (steady {s['phi_f_steady']:.6f}), "
@@ -247,49 +246,48 @@ def transient_summary(s: dict) -> str:
     ])
 
 
-def _ignition_at(s: dict, pre: str, u_key: str, ratio_key: str) -> str:
-    """Piston speed and local wave speed at an ignition (keys of TubeRun.summary)."""
-    return (f"; piston at {s[u_key]:.3f} m/s, local wave speed {s[f'{pre}_D_local']:.1f} m/s "
-            f"({_LEVEL.get(s.get(f'{pre}_D_local_level'), '')}D/D_steady = {s[ratio_key]:.4f})")
+def _ignition_line(what: str, g) -> str:
+    """One ignition (a :class:`~meso_ddt.records.Ignition`): where, when,
+    its zone, the piston speed and the local wave speed then."""
+    return (f"{what}: cell {g.cell} at t = {g.time * 1e6:.3f} us, {g.distance * 1e3:.3f} mm from the piston "
+            f"(initially {g.x0 * 1e3:.3f} mm): {g.zone} ignition; piston at {g.u_piston:.3f} m/s, "
+            f"local wave speed {g.D_local:.1f} m/s ({_LEVEL.get(g.D_local_level, '')}D/D_steady = {g.D_ratio:.4f})")
 
 
 _LEVEL = {"mid-level": "mid-level front, ", "foot": "front's foot at the cell, "}
 
 
-def _ignition_lines(s: dict) -> list:
+def _ignition_lines(s: dict, rec) -> list:
+    """The spheres' and the ignition record's lines (``rec`` an
+    :class:`~meso_ddt.records.IgnitionRecord`)."""
     us, mm = 1e6, 1e3
     kind = "inert" if s.get("inert") else "reactive"
     out = [f"hot-spot spheres: N = {s['sphere_N']}, {kind}, {s['sphere_steps']} sphere steps "
            + ("(one per implicit bulk step), " if s.get("scheme") == "implicit" else
               f"({s['sphere_substeps']} hydro steps each), ")
            + f"{s['sphere_node_updates_per_s'] / 1e6:.1f} M node-updates/s"]
-    if s.get("first_ignition_zone", "none") == "none":
+    first, beyond = rec.anywhere, rec.beyond_face
+    if first is None:
         out.append("no ignition")
     else:
-        out.append(f"first ignition: cell {s['first_ignition_cell']} at t = {s['first_ignition_time'] * us:.3f} us, "
-                   f"{s['first_ignition_distance'] * mm:.3f} mm from the piston "
-                   f"(initially {s['first_ignition_x0'] * mm:.3f} mm): {s['first_ignition_zone']} ignition"
-                   + _ignition_at(s, "first_ignition", "u_piston_at_first_ignition",
-                                  "first_ignition_D_local_over_D_steady"))
-        if s["ignition_zone"] == "none":
-            out.append(f"face ignition only (within x_face = {s['x_face'] * mm:.3f} mm of the piston): "
+        out.append(_ignition_line("first ignition", first))
+        if beyond is None:
+            out.append(f"face ignition only (within x_face = {rec.x_face * mm:.3f} mm of the piston): "
                        f"ignited = 0")
-        elif s["ignition_cell"] != s["first_ignition_cell"]:
-            out.append(f"ignition beyond the face: cell {s['ignition_cell']} at t = {s['ignition_time'] * us:.3f} us, "
-                       f"{s['ignition_distance'] * mm:.3f} mm from the piston "
-                       f"(initially {s['ignition_x0'] * mm:.3f} mm): {s['ignition_zone']} ignition"
-                       + _ignition_at(s, "ignition", "u_piston_at_ignition", "D_local_over_D_steady"))
-        out.append(f"ignited spheres: {s['n_ignited_cells']} ({s['n_ignited_face']} at the face, "
-                   f"{s['n_ignited_startup']} in the start-up zone, {s['n_ignited_steady']} in the steady wave)")
-    out.append(f"peak centre T_hat of the spheres that did not ignite: {s['T_hat_peak_face']:.1f} K at the face, "
-               f"{s['T_hat_peak_startup']:.1f} K in the start-up zone, {s['T_hat_peak_steady']:.1f} K in the "
-               f"steady wave")
-    tol = s["steady_tol"]
-    if "x_startup" in s:
-        out.append(f"zones by distance: start-up to x_startup = {s['x_startup'] * mm:.3f} mm")
-    elif np.isfinite(s["t_steady"]):
-        out.append(f"wave steady (|D/D_steady - 1| <= {tol:g}) from t = {s['t_steady'] * us:.3f} us, "
-                   f"front at {s['x_front_steady'] * mm:.3f} mm")
+        elif beyond.cell != first.cell:
+            out.append(_ignition_line("ignition beyond the face", beyond))
+        n = {z.name: z.n_ignited for z in rec.zones}
+        out.append(f"ignited spheres: {rec.n_ignited_cells} ({n['face']} at the face, "
+                   f"{n['start-up']} in the start-up zone, {n['steady-wave']} in the steady wave)")
+    T = {z.name: z.T_hat_peak for z in rec.zones}
+    out.append(f"peak centre T_hat of the spheres that did not ignite: {T['face']:.1f} K at the face, "
+               f"{T['start-up']:.1f} K in the start-up zone, {T['steady-wave']:.1f} K in the steady wave")
+    tol = rec.steady_tol
+    if rec.x_startup is not None:
+        out.append(f"zones by distance: start-up to x_startup = {rec.x_startup * mm:.3f} mm")
+    elif np.isfinite(rec.t_steady):
+        out.append(f"wave steady (|D/D_steady - 1| <= {tol:g}) from t = {rec.t_steady * us:.3f} us, "
+                   f"front at {rec.x_front_steady * mm:.3f} mm")
     else:
         out.append(f"wave not yet steady (|D/D_steady - 1| > {tol:g} at the end): all ignition beyond "
                    f"the face is start-up ignition")

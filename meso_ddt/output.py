@@ -46,6 +46,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .records import result_names
 
 CONVENTIONS = "CF-1.11"
 REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for "
@@ -201,16 +202,10 @@ RESULTS = {
     "steady": ("D", "phi_f", "P_s_f", "rho_s_f", "ignited", "t_end", "t_front",
                "T_hat_peak", "t_peak", "xi_peak", "S_hat_peak", "phi_at_S_hat_peak", "t_ignition",
                "xi_ignition"),
-    "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "ignited", "wave_formed",
-                  "D_measured", "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work",
-                  "face_ignited", "n_ignited_cells", "t_steady", "x_front_steady",
-                  "ignition_cell", "ignition_time", "ignition_x0", "ignition_distance", "ignition_D_local",
-                  "u_piston_at_ignition", "D_local_over_D_steady",
-                  "first_ignition_cell", "first_ignition_time", "first_ignition_x0",
-                  "first_ignition_distance", "first_ignition_D_local", "u_piston_at_first_ignition",
-                  "first_ignition_D_local_over_D_steady",
-                  "T_hat_peak_face", "T_hat_peak_startup", "T_hat_peak_steady",
-                  "n_ignited_face", "n_ignited_startup", "n_ignited_steady"),
+    # the run's wave and end state, then its ignition record (meso_ddt.records, which names it)
+    "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "wave_formed",
+                  "D_measured", "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work")
+                 + result_names(),
 }
 # scalars a transient file does not repeat as a result: its time series holds them
 NOT_RESULTS = ("x_front",)

@@ -42,8 +42,9 @@ from matplotlib import ticker
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from .output import result
+from .output import result, scalars
 from .params import ParameterError
+from .records import IgnitionRecord
 
 FORMATS = (".png", ".pdf", ".svg")
 MM, UM, US, MPA = 1e3, 1e6, 1e6, 1e-6
@@ -602,25 +603,24 @@ def _x_digits(ds):
 
 
 def _ignition_marks(ds, x, t):
-    """[(label, marker, colour, x (mm), t (us))] of the first ignition (any
-    cell) and, where another, the first ignition beyond x_face."""
+    """[(label, marker, colour, x (mm), t (us), cell)] of the first ignition
+    (any cell) and, where another, the first ignition beyond x_face (the
+    file's :class:`~meso_ddt.records.IgnitionRecord`)."""
+    rec = IgnitionRecord.decode(scalars(ds))
+    if rec is None:
+        return []
     marks = []
     nd = _x_digits(ds)
     cells = ds["cell"].values if "cell" in ds else np.arange(x.shape[1])
-    for key, what, marker, colour in (("first_ignition", "first ignition", "*", "red"),
-                                      ("ignition", r"first beyond $x_{face}$", "P", "deepskyblue")):
-        c = result(ds, f"{key}_cell", None)
-        ti = result(ds, f"{key}_time", np.nan)
-        if c is None or not (np.isfinite(float(c)) and np.isfinite(float(ti))) or int(c) < 0:
+    for g, what, marker, colour in ((rec.anywhere, "first ignition", "*", "red"),
+                                    (rec.beyond_face, r"first beyond $x_{face}$", "P", "deepskyblue")):
+        if g is None or not np.isfinite(g.time) or (marks and g.cell == marks[0][5]):
             continue
-        if marks and int(c) == marks[0][5]:
-            continue
-        col = int(np.argmin(np.abs(cells - int(c))))
-        xi = float(np.interp(float(ti) * US, t, x[:, col]))
-        x0 = result(ds, f"{key}_x0", np.nan)
-        label = (f"{what}: cell {int(c)}, t = {float(ti) * US:.3g} $\\mu$s"
-                 + (f", $x_0$ = {float(x0) * MM:.{nd}f} mm" if np.isfinite(float(x0)) else ""))
-        marks.append((label, marker, colour, xi, float(ti) * US, int(c)))
+        col = int(np.argmin(np.abs(cells - g.cell)))
+        xi = float(np.interp(g.time * US, t, x[:, col]))
+        label = (f"{what}: cell {g.cell}, t = {g.time * US:.3g} $\\mu$s"
+                 + (f", $x_0$ = {g.x0 * MM:.{nd}f} mm" if np.isfinite(g.x0) else ""))
+        marks.append((label, marker, colour, xi, g.time * US, g.cell))
     return marks
 
 

@@ -34,7 +34,7 @@ def steady_threshold():
 
 @pytest.fixture(scope="module")
 def threshold_20um():
-    return threshold(_base(20e-6), *BRACKET, tol=0.005, x_min=1e-3)
+    return threshold(_base(20e-6), *BRACKET, tol=0.005, x_face=1e-3)
 
 
 def test_transient_threshold_20um(threshold_20um, steady_threshold):
@@ -47,7 +47,7 @@ def test_transient_threshold_20um(threshold_20um, steady_threshold):
 def test_implicit_threshold_20um(steady_threshold):
     """The implicit scheme (issue 13): the tube threshold beyond 1 mm at
     dx = 20 um is the steady one within 0.02 m/s (explicit: 0.05 m/s)."""
-    r = threshold(_base(20e-6, scheme="implicit"), *BRACKET, tol=0.005, x_min=1e-3)
+    r = threshold(_base(20e-6, scheme="implicit"), *BRACKET, tol=0.005, x_face=1e-3)
     assert r.u_p_hi - r.u_p_lo <= 0.005
     assert abs(r.u_p_threshold - STEADY_THRESHOLD) <= 0.02, r.u_p_threshold
     assert abs(r.u_p_threshold - steady_threshold) <= 0.02, (r.u_p_threshold, steady_threshold)
@@ -55,7 +55,7 @@ def test_implicit_threshold_20um(steady_threshold):
 
 @pytest.mark.slow
 def test_transient_threshold_10um(steady_threshold):
-    r = threshold(_base(10e-6), *BRACKET, tol=0.005, x_min=1e-3)
+    r = threshold(_base(10e-6), *BRACKET, tol=0.005, x_face=1e-3)
     assert abs(r.u_p_threshold - steady_threshold) <= 0.02, (r.u_p_threshold, steady_threshold)
 
 
@@ -67,7 +67,7 @@ def test_substeps_and_skipping_keep_the_threshold(threshold_20um):
     lo, hi = r.u_p_threshold - 0.01, r.u_p_threshold + 0.01
     thr = {}
     for k, skip in ((1, False), (50, True)):
-        t = threshold(_base(20e-6, k, skip), lo, hi, tol=0.0025, x_min=1e-3, check_bracket=False)
+        t = threshold(_base(20e-6, k, skip), lo, hi, tol=0.0025, x_face=1e-3, check_bracket=False)
         assert lo < t.u_p_threshold < hi
         thr[k] = t.u_p_threshold
     assert abs(thr[50] - thr[1]) <= 0.005, thr

@@ -49,7 +49,7 @@ def serial(cfg_path):
     n = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        return threshold(base, LO, HI, tol=TOL, x_min=X_MIN)
+        return threshold(base, LO, HI, tol=TOL, x_face=X_MIN)
     finally:
         numba.set_num_threads(n)
 
@@ -114,3 +114,18 @@ def test_bad_input_is_reported_at_once(cfg_path, tmp_path):
     with pytest.raises(ParameterError) as e:
         tube_threshold(cfg_path, lo=LO, hi=HI, x_min=1.0, workers=0, output=str(tmp_path / "x.nc"))
     assert len(e.value.errors) == 2
+
+
+def test_x_min_is_the_deprecated_name_of_x_face():
+    """The threshold's distance is x_face, as everywhere else; x_min, its
+    former name, is still taken for one release, with a warning."""
+    import warnings
+
+    from meso_ddt.transient.threshold import TubeThreshold, _x_face
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert _x_face(2e-4, None) == 2e-4 and _x_face(None, None, default=1e-3) == 1e-3
+    with pytest.warns(DeprecationWarning, match="x_face"):
+        assert _x_face(None, 3e-4) == 3e-4
+    t = TubeThreshold(1.0, 0.5, 1.5, 1.0, 2, x_face=4e-4)
+    assert t.x_min == t.x_face == 4e-4

@@ -31,14 +31,15 @@ from ..bisection import rounds_needed
 from ..output import check_writable, global_attrs, var_attrs, write_netcdf
 from ..progress import Progress
 from ..spec import ParameterError
-from ..transient.threshold import IGNITION_KEYS, run_record, threshold
+from ..records import RunRecord
+from ..transient.threshold import run_record, threshold
 from .cluster import connect, single_thread
 
 KIND = "tube_threshold"
-RUN_VARS = ("u_p", "ignited") + IGNITION_KEYS + ("wall_time", "compile_time", "round")
+RUN_VARS = ("u_p", "ignited") + RunRecord.EVENT + ("wall_time", "compile_time", "round")
 
 
-def tube_point(base: dict, u_p: float, x_min: float) -> dict:
+def tube_point(base: dict, u_p: float, x_min: float) -> RunRecord:
     """One threshold run on a worker (single-threaded): its record."""
     single_thread()
     return run_record(base, u_p, x_min)
@@ -57,7 +58,8 @@ def default_bracket(cfg, lo=None, hi=None) -> tuple[float, float]:
 def to_dataset(cfg, x_min, tol, runs, result=None, message="", workers=1) -> xr.Dataset:
     """The tube-threshold file's Dataset (see the module docstring)."""
     nan = math.nan
-    cols = {k: [r.get(k, nan) for r in runs] for k in RUN_VARS}
+    rows = [r.encode() for r in runs]
+    cols = {k: [r.get(k, nan) for r in rows] for k in RUN_VARS}
     data = {k: ("run", np.asarray(cols[k], dtype=float), var_attrs(k)) for k in RUN_VARS
             if k not in ("ignited", "ignition_zone", "round")}
     data["ignited"] = ("run", np.asarray(cols["ignited"], dtype=np.int8), var_attrs("ignited"))
@@ -91,7 +93,7 @@ class _DaskMap:
         futs = [self.client.submit(tube_point, self.base, float(u), self.x_min, pure=False) for u in speeds]
         recs = self.client.gather(futs)
         for r in recs:
-            r["round"] = self.rounds[0]
+            r.round = self.rounds[0]
         self.rounds[0] += 1
         return recs
 
@@ -148,7 +150,7 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
 
         bar.update(0.0, f"[{lo:g}, {hi:g}] m/s, {k} workers", force=True)
         try:
-            result = threshold(base, lo, hi, tol=tol, x_min=float(x_min), k=k,
+            result = threshold(base, lo, hi, tol=tol, x_face=float(x_min), k=k,
                                map_runs=lambda us: record(dmap(us)), on_round=on_round)
             message = "converged"
         except ParameterError as e:

@@ -75,10 +75,10 @@ def compute_tube_point(base: dict, changes: dict, solver: dict) -> dict:
         if solver.get("threshold"):
             from .tube import default_bracket
             lo, hi = default_bracket(cfg, solver.get("lo"), solver.get("hi"))
-            r = threshold(data, lo, hi, tol=solver["tol"], x_min=x_min)
+            r = threshold(data, lo, hi, tol=solver["tol"], x_face=x_min)
             out.update(u_p_threshold=r.u_p_threshold, u_p_lo=r.u_p_lo, u_p_hi=r.u_p_hi, n_runs=float(r.n_runs))
         else:
-            rec = run_record(data, cfg.u_p, x_min)
+            rec = run_record(data, cfg.u_p, x_min).encode()
             out.update({k: rec[k] for k in rec if k in out})
             out["ignited"] = float(rec["ignited"])
     except Exception as e:  # noqa: BLE001 - a failed point is data, not a crash

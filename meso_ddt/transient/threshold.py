@@ -1,43 +1,40 @@
 """Ignition threshold of the tube (DESIGN 1.6, 8): the lowest piston speed
-at which a sphere of a cell initially at least ``x_min`` from the piston
+at which a sphere of a cell initially more than ``x_face`` from the piston
 ignites before the run ends (the front at ``run.front_fraction`` of the
 bed, or ``run.t_end``), by bisection or k-section on the piston speed of
 coupled transient runs.
 
-Cells closer than ``x_min`` are still followed (and may ignite) but do not
-count: ``x_min = 0`` gives the lowest speed at which any cell ignites,
-``x_min = x_face`` the threshold beyond the face layer. The threshold
-depends on the drive, the bed length and ``dx``; bisection assumes that
-ignition is monotone in ``u_p``, and a non-igniting speed above an
-igniting one is reported (``non_monotone``).
+Cells within ``x_face`` are still followed (and may ignite) but do not
+count: ``x_face = 0`` gives the lowest speed at which any cell ignites,
+the run's face layer (``spheres.x_face``) the threshold beyond the face
+layer. The threshold depends on the drive, the bed length and ``dx``;
+bisection assumes that ignition is monotone in ``u_p``, and a
+non-igniting speed above an igniting one is reported (``non_monotone``).
+The keyword ``x_min``, this distance's former name, is still taken (with
+a DeprecationWarning) for one release.
 
-The runs of a round go through ``map_runs(speeds) -> records``: serial
-here, on Dask workers in :mod:`meso_ddt.studies.tube`.
+The runs of a round go through ``map_runs(speeds) -> records``
+(:class:`~meso_ddt.records.RunRecord`): serial here, on Dask workers in
+:mod:`meso_ddt.studies.tube`.
 """
 from __future__ import annotations
 
 import copy
-import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 from .._numba import CompileTimer
 from ..bisection import ksection
-from ..params import ParameterError
-
-# the ignition record of a run (DESIGN 8), as the run's summary names it
-IGNITION_KEYS = ("ignition_time", "ignition_distance", "ignition_x0", "ignition_zone",
-                 "u_piston_at_ignition", "D_local_over_D_steady")
-# what else a run record keeps of the summary: the wave's steadiness and
-# the peak centre T_hat per zone of the spheres that did not ignite
-RUN_KEYS = ("t_steady", "T_hat_peak_face", "T_hat_peak_startup", "T_hat_peak_steady")
+from ..records import RunRecord
+from ..spec import ParameterError
 
 
 @dataclass
 class TubeThreshold:
     """``u_p_lo`` does not ignite, ``u_p_hi`` does; ``u_p_threshold`` is the
-    midpoint (m/s). ``runs``: one record per run (:func:`run_record`), in
-    the order they were run; ``non_monotone``: (igniting speed,
+    midpoint (m/s). ``runs``: one :class:`~meso_ddt.records.RunRecord` per
+    run, in the order they were run; ``non_monotone``: (igniting speed,
     non-igniting speed above it) pairs found."""
 
     u_p_threshold: float
@@ -45,47 +42,56 @@ class TubeThreshold:
     u_p_hi: float
     tol: float
     n_runs: int
-    x_min: float
+    x_face: float
     runs: list = field(default_factory=list, repr=False)
     rounds: int = 0
     non_monotone: list = field(default_factory=list)
 
+    @property
+    def x_min(self) -> float:
+        """Deprecated name of :attr:`x_face` (kept for one release)."""
+        return self.x_face
 
-def run_config(base: dict, u_p: float, x_min: float) -> dict:
+
+def _x_face(x_face, x_min, default=None):
+    """``x_face``, or the deprecated keyword ``x_min`` where that is given."""
+    if x_min is not None:
+        warnings.warn("x_min is now called x_face (the face layer's depth); x_min goes in the next release",
+                      DeprecationWarning, stacklevel=3)
+        if x_face is None:
+            x_face = x_min
+    return default if x_face is None else x_face
+
+
+def run_config(base: dict, u_p: float, x_face: float) -> dict:
     """The config dict of one threshold run: ``base`` at ``u_p``, reactive
-    spheres, stopping at the first ignition beyond ``x_min``, no frames."""
+    spheres, stopping at the first ignition beyond ``x_face``, no frames."""
     cfg = copy.deepcopy(base)
     cfg.setdefault("piston", {})["u_p"] = float(u_p)
-    cfg.setdefault("spheres", {}).update(enabled=True, inert=False, stop="beyond-face", x_face=float(x_min))
+    cfg.setdefault("spheres", {}).update(enabled=True, inert=False, stop="beyond-face", x_face=float(x_face))
     cfg.setdefault("output", {}).update(frame_every=1.0, profiles=False, checkpoint_every=None)
     return cfg
 
 
-def run_record(base: dict, u_p: float, x_min: float, drive_table=None) -> dict:
-    """Run ``base`` at ``u_p``; the record: ``u_p``, ``ignited`` (beyond
-    ``x_min``), the ignition keys of the summary (NaN/"" where it did not
-    ignite), ``wall_time`` (s) and ``compile_time`` (s of it compiling)."""
+def run_record(base: dict, u_p: float, x_face: float | None = None, drive_table=None, *,
+               x_min: float | None = None) -> RunRecord:
+    """Run ``base`` at ``u_p`` (stopping at the first ignition beyond
+    ``x_face``, m); its record, with ``wall_time`` (s) and
+    ``compile_time`` (s of it compiling)."""
     from .tuberun import TubeRun
+    x_face = _x_face(x_face, x_min)
     t0 = time.perf_counter()
     with CompileTimer() as ct:
-        run = TubeRun(run_config(base, u_p, x_min), keep_frames=False, drive_table=drive_table)
+        run = TubeRun(run_config(base, u_p, x_face), keep_frames=False, drive_table=drive_table)
         run.run()
-    s = run.summary
-    rec = {"u_p": float(u_p), "ignited": bool(s["ignited"])}
-    for k in IGNITION_KEYS + RUN_KEYS:
-        v = s.get(k)
-        rec[k] = ("" if v is None else str(v)) if k == "ignition_zone" else \
-            (math.nan if v is None else float(v))
-    rec["wall_time"] = time.perf_counter() - t0
-    rec["compile_time"] = ct.seconds
-    return rec
+    return RunRecord(float(u_p), run.record, time.perf_counter() - t0, ct.seconds)
 
 
-def ignites(base: dict, u_p: float, x_min: float, drive_table=None):
+def ignites(base: dict, u_p: float, x_face: float | None = None, drive_table=None, *, x_min=None):
     """Run the config dict ``base`` at ``u_p``; returns (ignited beyond
-    x_min, record)."""
-    rec = run_record(base, u_p, x_min, drive_table)
-    return rec["ignited"], rec
+    ``x_face``, record)."""
+    rec = run_record(base, u_p, _x_face(x_face, x_min), drive_table)
+    return rec.ignited, rec
 
 
 def _check(lo, hi, tol, k):
@@ -100,38 +106,41 @@ def _check(lo, hi, tol, k):
         raise ParameterError(errors)
 
 
-def bracket_message(lo, hi, lo_rec, hi_rec, x_min) -> list:
+def bracket_message(lo, hi, lo_rec: RunRecord, hi_rec: RunRecord, x_face) -> list:
     """Lines saying how [lo, hi] fails to bracket the threshold, each with
-    a bracket to try."""
+    a bracket to try (``x_face`` named ``x_min``, as the tube-threshold
+    study and ``--x-min`` call it)."""
     out = []
-    if lo_rec["ignited"]:
-        out.append(f"lo = {lo:g} m/s ignites beyond x_min = {x_min:g} m (cell initially at "
-                   f"{lo_rec['ignition_x0']:.4g} m, t = {lo_rec['ignition_time']:.4g} s): the threshold "
-                   f"is lower; try --lo {0.5 * lo:g}")
-    if not hi_rec["ignited"]:
-        out.append(f"hi = {hi:g} m/s does not ignite beyond x_min = {x_min:g} m before the run ends: "
+    if lo_rec.ignited:
+        g = lo_rec.ignition
+        out.append(f"lo = {lo:g} m/s ignites beyond x_min = {x_face:g} m (cell initially at "
+                   f"{g.x0:.4g} m, t = {g.time:.4g} s): the threshold is lower; try --lo {0.5 * lo:g}")
+    if not hi_rec.ignited:
+        out.append(f"hi = {hi:g} m/s does not ignite beyond x_min = {x_face:g} m before the run ends: "
                    f"the threshold is higher (or the bed too short); try --hi {2.0 * hi:g}")
     return out
 
 
-def threshold(base: dict, lo: float, hi: float, tol: float = 0.005, x_min: float = 1e-3,
+def threshold(base: dict, lo: float, hi: float, tol: float = 0.005, x_face: float | None = None,
               drive_table=None, check_bracket: bool = True, k: int = 1, map_runs=None,
-              on_round=None) -> TubeThreshold:
-    """The tube threshold to ``tol`` (m/s) in [lo, hi]: bisection (``k =
-    1``) or k-section with ``k`` runs per round through ``map_runs`` (default
-    serial). ``lo`` must not ignite and ``hi`` must: checked first (one
-    round of two runs) unless ``check_bracket`` is False; a bracket that
-    fails raises :class:`ParameterError` saying what to try, with the two
-    records in ``e.runs``."""
+              on_round=None, *, x_min: float | None = None) -> TubeThreshold:
+    """The tube threshold to ``tol`` (m/s) in [lo, hi], ignition counting
+    beyond ``x_face`` (m, default 1 mm): bisection (``k = 1``) or k-section
+    with ``k`` runs per round through ``map_runs`` (default serial). ``lo``
+    must not ignite and ``hi`` must: checked first (one round of two runs)
+    unless ``check_bracket`` is False; a bracket that fails raises
+    :class:`ParameterError` saying what to try, with the two records in
+    ``e.runs``."""
+    x_face = _x_face(x_face, x_min, default=1e-3)
     _check(lo, hi, tol, k)
     if map_runs is None:
         def map_runs(us):
-            return [run_record(base, u, x_min, drive_table) for u in us]
+            return [run_record(base, u, x_face, drive_table) for u in us]
     runs = []
     if check_bracket:
         lo_rec, hi_rec = map_runs([lo, hi])
         runs += [lo_rec, hi_rec]
-        bad = bracket_message(lo, hi, lo_rec, hi_rec, x_min)
+        bad = bracket_message(lo, hi, lo_rec, hi_rec, x_face)
         if bad:
             e = ParameterError(bad)
             e.runs = runs
@@ -140,7 +149,7 @@ def threshold(base: dict, lo: float, hi: float, tol: float = 0.005, x_min: float
     def ignites_many(us):
         recs = map_runs(us)
         runs.extend(recs)
-        return [r["ignited"] for r in recs]
+        return [r.ignited for r in recs]
 
     r = ksection(ignites_many, lo, hi, tol, k, on_round=on_round)
-    return TubeThreshold(r.threshold, r.lo, r.hi, tol, len(runs), x_min, runs, r.rounds, r.non_monotone)
+    return TubeThreshold(r.threshold, r.lo, r.hi, tol, len(runs), x_face, runs, r.rounds, r.non_monotone)

@@ -259,6 +259,7 @@ class TubeRun:
         self.next_profile = cfg.profile_every
         self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
         self.summary = None
+        self.record = None          # the typed ignition record (meso_ddt.records), with spheres
         self.wall = 0.0
         self.compile_time = 0.0
 
@@ -456,7 +457,8 @@ class TubeRun:
         if cfg.scheme == "implicit":
             s.update(b.stats())
         if sph is not None:
-            s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
+            self.record = self.log.record(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN])
+            s.update(self.record.encode())
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s": sph.node_updates / work if work > 0 else float("nan"),

@@ -59,6 +59,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..records import ZONE_NAMES, Ignition, IgnitionRecord, Zone
+
 WINDOW = 2e-6          # s: the front crosses ~60 cells of 10 um in that time
 FOOT = 0.01            # the front's foot: this fraction of the way from phi0 to phi_f
 
@@ -160,9 +162,6 @@ def zones_of_cells(x0, x_face, x_startup, t_arr, t_event, t, dev, tol):
             i1 = np.searchsorted(t, t_event[c], side="right")
             out[c] = 1 if i1 <= i0 or bad[i1] - bad[i0] > 0 else 2
     return out
-
-
-ZONE_NAMES = ("face", "start-up", "steady-wave")
 
 
 def zone(x0, x_face, x_startup, t_arr, t_event, t, dev, tol):
@@ -303,43 +302,35 @@ class IgnitionLog:
         t, dev, _, _ = self.events()
         return zones_of_cells(self.x0, self.x_face, self.x_startup, self.t_arr, t_event, t, dev, self.tol)
 
-    def summary(self, T_peak, t_peak, t_ign) -> dict:
-        """The ignition report: ignited flags, first ignitions (cell, time
-        from the piston start, initial position, distance from the piston,
-        zone, piston speed then, local wave speed at the cell and its ratio
-        to the steady D), steadiness of the wave, ignited spheres per zone,
-        and the peak centre T_hat per zone of the spheres that did not
-        ignite (``T_peak`` at ``t_peak`` per cell; ``t_ign`` the ignition
-        time per cell, nan where none: the step that crosses T_cut ends on
-        the burnt state, 4000-4800 K, which is no peak of the wave's)."""
+    def ignition(self, g) -> Ignition | None:
+        """The typed event of a logged ignition ``g`` (of :attr:`ign`; None:
+        none): its local wave speed (:meth:`local_speed_at`) and the piston
+        speed then."""
+        if g is None:
+            return None
+        D_loc, level = self.local_speed_at(g["cell"], g["time"])
+        return Ignition(g["cell"], g["time"], g["x0"], g["distance"], g["zone"], float(self.u_piston(g["time"])),
+                        D_loc, level, D_loc / self.D_s)
+
+    def record(self, T_peak, t_peak, t_ign) -> IgnitionRecord:
+        """The ignition record (:class:`~meso_ddt.records.IgnitionRecord`):
+        the first ignitions anywhere and beyond the face, steadiness of the
+        wave, ignited spheres per zone, and the peak centre T_hat per zone
+        of the spheres that did not ignite (``T_peak`` at ``t_peak`` per
+        cell; ``t_ign`` the ignition time per cell, nan where none: the step
+        that crosses T_cut ends on the burnt state, 4000-4800 K, which is no
+        peak of the wave's)."""
         t, dev, x_mid, _ = self.events()
         t_st, x_st = steady_since(t, x_mid, dev, self.tol)
-        ign = self.ign
-        out = {"ignited": int(ign["beyond_face"] is not None),
-               "face_ignited": int(ign["first"] is not None and ign["first"]["zone"] == "face"),
-               "n_ignited_cells": ign["n_ignited"], "x_face": self.x_face, "steady_tol": self.tol,
-               "t_steady": t_st, "x_front_steady": x_st, "stop": self.stop}
-        if self.x_startup is not None:
-            out["x_startup"] = self.x_startup
-        for key, pre, u_key, ratio_key in (("first", "first_ignition", "u_piston_at_first_ignition",
-                                            "first_ignition_D_local_over_D_steady"),
-                                           ("beyond_face", "ignition", "u_piston_at_ignition",
-                                            "D_local_over_D_steady")):
-            g = ign[key]
-            out[f"{pre}_zone"] = "none" if g is None else g["zone"]
-            for f in ("cell", "time", "x0", "distance"):
-                out[f"{pre}_{f}"] = (-1 if f == "cell" else float("nan")) if g is None else g[f]
-            D_loc, level = (float("nan"), "none") if g is None else self.local_speed_at(g["cell"], g["time"])
-            out[f"{pre}_D_local"] = D_loc
-            out[f"{pre}_D_local_level"] = level
-            out[ratio_key] = D_loc / self.D_s
-            out[u_key] = float("nan") if g is None else float(self.u_piston(g["time"]))
         ignited = np.isfinite(t_ign)
         zc = zones_of_cells(self.x0, self.x_face, self.x_startup, self.t_arr, np.where(ignited, t_ign, t_peak),
                             t, dev, self.tol)
         zc[(zc < 0) & ignited] = 1          # ignited before the foot arrived: start-up, as zone() says
-        for k, name in enumerate(("face", "startup", "steady")):
+        zones = []
+        for k, name in enumerate(ZONE_NAMES):
             sel = (zc == k) & ~ignited
-            out[f"T_hat_peak_{name}"] = float(T_peak[sel].max()) if sel.any() else float("nan")
-            out[f"n_ignited_{name}"] = int(np.count_nonzero((zc == k) & ignited))
-        return out
+            zones.append(Zone(name, int(np.count_nonzero((zc == k) & ignited)),
+                              float(T_peak[sel].max()) if sel.any() else float("nan")))
+        return IgnitionRecord(self.ignition(self.ign["first"]), self.ignition(self.ign["beyond_face"]),
+                              tuple(zones), self.ign["n_ignited"], self.x_face, self.tol, t_st, x_st, self.stop,
+                              self.x_startup)
