@@ -3,7 +3,8 @@ solid, and generic functions that Numba resolves, at compile time, to the
 plug-in's own ``@njit`` functions.
 
 A plug-in handle (:class:`meso_ddt.plugins.Plugin`) passed to a kernel is
-typed as a :class:`PluginType`, whose key is the plug-in's kind, name and
+typed as a :class:`PluginType` (bound to the plug-in's module here, on
+registration: :func:`bind`), whose key is the plug-in's kind, name and
 the digest of its source. A kernel compiled for closure A and the
 Murnaghan solid is therefore a separate specialization from one compiled
 for closure B, each kept in Numba's on-disk cache under its own signature;
@@ -72,11 +73,28 @@ def register_handle_class(cls):
     return cls
 
 
-def _impl(plugin_type, fname):
-    from .plugins import implementation
+# the module of each registered plug-in type (meso_ddt.plugins binds them)
+_MODULES: dict = {}
+
+
+def bind(plugin_type: PluginType, module) -> None:
+    """Make ``module`` the implementation of ``plugin_type``."""
+    _MODULES[plugin_type] = module
+
+
+def unbind(plugin_type: PluginType) -> None:
+    _MODULES.pop(plugin_type, None)
+
+
+def implementation(plugin_type, fname: str):
+    """The attribute ``fname`` of the plug-in module bound to
+    ``plugin_type`` (at compile time: the function a kernel calls)."""
     if not isinstance(plugin_type, PluginType):
         raise TypingError(f"{fname}: expected a meso_ddt plug-in handle, got {plugin_type}")
-    return implementation(plugin_type, fname)
+    module = _MODULES.get(plugin_type)
+    if module is None:
+        raise TypingError(f"{plugin_type} is not a registered meso_ddt plug-in (changed or removed?)")
+    return getattr(module, fname)
 
 
 # ----------------------------------------------------------------------
@@ -103,7 +121,7 @@ def closure_psi_max(cl, cp):
 
 @overload(closure_psi_eq)
 def _ol_psi_eq(cl, phi, cp):
-    fn = _impl(cl, "psi_eq")
+    fn = implementation(cl, "psi_eq")
 
     def impl(cl, phi, cp):
         return fn(phi, cp)
@@ -112,7 +130,7 @@ def _ol_psi_eq(cl, phi, cp):
 
 @overload(closure_B)
 def _ol_B(cl, psi, cp):
-    fn = _impl(cl, "B")
+    fn = implementation(cl, "B")
 
     def impl(cl, psi, cp):
         return fn(psi, cp)
@@ -121,7 +139,7 @@ def _ol_B(cl, psi, cp):
 
 @overload(closure_dB)
 def _ol_dB(cl, psi, cp):
-    fn = _impl(cl, "dB")
+    fn = implementation(cl, "dB")
 
     def impl(cl, psi, cp):
         return fn(psi, cp)
@@ -130,7 +148,7 @@ def _ol_dB(cl, psi, cp):
 
 @overload(closure_psi_max)
 def _ol_psi_max(cl, cp):
-    fn = _impl(cl, "psi_max")
+    fn = implementation(cl, "psi_max")
 
     def impl(cl, cp):
         return fn(cp)
@@ -156,7 +174,7 @@ def solid_compressible(so):
 
 @overload(solid_state)
 def _ol_state(so, rho_s, ep):
-    fn = _impl(so, "state")
+    fn = implementation(so, "state")
 
     def impl(so, rho_s, ep):
         return fn(rho_s, ep)
@@ -165,7 +183,7 @@ def _ol_state(so, rho_s, ep):
 
 @overload(solid_e_cold)
 def _ol_e_cold(so, rho_s, ep):
-    fn = _impl(so, "e_cold")
+    fn = implementation(so, "e_cold")
 
     def impl(so, rho_s, ep):
         return fn(rho_s, ep)
@@ -174,7 +192,7 @@ def _ol_e_cold(so, rho_s, ep):
 
 @overload(solid_compressible)
 def _ol_compressible(so):
-    flag = bool(_impl(so, "COMPRESSIBLE"))
+    flag = bool(implementation(so, "COMPRESSIBLE"))
 
     def impl(so):
         return flag

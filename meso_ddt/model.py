@@ -4,15 +4,13 @@ the kernels receive it, and its Python face.
 ``Model(params).m`` is the tuple ``(closure handle, cp, solid handle, ep)``
 that every model-dependent kernel takes (:mod:`meso_ddt.material`); Numba
 compiles each kernel once per pair of plug-ins (and keeps it in its disk
-cache), whatever the parameter values. :meth:`Model.compile` compiles
-(or loads) the kernels a solver needs ahead of the run and says how long
-that took, which for a plug-in that is not built in is its first-use
-compile. The methods ``f``, ``beta``, ``P_s``, ... evaluate the same
-formulas on NumPy arrays (or scalars) for orchestration code.
+cache), whatever the parameter values; the steady kernels are compiled
+ahead of a run by :func:`meso_ddt.steady.solver.warm`. The methods ``f``,
+``beta``, ``P_s``, ... evaluate the same formulas on NumPy arrays (or
+scalars) for orchestration code.
 """
 from __future__ import annotations
 
-import time
 from functools import lru_cache
 
 import numpy as np
@@ -92,34 +90,6 @@ class Model:
     def e_cold(self, rho_s):
         """Cold energy (J/kg)."""
         return self._row(mat.EV_E_COLD, self.params.phi0, None, rho_s)
-
-    # kernels ----------------------------------------------------------
-    def compile(self, what=("steady",), report=None) -> float:
-        """Compile (or load from the cache) the kernels of ``what``
-        (``"steady"``, ``"transient"``) for this pair; returns the seconds
-        it took. ``report(text)`` is told first when a plug-in is not built
-        in (its kernels compile on first use, typically 10-60 s)."""
-        if report is not None and not self.builtin:
-            report(f"compiling the kernels for closure {self.closure.name!r} and solid "
-                   f"{self.solid.name!r} (first use of a plug-in that is not built in)")
-        t0 = time.perf_counter()
-        for w in what:
-            _WARMERS[w](self)
-        return time.perf_counter() - t0
-
-
-def _warm_steady(model):
-    from .steady.solver import warm
-    warm(model.params)
-
-
-def _warm_transient(model):
-    from .transient import implicit, stepper
-    stepper.warm(model)
-    implicit.warm(model)
-
-
-_WARMERS = {"steady": _warm_steady, "transient": _warm_transient}
 
 
 @lru_cache(maxsize=64)

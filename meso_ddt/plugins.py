@@ -11,27 +11,25 @@ Plug-ins are modules (protocols in :mod:`meso_ddt.closures` and
 * from Python, :func:`register_closure` / :func:`register_solid`.
 
 Registration checks the module (protocol functions present and
-``@njit``-compiled, parameter names free) and the constraints of DESIGN 1.2
-(closures) or of a cold curve (solids) on the plug-in's default
-parameters; a plug-in that fails is refused with one line per problem.
+``@njit``-compiled) and, with :mod:`meso_ddt.plugin_checks`, its parameter
+names and the constraints of DESIGN 1.2 (closures) or of a cold curve
+(solids) on the plug-in's default parameters; a plug-in that fails is
+refused with one line per problem.
 A TOML file or ``--set closure=NAME`` only names a registered plug-in.
 
 Kernels receive a plug-in as a :class:`Plugin` handle, typed for Numba by
-:mod:`meso_ddt.dispatch`. Built-in plug-ins keep Numba's on-disk cache;
-the kernels of another plug-in compile the first time they are used
-(:meth:`meso_ddt.model.Model.compile` says so).
+:mod:`meso_ddt.dispatch` (which maps each handle's type to its module).
+Built-in plug-ins keep Numba's on-disk cache; the kernels of another
+plug-in compile the first time they are used.
 """
 from __future__ import annotations
 
 import hashlib
 import importlib
 import inspect
-import math
 import os
 
-import numpy as np
-
-from .dispatch import PluginType, register_handle_class
+from .dispatch import PluginType, bind, register_handle_class, unbind
 from .spec import ParameterError, Spec
 
 KINDS = ("closure", "solid")
@@ -42,7 +40,7 @@ BUILTIN = {"closure": (f"{_PKG}.closures.a", f"{_PKG}.closures.b"),
            "solid": (f"{_PKG}.solids.incompressible", f"{_PKG}.solids.murnaghan")}
 
 _REGISTRY: dict = {"closure": {}, "solid": {}}
-_BY_TYPE: dict = {}
+_CHECKS: list = []           # the registration check (install_checks)
 _STATE = {"builtins": False, "entry_points": False}
 
 
@@ -152,11 +150,6 @@ def _check_module(kind, module) -> list:
     params = getattr(module, "PARAMETERS", {})
     if not isinstance(params, dict) or not all(isinstance(s, Spec) for s in params.values()):
         errors.append(f"{where}: PARAMETERS must be a dict of meso_ddt.spec.Spec")
-    else:
-        from .params import CORE_NAMES
-        clash = [p for p in params if p in CORE_NAMES]
-        if clash:
-            errors.append(f"{where}: parameter names {clash} are Params fields already")
     return errors
 
 
@@ -170,15 +163,29 @@ def _register(kind, module, builtin, check) -> Plugin:
     if old is not None and old.module is not module:
         raise ParameterError([f"{kind} {plugin.name!r} is registered already (by {old.module.__name__})"])
     _REGISTRY[kind][plugin.name] = plugin
-    _BY_TYPE[plugin.nbtype] = plugin
+    bind(plugin.nbtype, module)
     if check:
         # checked while registered (its default Params need the name)
-        problems = check_closure(plugin) if kind == "closure" else check_solid(plugin)
+        problems = _checks()(plugin)
         if problems:
             del _REGISTRY[kind][plugin.name]
-            del _BY_TYPE[plugin.nbtype]
+            unbind(plugin.nbtype)
             raise ParameterError(problems)
     return plugin
+
+
+def install_checks(check) -> None:
+    """Install ``check(plugin) -> [problem, ...]``, the checks a plug-in
+    passes on registration (:func:`meso_ddt.plugin_checks.check`, which
+    the package installs on import: the checks need :class:`Params`,
+    which needs this registry)."""
+    _CHECKS[:] = [check]
+
+
+def _checks():
+    if not _CHECKS:
+        raise RuntimeError("the plug-in registration checks are not installed: import meso_ddt first")
+    return _CHECKS[0]
 
 
 def register_closure(module, check: bool = True) -> Plugin:
@@ -248,110 +255,6 @@ def get(kind: str, name: str) -> Plugin:
                               f"{', '.join(repr(n) for n in _REGISTRY[kind])} (registered {kind}s)"]) from None
 
 
-def implementation(nbtype: PluginType, fname: str):
-    """The plug-in attribute ``fname`` for a Numba type (used by
-    :mod:`meso_ddt.dispatch` at compile time)."""
-    _load_builtins()
-    plugin = _BY_TYPE.get(nbtype)
-    if plugin is None:
-        _load_entry_points()
-        plugin = _BY_TYPE.get(nbtype)
-    if plugin is None:
-        from numba.core.errors import TypingError
-        raise TypingError(f"{nbtype} is not a registered meso_ddt plug-in (changed or removed?)")
-    return getattr(plugin.module, fname)
 
-
-# ----------------------------------------------------------------------
-# registration checks (pure Python calls of the plug-in's functions)
-def _py(module, fname):
-    fn = getattr(module, fname)
-    return getattr(fn, "py_func", fn)
-
-
-def _default_params(kind, plugin):
-    from .params import Params
-    return Params(**{kind: plugin.name})
-
-
-def check_closure(plugin: Plugin, p=None) -> list:
-    """DESIGN 1.2's constraints for a closure at Params ``p`` (default: the
-    defaults with this closure); one line per violation."""
-    try:
-        p = _default_params("closure", plugin) if p is None else p
-    except ParameterError as e:
-        return [f"closure {plugin.name!r} with its default parameters: {m}" for m in e.errors]
-    m = plugin.module
-    cp = plugin.vector(p)
-    psi_eq, B, dB, psi_max = (_py(m, f) for f in PROTOCOL["closure"])
-    where = f"closure {plugin.name!r}"
-    out = []
-    phi0 = p.phi0
-    phis = phi0 + (1.0 - phi0) * np.linspace(1e-3, 1.0 - 1e-3, 300)
-    ps0 = psi_eq(phi0, cp)[0]
-    if abs(ps0) > 1e-14:
-        out.append(f"{where}: f(phi0) = {phi0 - ps0!r} != phi0 = {phi0!r} (the bed at rest must be "
-                   f"in equilibrium)")
-    pe = np.array([psi_eq(x, cp) for x in phis])
-    pmax = psi_max(cp)
-    for cond, text in ((pe[:, 0] >= 0.0, "f(phi) > phi: must be f <= phi"),
-                       (pe[:, 1] <= 1.0, "f'(phi) < 0: f must not decrease"),
-                       (pe[:, 0] < pmax, "psi_eq >= psi_max: the equilibrium branch reaches lock-up")):
-        if not cond.all():
-            out.append(f"{where}: {text} (at phi = {phis[np.argmin(cond)]:.6g})")
-    h = 1e-6 * (1.0 - phi0)
-    fd = np.array([(psi_eq(x + h, cp)[0] - psi_eq(x - h, cp)[0]) / (2 * h) for x in phis[1:-1]])
-    if not np.allclose(pe[1:-1, 1], fd, rtol=1e-5, atol=1e-9):
-        out.append(f"{where}: the second value of psi_eq is not d(psi_eq)/dphi")
-    top = min(pmax, 1.0 - phi0) * 0.999 if math.isfinite(pmax) else 1.0 - phi0
-    psis = top * np.linspace(1e-3, 1.0, 300)
-    if B(0.0, cp) != 0.0 or dB(0.0, cp)[0] != 0.0 or B(-0.01, cp) != 0.0 or dB(-0.01, cp)[0] != 0.0:
-        out.append(f"{where}: B and B' must vanish for psi <= 0 (no stress in the no-load state)")
-    d = np.array([dB(s, cp) for s in psis])
-    if not (d[:, 0] >= 0.0).all():
-        out.append(f"{where}: B'(psi) < 0 at psi = {psis[np.argmin(d[:, 0] >= 0)]:.6g}: must be B' >= 0")
-    hp = 1e-6 * top
-    inner = psis[1:-1]
-    fdB = np.array([(B(s + hp, cp) - B(s - hp, cp)) / (2 * hp) for s in inner])
-    if not np.allclose(d[1:-1, 0], fdB, rtol=1e-5, atol=1e-9 * max(1.0, abs(d[:, 0]).max())):
-        out.append(f"{where}: B' is not dB/dpsi, so beta = rho_s phi B' breaks Eq. 6")
-    fd2 = np.array([(dB(s + hp, cp)[0] - dB(s - hp, cp)[0]) / (2 * hp) for s in inner])
-    if not np.allclose(d[1:-1, 1], fd2, rtol=1e-5, atol=1e-9 * max(1.0, abs(d[:, 1]).max())):
-        out.append(f"{where}: B'' is not the derivative of B'")
-    return out
-
-
-def check_solid(plugin: Plugin, p=None) -> list:
-    """A solid's cold curve: P_s(rho_s0) = 0, e_cold(rho_s0) = 0,
-    de_cold/drho_s = P_s/rho_s^2, c2 = dP_s/drho_s > 0."""
-    try:
-        p = _default_params("solid", plugin) if p is None else p
-    except ParameterError as e:
-        return [f"solid {plugin.name!r} with its default parameters: {m}" for m in e.errors]
-    m = plugin.module
-    ep = plugin.vector(p)
-    state, e_cold = (_py(m, f) for f in PROTOCOL["solid"])
-    where = f"solid {plugin.name!r}"
-    rs0 = p.rho_s0
-    out = []
-    if e_cold(rs0, ep) != 0.0:
-        out.append(f"{where}: e_cold(rho_s0) must be 0")
-    if not plugin.compressible:
-        return out
-    P0, c20 = state(rs0, ep)
-    if abs(P0) > 1e-6 * abs(c20) * rs0 or not c20 > 0.0:
-        out.append(f"{where}: must have P_s(rho_s0) = 0 and c2 > 0 at rest")
-    rhos = rs0 * np.linspace(0.98, 1.2, 200)
-    h = 1e-6 * rs0
-    st = np.array([state(r, ep) for r in rhos])
-    de = np.array([(e_cold(r + h, ep) - e_cold(r - h, ep)) / (2 * h) for r in rhos])
-    if not np.allclose(de, st[:, 0] / rhos ** 2, rtol=1e-5, atol=1e-9 * abs(st[:, 0] / rhos ** 2).max()):
-        out.append(f"{where}: de_cold/drho_s is not P_s/rho_s^2 (the cold work)")
-    dP = np.array([(state(r + h, ep)[0] - state(r - h, ep)[0]) / (2 * h) for r in rhos])
-    if not (np.allclose(dP, st[:, 1], rtol=1e-5) and (st[:, 1] > 0).all()):
-        out.append(f"{where}: c2 must be dP_s/drho_s and positive")
-    return out
-
-
-__all__ = ["Plugin", "register_closure", "register_solid", "unregister", "names", "get",
-           "check_closure", "check_solid", "implementation", "KINDS", "GROUPS"]
+__all__ = ["Plugin", "register_closure", "register_solid", "unregister", "names", "get", "install_checks",
+           "KINDS", "GROUPS", "PROTOCOL"]

@@ -6,7 +6,7 @@ import types
 import numpy as np
 import pytest
 
-from meso_ddt import plugins
+from meso_ddt import plugin_checks, plugins
 from meso_ddt._numba import njit
 from meso_ddt.model import Model
 from meso_ddt.params import ParameterError, Params
@@ -17,12 +17,12 @@ SOLIDS = plugins.names("solid")
 
 @pytest.mark.parametrize("name", CLOSURES)
 def test_closure_meets_design_constraints(name):
-    assert plugins.check_closure(plugins.get("closure", name)) == []
+    assert plugin_checks.check_closure(plugins.get("closure", name)) == []
 
 
 @pytest.mark.parametrize("name", SOLIDS)
 def test_solid_meets_cold_curve_constraints(name):
-    assert plugins.check_solid(plugins.get("solid", name)) == []
+    assert plugin_checks.check_solid(plugins.get("solid", name)) == []
 
 
 @pytest.mark.parametrize("name", CLOSURES)
@@ -105,6 +105,17 @@ def test_a_closure_breaking_design_is_refused():
         plugins.register_closure(_closure_module("bad2", _psi_not_at_rest))
     assert any("f(phi0)" in m for m in e.value.errors)
     assert "bad1" not in plugins.names("closure") and "bad2" not in plugins.names("closure")
+
+
+def test_a_closure_whose_parameter_names_a_params_field_is_refused():
+    """Its parameter would shadow a core field (the check of
+    meso_ddt.plugin_checks, which the package installs in the registry)."""
+    from meso_ddt.closures import a as closure_a
+    from meso_ddt.spec import Spec
+    mod = _closure_module("clash", closure_a.psi_eq, PARAMETERS={"phi0": Spec("1", "a clash", 0.0, default=0.5)})
+    with pytest.raises(ParameterError, match=r"parameter names \['phi0'\] are Params fields already"):
+        plugins.register_closure(mod)
+    assert "clash" not in plugins.names("closure")
 
 
 def test_a_module_missing_the_protocol_is_refused():

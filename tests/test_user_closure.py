@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import closure_tanh
-from meso_ddt import plugins
+from meso_ddt import plugin_checks, plugins
 from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.steady import end_state, ignites, threshold
@@ -22,7 +22,7 @@ def name():
 
 def test_it_is_registered_and_meets_design(name):
     assert name in plugins.names("closure")
-    assert plugins.check_closure(plugins.get("closure", name)) == []
+    assert plugin_checks.check_closure(plugins.get("closure", name)) == []
     p = Params(closure=name)
     assert p.b_tanh == closure_tanh.B_TANH
     # calibrated like the built-ins: the paper's compacted end state

@@ -17,7 +17,7 @@ Everything else follows (:mod:`meso_ddt.material`, one definition each):
 ``dB = beta/rho dpsi``, holds by construction), ``beta_eq`` on the
 equilibrium branch, and the derivatives the source step needs. At
 registration every closure must pass DESIGN 1.2's constraints
-(:func:`meso_ddt.plugins.check_closure`): ``f(phi0) = phi0``,
+(:func:`meso_ddt.plugin_checks.check_closure`): ``f(phi0) = phi0``,
 ``f <= phi``, ``f' >= 0``, ``B' >= 0``, ``B'`` the derivative of ``B``
 (that is ``beta = rho_s phi dB/dpsi``), ``psi_eq < psi_max``.
 

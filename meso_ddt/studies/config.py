@@ -4,128 +4,28 @@ from __future__ import annotations
 
 import itertools
 import re
-from dataclasses import dataclass, field
-
-import numpy as np
 
 from .. import tomlio
 from ..params import DEFAULT, ParameterError, check_value, param_spec, unknown_message
 from ..spec import Spec, check_table, is_number, specs_of, unknown_name
 from ..steady.problem import SteadyOptions
+from .sweeps import SweepConfig, SweepSpec, axis_values, run_options
+from .tubeconfig import parse_transient
 
-SOLVER_SPECS = {
+# the keys of a steady sweep file ([solver]: the bisection's, besides the
+# SteadyOptions fields); a transient sweep's are TUBE_* (meso_ddt.studies.tubeconfig)
+STEADY_SOLVER_SPECS = {
     "N": Spec("1", "radial cells of the sphere", 2, None, False, kind="int", default=100),
     "tol": Spec("m s-1", "bisection tolerance", 0.0, default=0.01),
     "lo": Spec("m s-1", "bisection bracket: does not ignite", 0.0, default=1.0),
     "hi": Spec("m s-1", "bisection bracket: ignites (doubled up to 64x)", 0.0, default=1000.0),
     "u_p_ref": Spec("m s-1", "piston speed of the inert reference solve", 0.0, optional=True, default=85.6),
 }
-SOLVER_DEFAULTS = {k: s.default for k, s in SOLVER_SPECS.items()}
-TOP_KEYS = ("title", "description", "params", "solver", "sweep", "retry_failed",
+STEADY_SOLVER_DEFAULTS = {k: s.default for k, s in STEADY_SOLVER_SPECS.items()}
+STEADY_TOP_KEYS = ("title", "description", "params", "solver", "sweep", "retry_failed",
             "checkpoint_interval")
-SWEEP_KEYS = ("name", "label", "values", "params")
+STEADY_SWEEP_KEYS = ("name", "label", "values", "params")
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
-
-
-@dataclass(frozen=True)
-class SweepSpec:
-    """One named sweep: ``axes`` maps each swept ``Params`` field to its
-    values (a grid when there are several); ``params`` are the baseline
-    changes (global ``[params]`` merged with the sweep's own)."""
-
-    name: str
-    axes: dict
-    params: dict
-    label: str = ""
-    kind: str = "steady"
-    dims: tuple = ()              # dimension names (default: the axes' names)
-    axis_attrs: dict = field(default_factory=dict)   # {axis: CF attributes of its coordinate}
-
-    @property
-    def dim_names(self) -> tuple:
-        return tuple(self.dims) or tuple(self.axes)
-
-    @property
-    def shape(self):
-        return tuple(len(v) for v in self.axes.values())
-
-    @property
-    def size(self):
-        return int(np.prod(self.shape))
-
-    def point(self, index) -> dict:
-        """Baseline changes of the point at grid ``index`` (a tuple)."""
-        ch = dict(self.params)
-        for (name, vals), i in zip(self.axes.items(), index):
-            ch[name] = float(vals[i])
-        return ch
-
-    def settings(self, solver: dict, base: dict | None = None) -> str:
-        """Everything the results depend on besides the swept values (TOML,
-        keys sorted; with the base run configuration of a transient sweep)."""
-        doc = {"params": self.params, "solver": solver, "parameters": list(self.axes)}
-        if base is not None:
-            doc["base"] = base
-        return tomlio.dumps(tomlio.sorted_doc(doc))
-
-
-@dataclass(frozen=True)
-class SweepConfig:
-    sweeps: tuple
-    solver: dict
-    title: str = "meso_ddt ignition-threshold sweep"
-    retry_failed: bool = False
-    checkpoint_interval: float = 2.0
-    path: str = ""
-    resolved: dict = field(default_factory=dict, repr=False)
-    kind: str = "steady"          # "steady" (threshold of the steady wave) or "transient" (tube runs)
-    base: dict | None = None      # transient: the validated base run configuration (TOML layout)
-
-    @property
-    def n_points(self):
-        return sum(s.size for s in self.sweeps)
-
-
-def axis_values(where: str, name: str, spec, errors: list):
-    if isinstance(spec, list):
-        if not spec:
-            errors.append(f"{where}.values.{name} is empty: give at least one value")
-            return None
-        bad = [v for v in spec if not is_number(v)]
-        if bad:
-            errors.append(f"{where}.values.{name} = {bad[0]!r} is not a finite number")
-            return None
-        vals = np.asarray(spec, dtype=float)
-    elif isinstance(spec, dict):
-        kinds = [k for k in spec if k in ("linspace", "geomspace")]
-        if len(kinds) != 1 or len(spec) != 1:
-            errors.append(f"{where}.values.{name} = {spec!r} is not allowed: must be a list of "
-                          f"numbers, {{linspace = [start, stop, num]}} or {{geomspace = [start, stop, num]}}")
-            return None
-        kind = kinds[0]
-        args = spec[kind]
-        if not (isinstance(args, list) and len(args) == 3 and all(is_number(a) for a in args)
-                and float(args[2]).is_integer() and args[2] >= 1):
-            errors.append(f"{where}.values.{name}.{kind} = {args!r} is not allowed: must be "
-                          f"[start, stop, num] with finite start, stop and an integer num >= 1")
-            return None
-        a, b, n = float(args[0]), float(args[1]), int(args[2])
-        if kind == "geomspace":
-            if not (a > 0 and b > 0):
-                errors.append(f"{where}.values.{name}.geomspace = {args!r} is not allowed: "
-                              f"start and stop must be > 0")
-                return None
-            vals = np.geomspace(a, b, n)
-        else:
-            vals = np.linspace(a, b, n)
-    else:
-        errors.append(f"{where}.values.{name} = {spec!r} is not allowed: must be a list of numbers "
-                      f"or a {{linspace = [start, stop, num]}} table")
-        return None
-    if len(np.unique(vals)) != len(vals):
-        errors.append(f"{where}.values.{name} has repeated values: each value must appear once")
-        return None
-    return vals
 
 
 def _check_params_table(where: str, table, errors: list) -> dict:
@@ -149,33 +49,21 @@ def _check_params_table(where: str, table, errors: list) -> dict:
 
 def _solver_table(table, errors: list) -> dict:
     """[solver]: the sweep's own keys and any SteadyOptions field, checked
-    by their Specs; keys not given keep SOLVER_DEFAULTS (and the steady
+    by their Specs; keys not given keep STEADY_SOLVER_DEFAULTS (and the steady
     solver's defaults), so a point's settings name only what was set."""
     if not isinstance(table, dict):
         errors.append("[solver] must be a table")
-        return dict(SOLVER_DEFAULTS)
+        return dict(STEADY_SOLVER_DEFAULTS)
     given = dict(table)
     if given.get("u_p_ref") is False:       # no inert reference solve
         given["u_p_ref"] = None
-    specs = {**SOLVER_SPECS, **{k: s for k, s in specs_of(SteadyOptions).items() if k != "N"}}
+    specs = {**STEADY_SOLVER_SPECS, **{k: s for k, s in specs_of(SteadyOptions).items() if k != "N"}}
     for k in given:
         if k not in specs:
             errors.append(f"solver.{k}: {unknown_name(k, specs, 'solver option')}")
     checked = check_table("solver", {k: s for k, s in specs.items() if k in given},
                           {k: v for k, v in given.items() if k in specs}, errors)
-    return {**SOLVER_DEFAULTS, **checked}
-
-
-def run_options(doc: dict, errors: list) -> tuple[bool, float]:
-    """(retry_failed, checkpoint_interval s) of a sweep file, steady or
-    transient; problems go to ``errors``."""
-    retry = doc.get("retry_failed", False)
-    if not isinstance(retry, bool):
-        errors.append(f"retry_failed = {retry!r} is not allowed: must be true or false")
-    ci = doc.get("checkpoint_interval", 2.0)
-    if not (is_number(ci) and ci >= 0):
-        errors.append(f"checkpoint_interval = {ci!r} is out of range: must be >= 0 s")
-    return retry, ci
+    return {**STEADY_SOLVER_DEFAULTS, **checked}
 
 
 def parse_config(doc: dict, path: str = "") -> SweepConfig:
@@ -183,12 +71,11 @@ def parse_config(doc: dict, path: str = "") -> SweepConfig:
     one line per problem. A config with a ``base`` run configuration is a
     sweep of transient tube runs (:mod:`meso_ddt.studies.tubeconfig`)."""
     if "base" in doc:
-        from .tubeconfig import parse_transient
         return parse_transient(doc, path)
     errors: list[str] = []
     for k in doc:
-        if k not in TOP_KEYS:
-            errors.append(f"unknown key {k!r} in sweep config: allowed are {', '.join(TOP_KEYS)}")
+        if k not in STEADY_TOP_KEYS:
+            errors.append(f"unknown key {k!r} in sweep config: allowed are {', '.join(STEADY_TOP_KEYS)}")
     base = _check_params_table("[params]", doc.get("params", {}), errors)
 
     solver = _solver_table(doc.get("solver", {}), errors)
@@ -209,8 +96,8 @@ def parse_config(doc: dict, path: str = "") -> SweepConfig:
             errors.append(f"{where} is not a table")
             continue
         for k in s:
-            if k not in SWEEP_KEYS:
-                errors.append(f"{where}: unknown key {k!r}: allowed are {', '.join(SWEEP_KEYS)}")
+            if k not in STEADY_SWEEP_KEYS:
+                errors.append(f"{where}: unknown key {k!r}: allowed are {', '.join(STEADY_SWEEP_KEYS)}")
         name = s.get("name", f"sweep{i + 1}")
         if not (isinstance(name, str) and _NAME_RE.match(name)):
             errors.append(f"{where}: name = {name!r} is not allowed: must start with a letter and "

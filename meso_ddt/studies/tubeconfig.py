@@ -34,11 +34,13 @@ import os
 from .. import tomlio
 from ..params import param_spec
 from ..spec import ParameterError, Spec, check_table, is_number
-from .config import SweepConfig, SweepSpec, axis_values, run_options
+from .sweeps import SweepConfig, SweepSpec, axis_values, run_options
 
-TOP_KEYS = ("title", "description", "base", "solver", "sweep", "retry_failed", "checkpoint_interval")
-SWEEP_KEYS = ("name", "label", "values", "set")
-SOLVER_SPECS = {
+# the keys of a transient sweep file (a base run configuration, the tube
+# threshold's [solver]); a steady sweep's are STEADY_* (meso_ddt.studies.config)
+TUBE_TOP_KEYS = ("title", "description", "base", "solver", "sweep", "retry_failed", "checkpoint_interval")
+TUBE_SWEEP_KEYS = ("name", "label", "values", "set")
+TUBE_SOLVER_SPECS = {
     "threshold": Spec(long_name="each point is the tube threshold", kind="bool", default=False),
     "lo": Spec("m s-1", "threshold bracket: does not ignite", 0.0, optional=True, default=None),
     "hi": Spec("m s-1", "threshold bracket: ignites", 0.0, optional=True, default=None),
@@ -107,8 +109,8 @@ def _sweep(i, s, names, errors):
         errors.append(f"{where} is not a table")
         return None
     for k in s:
-        if k not in SWEEP_KEYS:
-            errors.append(f"{where}: unknown key {k!r}: allowed are {', '.join(SWEEP_KEYS)}")
+        if k not in TUBE_SWEEP_KEYS:
+            errors.append(f"{where}: unknown key {k!r}: allowed are {', '.join(TUBE_SWEEP_KEYS)}")
     name = s.get("name", f"sweep{i + 1}")
     if not (isinstance(name, str) and name.isidentifier()):
         errors.append(f"{where}: name = {name!r} is not allowed: must be a letter, then letters, digits, '_'")
@@ -171,14 +173,14 @@ def parse_transient(doc: dict, path: str = "") -> SweepConfig:
     """Validate a transient sweep config; every problem at once."""
     errors: list[str] = []
     for k in doc:
-        if k not in TOP_KEYS:
-            errors.append(f"unknown key {k!r} in a transient sweep config: allowed are {', '.join(TOP_KEYS)}")
+        if k not in TUBE_TOP_KEYS:
+            errors.append(f"unknown key {k!r} in a transient sweep config: allowed are {', '.join(TUBE_TOP_KEYS)}")
     base = _base(doc, path, errors)
     stable = doc.get("solver", {})
     if not isinstance(stable, dict):
         errors.append("[solver] must be a table")
         stable = {}
-    solver = check_table("solver", SOLVER_SPECS, stable, errors)
+    solver = check_table("solver", TUBE_SOLVER_SPECS, stable, errors)
     if is_number(solver["lo"]) and is_number(solver["hi"]) and not solver["lo"] < solver["hi"]:
         errors.append(f"solver.lo = {solver['lo']!r} is not allowed: must be below solver.hi = {solver['hi']!r}")
     raw = doc.get("sweep")

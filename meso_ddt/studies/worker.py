@@ -9,7 +9,7 @@ import time
 from .._numba import CompileTimer
 from ..output import result
 from ..params import DEFAULT
-from .config import SOLVER_DEFAULTS
+from .config import STEADY_SOLVER_DEFAULTS
 from .store import FLOAT_VARS
 
 
@@ -22,7 +22,7 @@ def compute_point(changes: dict, solver: dict) -> dict:
     try:
         from ..steady import end_state, solve, threshold
         p = DEFAULT.replace(**changes)
-        opts = {k: v for k, v in solver.items() if k not in SOLVER_DEFAULTS}
+        opts = {k: v for k, v in solver.items() if k not in STEADY_SOLVER_DEFAULTS}
         N = solver["N"]
         u_ref = solver.get("u_p_ref")
         if u_ref:
