@@ -86,3 +86,14 @@ def test_a_runs_file_gives_back_its_record(tmp_path):
         _same(IgnitionRecord.decode(scalars(f)), rec)
     _same(IgnitionRecord.decode(scalars(mem)), rec)
     _same(IgnitionRecord.decode(run.summary), rec)
+
+
+def test_a_restart_file_of_the_last_release_gives_its_first_ignition():
+    """The log's first ignition anywhere was kept as "first" in restart files."""
+    from meso_ddt.transient.zones import IgnitionLog
+    log = IgnitionLog(np.array([1e-5, 3e-5]), 2e-5, None, 1000.0, 1e-3, "never", 0.655, 0.66, 0.8,
+                      lambda t: 85.6)
+    g = {"cell": 0, "time": 1e-7, "x0": 1e-5, "distance": 1e-5, "x": 2e-5, "zone": "face"}
+    log.restore({**log.state(), "ign": {"first": g, "beyond_face": None, "n_ignited": 1}})
+    assert log.ign == {"anywhere": g, "beyond_face": None, "n_ignited": 1}
+    assert log.ignition(log.ign["anywhere"]).zone == "face"

@@ -201,7 +201,9 @@ class IgnitionLog:
         self.hist_t = [0.0]
         self.hist_x = [0.0]
         self.hist_in = [False]        # the mid-level front is inside the bed at the sample
-        self.ign = {"first": None, "beyond_face": None, "n_ignited": 0}
+        # the first ignition anywhere and the first beyond x_face (a cell,
+        # time, x0, distance, zone each: :meth:`ignition` types them)
+        self.ign = {"anywhere": None, "beyond_face": None, "n_ignited": 0}
 
     # loop state (restart files) -----------------------------------------
     def state(self) -> dict:
@@ -226,7 +228,10 @@ class IgnitionLog:
             raise ValueError(msg)
         self.hist_t, self.hist_x = list(loop["hist_t"]), list(loop["hist_x"])
         self.hist_in = [bool(v) for v in np.atleast_1d(loop["hist_in"])]
-        self.ign.update(loop["ign"])
+        ign = dict(loop["ign"])
+        if "first" in ign:                 # a restart file of an earlier release: the same event
+            ign["anywhere"] = ign.pop("first")
+        self.ign.update(ign)
         self.t_arr[:] = loop["t_arr"]
         self.phi_prev[:] = loop["phi_prev"]
 
@@ -282,7 +287,7 @@ class IgnitionLog:
         self.ign["n_ignited"] = int(ig.size)
         x0 = self.x0
         t, dev, _, _ = self.events()
-        for key, sel in (("first", ig), ("beyond_face", ig[x0[ig] > self.x_face])):
+        for key, sel in (("anywhere", ig), ("beyond_face", ig[x0[ig] > self.x_face])):
             if self.ign[key] is None and sel.size:
                 c = int(sel[np.argmin(t_ign[sel])])
                 tc = float(t_ign[c])
@@ -331,6 +336,6 @@ class IgnitionLog:
             sel = (zc == k) & ~ignited
             zones.append(Zone(name, int(np.count_nonzero((zc == k) & ignited)),
                               float(T_peak[sel].max()) if sel.any() else float("nan")))
-        return IgnitionRecord(self.ignition(self.ign["first"]), self.ignition(self.ign["beyond_face"]),
+        return IgnitionRecord(self.ignition(self.ign["anywhere"]), self.ignition(self.ign["beyond_face"]),
                               tuple(zones), self.ign["n_ignited"], self.x_face, self.tol, t_st, x_st, self.stop,
                               self.x_startup)
