@@ -127,5 +127,7 @@ def test_x_min_is_the_deprecated_name_of_x_face():
         assert _x_face(2e-4, None) == 2e-4 and _x_face(None, None, default=1e-3) == 1e-3
     with pytest.warns(DeprecationWarning, match="x_face"):
         assert _x_face(None, 3e-4) == 3e-4
+    with pytest.raises(TypeError, match="x_face"):
+        _x_face(None, None)
     t = TubeThreshold(1.0, 0.5, 1.5, 1.0, 2, x_face=4e-4)
     assert t.x_min == t.x_face == 4e-4

@@ -60,7 +60,10 @@ def _x_face(x_face, x_min, default=None):
                       DeprecationWarning, stacklevel=3)
         if x_face is None:
             x_face = x_min
-    return default if x_face is None else x_face
+    x_face = default if x_face is None else x_face
+    if x_face is None:
+        raise TypeError("x_face (m) is required: the distance beyond which an ignition counts")
+    return x_face
 
 
 def run_config(base: dict, u_p: float, x_face: float) -> dict:
