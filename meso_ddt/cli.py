@@ -276,12 +276,12 @@ def _ignition_lines(s: dict, rec) -> list:
                        f"ignited = 0")
         elif beyond.cell != first.cell:
             out.append(_ignition_line("ignition beyond the face", beyond))
-        n = {z.name: z.n_ignited for z in rec.zones}
-        out.append(f"ignited spheres: {rec.n_ignited_cells} ({n['face']} at the face, "
-                   f"{n['start-up']} in the start-up zone, {n['steady-wave']} in the steady wave)")
-    T = {z.name: z.T_hat_peak for z in rec.zones}
-    out.append(f"peak centre T_hat of the spheres that did not ignite: {T['face']:.1f} K at the face, "
-               f"{T['start-up']:.1f} K in the start-up zone, {T['steady-wave']:.1f} K in the steady wave")
+        face, startup, steady = rec.zones
+        out.append(f"ignited spheres: {rec.n_ignited_cells} ({face.n_ignited} at the face, "
+                   f"{startup.n_ignited} in the start-up zone, {steady.n_ignited} in the steady wave)")
+    face, startup, steady = rec.zones
+    out.append(f"peak centre T_hat of the spheres that did not ignite: {face.T_hat_peak:.1f} K at the face, "
+               f"{startup.T_hat_peak:.1f} K in the start-up zone, {steady.T_hat_peak:.1f} K in the steady wave")
     tol = rec.steady_tol
     if rec.x_startup is not None:
         out.append(f"zones by distance: start-up to x_startup = {rec.x_startup * mm:.3f} mm")
