@@ -114,7 +114,7 @@ def main():
                                     ("thr_steady", a.x_startup, 60.0, 90.0)):
                 bb = base(drive, t_ramp)
                 try:
-                    row[key] = threshold(bb, lo, hi, tol=a.tol, x_min=xm).u_p_threshold
+                    row[key] = threshold(bb, lo, hi, tol=a.tol, x_face=xm).u_p_threshold
                 except Exception as e:  # noqa: BLE001 - report and go on
                     row[key] = float("nan")
                     print(f"  {label} {key}: {e}")
