@@ -206,8 +206,8 @@ class RunRecord:
         return self.record.ignited
 
     @property
-    def ignition(self) -> Ignition | None:
-        """The run's first ignition beyond ``x_face``."""
+    def beyond_face(self) -> Ignition | None:
+        """The run's first ignition beyond ``x_face`` (the one a threshold counts)."""
         return self.record.beyond_face
 
     # the names of the event beyond the face a run keeps, and all it encodes to

@@ -66,7 +66,7 @@ def test_run_record_names_of_a_tube_threshold():
     assert tuple(e) == RunRecord.NAMES
     assert e["ignited"] is True and e["ignition_x0"] == FAR.x0 and e["ignition_zone"] == "start-up"
     assert e["u_piston_at_ignition"] == 85.6 and e["D_local_over_D_steady"] == 1.05 and e["round"] == 3
-    assert r.ignition is FAR
+    assert r.beyond_face is FAR
     none = RunRecord(40.0, _record(FACE, None)).encode()
     assert none["ignited"] is False and none["ignition_zone"] == "none" and math.isnan(none["ignition_time"])
 
@@ -96,4 +96,4 @@ def test_a_restart_file_of_the_last_release_gives_its_first_ignition():
     g = {"cell": 0, "time": 1e-7, "x0": 1e-5, "distance": 1e-5, "x": 2e-5, "zone": "face"}
     log.restore({**log.state(), "ign": {"first": g, "beyond_face": None, "n_ignited": 1}})
     assert log.ign == {"anywhere": g, "beyond_face": None, "n_ignited": 1}
-    assert log.ignition(log.ign["anywhere"]).zone == "face"
+    assert log.typed(log.ign["anywhere"]).zone == "face"

@@ -115,7 +115,7 @@ def bracket_message(lo, hi, lo_rec: RunRecord, hi_rec: RunRecord, x_face) -> lis
     study and ``--x-min`` call it)."""
     out = []
     if lo_rec.ignited:
-        g = lo_rec.ignition
+        g = lo_rec.beyond_face
         out.append(f"lo = {lo:g} m/s ignites beyond x_min = {x_face:g} m (cell initially at "
                    f"{g.x0:.4g} m, t = {g.time:.4g} s): the threshold is lower; try --lo {0.5 * lo:g}")
     if not hi_rec.ignited:

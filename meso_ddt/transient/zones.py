@@ -202,7 +202,7 @@ class IgnitionLog:
         self.hist_x = [0.0]
         self.hist_in = [False]        # the mid-level front is inside the bed at the sample
         # the first ignition anywhere and the first beyond x_face (a cell,
-        # time, x0, distance, zone each: :meth:`ignition` types them)
+        # time, x0, distance, zone each: :meth:`typed` types them)
         self.ign = {"anywhere": None, "beyond_face": None, "n_ignited": 0}
 
     # loop state (restart files) -----------------------------------------
@@ -307,7 +307,7 @@ class IgnitionLog:
         t, dev, _, _ = self.events()
         return zones_of_cells(self.x0, self.x_face, self.x_startup, self.t_arr, t_event, t, dev, self.tol)
 
-    def ignition(self, g) -> Ignition | None:
+    def typed(self, g) -> Ignition | None:
         """The typed event of a logged ignition ``g`` (of :attr:`ign`; None:
         none): its local wave speed (:meth:`local_speed_at`) and the piston
         speed then."""
@@ -336,6 +336,6 @@ class IgnitionLog:
             sel = (zc == k) & ~ignited
             zones.append(Zone(name, int(np.count_nonzero((zc == k) & ignited)),
                               float(T_peak[sel].max()) if sel.any() else float("nan")))
-        return IgnitionRecord(self.ignition(self.ign["anywhere"]), self.ignition(self.ign["beyond_face"]),
+        return IgnitionRecord(self.typed(self.ign["anywhere"]), self.typed(self.ign["beyond_face"]),
                               tuple(zones), self.ign["n_ignited"], self.x_face, self.tol, t_st, x_st, self.stop,
                               self.x_startup)
