@@ -185,14 +185,21 @@ def test_steady_inert_overview_and_fig4(files):
     with xr.open_dataset(path) as ds:
         ds = ds.load()
     r_o = float(ds.attrs["r_o"]) * UM
-    # (g) T_hat(xi, r): smooth (a fine grid, many more columns than records)
-    # over the heated core, not out to r_o
+    # (g) T_hat(xi, r): smooth (a fine grid, many more columns than the
+    # solver's records in the xi window shown, many more rows than radial
+    # cells in the core shown) over the heated core, not out to r_o
     g = panel(fig, "g")
     assert g.get_ylim()[1] < 0.6 * r_o
-    assert mesh(g).get_array().shape[1] >= 4 * ds.sizes["xi"] or mesh(g).get_array().shape[1] >= 500
-    # (h) mass fraction: the unheated material in one bin centred on T0
+    lo, hi = sorted(g.get_xlim())
+    n_rec = int(np.count_nonzero((ds["xi"].values * MM >= lo) & (ds["xi"].values * MM <= hi)))
+    n_cells = int(np.count_nonzero(ds["r"].values * UM <= g.get_ylim()[1]))
+    assert n_rec >= 10 and n_cells >= 2
+    rows, cols = mesh(g).get_array().shape
+    assert cols >= 4 * n_rec and rows >= 4 * n_cells
+    # (h) the hot-spot mass fraction over (xi, T_hat), with its own colour bar
     h = panel(fig, "h")
-    assert "mass fraction" in h.figure.axes[-1].get_ylabel() or h.get_ylabel() == r"$\hat{T}$ (K)"
+    assert h.get_ylabel() == r"$\hat{T}$ (K)"
+    assert mesh(h).colorbar.ax.get_ylabel().startswith("mass fraction $X$")
     f4 = P.fig4(ds)
     check_figure(f4, 6)
     a, b, c = panel(f4, "a"), panel(f4, "b"), panel(f4, "c")
@@ -329,42 +336,41 @@ RUN_RESULTS = ("ignited", "first_ignition_cell", "first_ignition_time", "first_i
                "ignition_time", "ignition_x0", "phi_f", "D_measured")
 
 
-def as_new_schema(ds, results):
-    """``ds`` as the file schema after issue 12 §1 writes it: scalar
-    results as 0-d variables (not global attributes), the steady particle
-    time as ``t_particle``, the transient radial profiles on their own
-    ``t_profile`` and ``sphere_state`` as int8 flags."""
+def as_old_schema(ds):
+    """``ds`` in the file layout before issue 12 \u00a71: every scalar result a
+    global attribute (not a 0-d variable) and the steady particle time
+    ``t`` (not ``t_particle``). Readers still take such files through
+    :func:`meso_ddt.output.result`."""
     ds = ds.copy()
-    for name in results:
-        if name in ds.attrs and name not in ds.variables:
-            ds[name] = ((), ds.attrs.pop(name))
-    if "t" in ds and "xi" in ds.dims:
-        ds = ds.rename({"t": "t_particle"})
-    if "T_hat" in ds and "t_frame" in ds["T_hat"].dims:
-        prof = ds[["T_hat", "lam_hat"]].isel(t_frame=slice(None, None, 2)).rename({"t_frame": "t_profile"})
-        ds = ds.drop_vars(["T_hat", "lam_hat"]).merge(prof)
-    if "sphere_state" in ds:
-        ds["sphere_state"] = ds["sphere_state"].astype(np.int8)
+    for name in [k for k in ds.data_vars if ds[k].ndim == 0]:
+        ds.attrs[name] = ds[name].item()
+        ds = ds.drop_vars(name)
+    if "t_particle" in ds:
+        ds = ds.rename({"t_particle": "t"})
     return ds
 
 
 def test_figures_read_results_as_variables_or_attributes(files, tmp_path):
     """The merge contract with the schema change: results are read through
-    output.result, so a file with its results as 0-d variables draws the
-    same figure (the same labels and titles) as one with attributes."""
+    output.result, so a file in the old layout, its results as global
+    attributes, draws the same figure (the same labels, titles and
+    legends) as the file as written, its results 0-d variables."""
     import xarray as xr
     for kind, results in (("steady_inert", STEADY_RESULTS), ("steady_reactive", STEADY_RESULTS),
                           ("transient", RUN_RESULTS)):
         with xr.open_dataset(files[kind]) as ds:
             ds = ds.load()
-        new = str(tmp_path / f"{kind}_new.nc")
-        write_netcdf(as_new_schema(ds, results), new)
-        with xr.open_dataset(new) as check:
-            assert "D" not in check.attrs or kind == "transient"
-        old_fig, new_fig = P.figure_for_file(files[kind]), P.figure_for_file(new)
-        check_figure(new_fig)
-        assert new_fig.get_suptitle() == old_fig.get_suptitle()
-        for a, b in zip(data_axes(old_fig), data_axes(new_fig)):
+        results = [k for k in results if k != "r_o" and k != "inert"]     # settings: attributes in both
+        assert all(k in ds.variables and ds[k].ndim == 0 and k not in ds.attrs for k in results), kind
+        old = str(tmp_path / f"{kind}_old.nc")
+        write_netcdf(as_old_schema(ds), old)
+        with xr.open_dataset(old) as check:
+            assert not any(k in check.variables for k in results) and all(k in check.attrs for k in results)
+            assert "t_particle" not in check.variables
+        new_fig, old_fig = P.figure_for_file(files[kind]), P.figure_for_file(old)
+        check_figure(old_fig)
+        assert old_fig.get_suptitle() == new_fig.get_suptitle()
+        for a, b in zip(data_axes(new_fig), data_axes(old_fig), strict=True):
             assert (a.get_xlabel(), a.get_ylabel(), a.get_title(loc="right")) == \
                 (b.get_xlabel(), b.get_ylabel(), b.get_title(loc="right"))
             assert legend_texts(a) == legend_texts(b)
