@@ -89,14 +89,29 @@ def test_steady_xi_is_strictly_monotonic_and_selectable(name):
         assert len(names) == len(set(names))            # no names differing only in case (t, T)
 
 
-@pytest.mark.parametrize("name,kind", [("steady_inert", "steady"), ("coupled_reactive", "transient")])
-def test_scalar_results_are_0d_variables_with_units(name, kind):
+# the results of the bulk alone: every transient file has them; a coupled
+# run (spheres) has every one of RESULTS["transient"]
+BULK_RESULTS = ("D_steady", "phi_f_steady", "P_s_f_steady", "ignited", "wave_formed", "D_measured",
+                "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work")
+
+
+@pytest.mark.parametrize("name,kind,expected", [
+    ("steady_inert", "steady", RESULTS["steady"]),
+    ("coupled_reactive", "transient", RESULTS["transient"]),
+    ("coupled_inert", "transient", RESULTS["transient"]),
+    ("implicit_coupled_reactive", "transient", RESULTS["transient"]),
+    ("bulk_ramp", "transient", BULK_RESULTS),
+    ("implicit_bulk_ramp", "transient", BULK_RESULTS)])
+def test_scalar_results_are_0d_variables_with_units(name, kind, expected):
+    """Each result the file must hold is a 0-d variable with units (or
+    flags) and a long name, and no result is a global attribute."""
+    assert set(expected) <= set(RESULTS[kind])
     with xr.open_dataset(_ref(name)) as ds:
-        for k in RESULTS[kind]:
-            if kind == "steady" or k in ds.variables:
-                assert ds[k].dims == () and "long_name" in ds[k].attrs, k
-                assert "units" in ds[k].attrs or "flag_values" in ds[k].attrs, k
-                assert k not in ds.attrs, k
+        for k in expected:
+            assert k in ds.variables, f"{k} missing"
+            assert ds[k].dims == () and "long_name" in ds[k].attrs, k
+            assert "units" in ds[k].attrs or "flag_values" in ds[k].attrs, k
+        assert not [k for k in RESULTS[kind] if k in ds.attrs]
         assert "[params]" in ds.attrs["config"]         # settings: the TOML, and attributes
         assert ds.attrs["u_p"] == 85.6 and "u_p" not in ds.variables
 
