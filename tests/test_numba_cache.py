@@ -3,6 +3,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 CODE = """
 import meso_ddt.sphere.linalg as la, meso_ddt.sphere as sp
 print(la.thomas._cache.__class__.__name__, sp.advance_spheres._cache.__class__.__name__)
@@ -43,7 +45,8 @@ def test_second_process_compiles_nothing():
     the on-disk cache: no compile event at all."""
     env = dict(os.environ)
     if not _cache_on(env):
-        return
+        pytest.skip(f"MESO_DDT_NUMBA_CACHE={env['MESO_DDT_NUMBA_CACHE']!r}: the on-disk cache is off "
+                    "here, so there is nothing to load in a second process")
     counts = []
     for _ in range(2):
         r = subprocess.run([sys.executable, "-c", WARM], capture_output=True, text=True, env=env, timeout=900)
