@@ -1,6 +1,16 @@
 import os
+import sys
 
 from hypothesis import settings
+
+# tests/ mirrors the package (tests/transient/test_implicit.py tests
+# meso_ddt/transient/implicit.py, ...); every folder is a package, so test
+# files in two folders may share a name. The shared helpers (helpers,
+# exact_riemann, reference_cases, closure_tanh) stay here in tests/ and are
+# imported by their plain names from every folder: this directory on sys.path.
+TESTS = os.path.dirname(os.path.abspath(__file__))
+if TESTS not in sys.path:
+    sys.path.insert(0, TESTS)
 
 # headless plotting everywhere in the suite
 os.environ.setdefault("MPLBACKEND", "Agg")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "check_house.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "check_house.py"
 
 
 @pytest.fixture(scope="module")

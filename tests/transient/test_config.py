@@ -12,7 +12,7 @@ from meso_ddt.params import ParameterError
 from meso_ddt.transient import load_config, run, run_from_toml
 from meso_ddt.transient.config import config_from_dict
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 REF = os.path.join(ROOT, "runs", "hmx_piston_85p6.toml")
 
 BAD = """

@@ -27,7 +27,7 @@ P = Params(solid="murnaghan")
 MODEL = Model(P)
 RS0 = P.rho_s0
 U_P = 85.6
-REF_RUN = os.path.join(os.path.dirname(__file__), "..", "runs", "hmx_piston_85p6.toml")
+REF_RUN = os.path.join(os.path.dirname(__file__), "..", "..", "runs", "hmx_piston_85p6.toml")
 
 
 def _cfg(drive, length=2e-3, dx=10e-6, order=2, equilibrium=True, closure="A", scheme="implicit", **implicit):
