@@ -1,12 +1,14 @@
-"""Files a CF checker passes (issue 12 §1): every file kind through
-compliance-checker's CF-1.11 test, cf_xarray's axes, xarray's plotting
-and selection on the coordinates, the encoding of flags and results.
+"""The output schema, meso_ddt.output: files a CF checker passes (issue
+12 §1), every file kind through compliance-checker's CF-1.11 test,
+cf_xarray's axes, xarray's plotting and selection on the coordinates, the
+encoding of flags and results.
 
 The steady, threshold, sweep and transient kinds are the reference files
 of ``tests/data`` (written by ``tests/reference_cases.py`` with this code;
 ``test_reference_outputs`` holds the code to them bit for bit); the tube
 threshold and the transient sweep are checked where their tests write
-them (``test_tube_threshold``, ``test_transient_sweep``)."""
+them (``tests/studies/test_tube.py``, ``tests/studies/test_transient_sweep.py``);
+what the frame writer streams is ``tests/transient/test_writer.py``'s."""
 from __future__ import annotations
 
 import os
@@ -19,7 +21,7 @@ import xarray as xr
 
 import reference_cases as rc
 from helpers import cf_errors, group_as_file
-from meso_ddt.output import RESULTS, scalars
+from meso_ddt.output import RESULTS
 
 STEADY = ("steady_inert", "steady_murnaghan_reactive", "threshold")
 TRANSIENT = tuple(rc.TRANSIENT) + ("restart",)
@@ -144,30 +146,6 @@ def test_transient_axes_coordinates_and_flags():
         assert set(np.unique(s.values)) <= {0, 1, 2}
         assert ds.T_hat.dims == ("t_profile", "cell", "r") and ds.t_profile.attrs["units"] == "s"
         assert int(ds.ignited) in (0, 1) and ds.ignited.dtype == np.int8
-
-
-def test_profiles_have_their_own_cadence_and_the_restart_file_says_internal(tmp_path):
-    """Frames every 0.25 us, profiles every 0.5 us: the profiles are those of
-    the frames at 0, 0.5 and 1 us (their volume average is the frame's T)."""
-    from meso_ddt.transient import TubeRun
-    from meso_ddt.transient.checkpoint import INTERNAL
-    cfg = rc._merge(rc.TRANSIENT["coupled_reactive"], run={"t_end": 1.0e-6},
-                    output={"frame_every": 0.25e-6, "profile_every": 0.5e-6, "checkpoint_every": 1.0e-6})
-    out = str(tmp_path / "p.nc")
-    run = TubeRun(cfg, output=out)
-    mem = run.run()
-    with xr.open_dataset(out) as f:
-        np.testing.assert_allclose(f.t_frame.values, [0, 0.25e-6, 0.5e-6, 0.75e-6, 1.0e-6], rtol=0, atol=1e-12)
-        assert f.sizes["t_profile"] == 3
-        assert set(f.t_profile.values) <= set(f.t_frame.values)
-        at = f.sel(t_frame=f.t_profile.values)
-        w = run.spheres.grid.w
-        np.testing.assert_allclose(f.T_hat.values.astype(float) @ w, at["T"].values, rtol=1e-6)
-        for v in ("T_hat", "lam_hat", "t_profile", "sphere_state", "T_hat_max"):
-            np.testing.assert_array_equal(f[v].values, mem[v].values.astype(f[v].dtype), err_msg=v)
-        assert scalars(f)["t_end"] == scalars(mem)["t_end"]
-    with netCDF4.Dataset(out + ".restart.nc") as nc:
-        assert nc.getncattr("comment") == INTERNAL and "Conventions" not in nc.ncattrs()
 
 
 def test_output_defaults():

@@ -1,15 +1,14 @@
 """Run configs: validation before the run (one line per violation, exit
-code 2), overrides, and the streamed netCDF output (DESIGN 6)."""
+code 2) and overrides (DESIGN 6). The streamed netCDF output is
+tests/transient/test_writer.py's, the run itself test_tuberun.py's."""
 import os
 import subprocess
 import sys
 
-import netCDF4
-import numpy as np
 import pytest
 
 from meso_ddt.params import ParameterError
-from meso_ddt.transient import load_config, run, run_from_toml
+from meso_ddt.transient import load_config
 from meso_ddt.transient.config import config_from_dict
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -76,40 +75,3 @@ def test_cli_refuses_bad_config_exit_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "meso_ddt.cli", "run", REF, "--set", "run.cfl=0",
                         "-o", str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "run.cfl = 0" in r.stderr and not out.exists()
-
-
-def test_streamed_netcdf_and_summary(tmp_path):
-    out = tmp_path / "short.nc"
-    s = run_from_toml(REF, ["grid.length=2e-3", "grid.dx=2e-5", "run.front_fraction=0.4",
-                            "output.frame_every=1e-6", "output.cell_stride=2", "spheres.enabled=false"],
-                      str(out), progress=False)
-    for k in ("D_measured", "D_steady", "phi_f", "P_s_f", "wall_time", "cells", "steps", "output"):
-        assert k in s
-    assert s["cells"] == 100 and s["output"] == str(out)
-    with netCDF4.Dataset(out) as nc:
-        assert nc.dimensions["t_frame"].isunlimited()
-        assert len(nc.dimensions["cell"]) == 50
-        nt = len(nc.dimensions["t_frame"])
-        assert nt == s["frames"] >= 3
-        for v in ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num"):
-            assert nc[v].dimensions == ("t_frame", "cell")
-            assert nc[v].units and nc[v].long_name
-        assert "_FillValue" not in nc["t_frame"].ncattrs() and "_FillValue" not in nc["cell"].ncattrs()
-        assert nc.getncattr("u_p") == 85.6 and nc["ignited"][...] == 0       # a setting, a result
-        assert nc.getncattr("Conventions") == "CF-1.11" and "[piston]" in nc.getncattr("config")
-        t = nc["t_frame"][:]
-        assert np.all(np.diff(t) > 0) and t[0] == 0.0
-        # T = T0 + e_th/c_v with e_th = e_diss + e_num (no other heat source)
-        T = nc["T"][-1, :]
-        e = nc["e_diss"][-1, :] + nc["e_num"][-1, :]
-        assert np.allclose(T, 300.0 + e / 1500.0, rtol=0, atol=1e-9)
-        # P = phi P_s
-        assert np.allclose(nc["P"][-1, :], nc["phi"][-1, :] * nc["P_s"][-1, :], rtol=1e-12)
-
-
-def test_run_returns_dataset():
-    ds = run({"piston": {"u_p": 85.6, "drive": "impulsive"}, "grid": {"length": 1e-3, "dx": 2e-5},
-              "run": {"t_end": 1e-6}, "output": {"frame_every": 0.5e-6}, "spheres": {"enabled": False}})
-    assert ds.sizes["t_frame"] == 3 and ds.sizes["cell"] == 50
-    assert ds["x"].dims == ("t_frame", "cell") and int(ds.ignited) == 0
-    assert float(ds.t_frame[-1]) == 1e-6

@@ -6,7 +6,7 @@ import xarray as xr
 
 from helpers import TINY_TUBE
 from meso_ddt.output import result
-from meso_ddt.transient import TubeRun
+from meso_ddt.transient import TubeRun, run
 
 BULK = {"piston": {"u_p": 85.6, "drive": "ramp", "t_ramp": 2e-7}, "grid": {"length": 1e-3, "dx": 2e-5},
         "output": {"frame_every": 0.25e-6}, "spheres": {"enabled": False}}
@@ -48,3 +48,11 @@ def test_last_frame_is_at_the_ignition_stop(tmp_path, scheme):
         t_ign = float(result(f, "ignition_time"))
         _frames_end_at_stop(f, float(result(f, "t_end")))
         assert f["t_frame"].values[-2] < t_ign <= f["t_frame"].values[-1]
+
+
+def test_run_returns_dataset():
+    ds = run({"piston": {"u_p": 85.6, "drive": "impulsive"}, "grid": {"length": 1e-3, "dx": 2e-5},
+              "run": {"t_end": 1e-6}, "output": {"frame_every": 0.5e-6}, "spheres": {"enabled": False}})
+    assert ds.sizes["t_frame"] == 3 and ds.sizes["cell"] == 50
+    assert ds["x"].dims == ("t_frame", "cell") and int(ds.ignited) == 0
+    assert float(ds.t_frame[-1]) == 1e-6
