@@ -1,5 +1,6 @@
 """Exact Riemann solution of the frozen bulk system (fixed ``phi``) for the
-Murnaghan solid: the reference of ``tests/test_transient_riemann.py``.
+Murnaghan solid: the reference of ``tests/transient/test_riemann.py``
+and ``tests/transient/test_implicit.py``.
 
 Two nonlinear waves and a contact that is at rest in the mass coordinate.
 Shocks: Hugoniot of a barotropic medium (mass and momentum jumps),

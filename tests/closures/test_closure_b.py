@@ -1,8 +1,8 @@
 """Closure B is a real plug-in: with ``Params(closure="B")`` the steady
 solver runs closure B's functions, and B reproduces the calibration targets
 of the paper's Section 4 (u_p = 85.6 m/s, R = 25 um, incompressible,
-N = 100) with the tolerances of closure A's tests (tests/test_endstate.py,
-tests/test_steady.py). Parametrized over closures A and B."""
+N = 100) with the tolerances of closure A's tests (tests/steady/test_endstate.py,
+tests/steady/test_solver.py). Parametrized over closures A and B."""
 import numpy as np
 import pytest
 from scipy.integrate import quad

@@ -411,7 +411,7 @@ RIEMANN = {
 def test_riemann_l1_convergence(case):
     """At one CFL step (cfl_max = 1; the error control does not see the
     acoustics) the implicit scheme converges as the explicit one does
-    (test_transient_riemann): L1 rate >= 0.8, below 5e-3 at 800 cells and
+    (tests/transient/test_riemann.py): L1 rate >= 0.8, below 5e-3 at 800 cells and
     < 0.4x its first-order form. At 4 CFL steps it converges at the rate
     of a second-order time integrator smearing a discontinuity at a fixed
     Courant number (-> 2/3), no slower than 0.6."""

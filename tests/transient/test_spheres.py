@@ -1,4 +1,5 @@
-"""Every cell's hot-spot sphere (issue 4): sphere thermal energy equals the
+"""The spheres layer, meso_ddt.transient.spheres: every cell's hot-spot
+sphere (issue 4). Sphere thermal energy equals the
 bulk thermal energy e - e_cold - B in every cell throughout a run, the
 numerical dissipation of the hydro step is deposited uniformly and written
 out as its own diagnostic, bulk T and lam are the sphere averages, and the

@@ -39,7 +39,7 @@ def _cfg(drive, dx, length, ff, closure="A", **run):
     return {"params": {"closure": closure},
             "piston": {"u_p": U_P, "drive": drive}, "grid": {"length": length, "dx": dx},
             "run": {"front_fraction": ff, "scheme": "explicit", **run}, "output": {"frame_every": 1.0},
-            "spheres": {"enabled": False}}     # bulk only (the spheres: test_coupled_*)
+            "spheres": {"enabled": False}}     # bulk only (the spheres: test_spheres, test_coupled_steady)
 
 
 def _profile_error(b, s, steady):
