@@ -1,9 +1,14 @@
-"""``meso-ddt`` command line (DESIGN 6).
+"""``meso-ddt`` command line (docs/cli.md), a thin layer on the Python API
+(:mod:`meso_ddt.api`, docs/python.md): each command parses its arguments,
+calls the API's ``compute_*`` function, which checks everything and writes
+the file, and prints the summary.
 
-Subcommands: ``steady``, ``threshold``, ``run``, ``validate``, ``sweep``, ``plot``.
-Units at this edge: speeds in m/s, lengths in the file are SI. Bad input
-gives one line naming the parameter, the value and the allowed range, exit
-code 2, and no traceback.
+Subcommands: ``steady``, ``threshold``, ``run``, ``validate``, ``sweep``,
+``tube-threshold``, ``plot``. Units at this edge: speeds in m/s, lengths in
+the file are SI. ``--set NAME=VALUE`` (a parameter, meaning
+``params.NAME``) or ``--set SECTION.KEY=VALUE`` everywhere. Bad input gives
+one line per problem naming the parameter, the value and the allowed
+range, exit code 2, and no traceback.
 """
 from __future__ import annotations
 
@@ -15,8 +20,9 @@ import time
 
 import numpy as np
 
+from . import api
 from .output import OutputError, scalars
-from .params import DEFAULT, ParameterError, check_value, parse_assignment
+from .params import ParameterError
 
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
@@ -28,29 +34,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _params(sets, solid=None):
-    changes = {}
-    errors = []
-    for s in sets or []:
-        try:
-            name, value = parse_assignment(s)
-            changes[name] = value
-            msg = check_value(name, value)
-            if msg:
-                errors.append(msg)
-        except ParameterError as e:
-            errors += e.errors
-    if solid:
-        changes["solid"] = solid
-    if errors:
-        raise ParameterError(errors)
-    return DEFAULT.replace(**changes)
-
-
-def _check_output(path):
-    from .output import check_writable
-    msg = check_writable(path)
-    if msg:
-        raise ParameterError([msg])
+    """The Params of ``--set`` (and ``--solid``)."""
+    return api.parameters(sets, **({"solid": solid} if solid else {}))
 
 
 def _speed(text):
@@ -81,58 +66,17 @@ def _solver_options(items) -> dict:
 
 
 def cmd_steady(a):
-    from .output import write_netcdf
-    from .steady import solve
-    params = _params(a.set, a.solid)
-    if a.output:
-        _check_output(a.output)
-    from ._numba import CompileTimer
-    t0 = time.perf_counter()
-    with CompileTimer() as ct:
-        ds = solve(a.up, params, inert=a.inert, N=a.N, method=a.method, **_solver_options(a.solver))
-    wall = time.perf_counter() - t0
-    at = scalars(ds)
-    lines = [
-        f"steady compaction wave: u_p = {at['u_p']:.4g} m/s, solid {at['solid']}, "
-        f"{'inert' if a.inert else 'reactive'}, N = {at['N']}, method {at['method']}",
-        f"  wave speed D          {at['D']:.3f} m/s",
-        f"  end state             phi_f = {at['phi_f']:.5f}, P_s = {at['P_s_f'] / 1e6:.3f} MPa",
-        f"  bulk T, end of path   {float(ds['T'][-1]):.2f} K",
-        f"  r_c start -> end      {at['r_c0'] * 1e6:.3f} -> {float(ds.r_c[-1]) * 1e6:.3f} um",
-        f"  peak S_hat            {at['S_hat_peak'] / 1e15:.3f} GW/cm^3 at phi = {at['phi_at_S_hat_peak']:.3f}",
-        f"  peak centre T_hat     {at['T_hat_peak']:.2f} K at xi = {at['xi_peak'] * 1e3:.3f} mm",
-    ]
-    if not a.inert:
-        if at["ignited"]:
-            lines.append(f"  IGNITED               {at['message']}; "
-                         f"t = {at['t_ignition'] * 1e6:.3f} us after compaction starts"
-                         + (f" (the front, phi's mid-level, passes at {at['t_front'] * 1e6:.3f} us)"
-                            if math.isfinite(at['t_front']) else " (before the front, phi's mid-level, passes)")
-                         + f", xi = {at['xi_ignition'] * 1e3:.3f} mm")
-        else:
-            lines.append(f"  not ignited           ({at['message']})")
-    lines.append(f"  wall time             {wall:.3f} s (compile {ct.seconds:.3f} s of it)")
-    if a.output:
-        write_netcdf(ds, a.output)
-        lines.append(f"  written               {a.output}")
-    print("\n".join(lines))
+    p = _params(a.set, a.solid)
+    ds, wall, compile_s = api.compute_steady(a.up, p, a.inert, a.N, a.method, _solver_options(a.solver),
+                                             a.output)
+    print(steady_summary(ds, p, a.inert, wall, compile_s, a.output))
     return 0
 
 
 def cmd_threshold(a):
-    from .output import write_netcdf
-    from .steady import threshold
-    params = _params(a.set, a.solid)
-    if a.output:
-        _check_output(a.output)
-    r = threshold(params, N=a.N, tol=a.tol, lo=a.lo, hi=a.hi, method=a.method, **_solver_options(a.solver))
-    print(f"ignition threshold: u_p = {r.u_p_threshold:.3f} m/s "
-          f"(no ignition at {r.u_p_lo:.4f}, ignition at {r.u_p_hi:.4f}; "
-          f"{r.n_solves} solves, {r.wall_time:.2f} s, compile {r.compile_time:.2f} s of it; "
-          f"solid {params.solid}, N = {a.N})")
-    if a.output:
-        write_netcdf(r.to_dataset(), a.output)
-        print(f"written {a.output}")
+    p = _params(a.set, a.solid)
+    r = api.compute_threshold(p, a.lo, a.hi, a.tol, a.N, a.method, _solver_options(a.solver), a.output)
+    print(threshold_summary(r, p, a.output))
     return 0
 
 
@@ -142,70 +86,150 @@ def cmd_validate(a):
     from . import tomlio
     doc, _ = tomlio.read(a.config)
     if "sweep" in doc:
-        from .studies import load_config as load_sweep
         if a.set:
             raise ParameterError(["--set applies to run configurations; edit the sweep file instead"])
-        cfg = load_sweep(a.config)
+        cfg = api.sweep_config(a.config)
         kind = "transient tube runs" if cfg.kind == "transient" else "steady ignition thresholds"
-        print(f"{a.config}: valid sweep of {kind} ({cfg.n_points} points in {len(cfg.sweeps)} sweeps: "
-              f"{', '.join(s.name for s in cfg.sweeps)})")
+        print(f"{a.config}: valid sweep of {kind} ({_count(cfg.n_points, 'point')} in "
+              f"{_count(len(cfg.sweeps), 'sweep')}: {', '.join(s.name for s in cfg.sweeps)})")
         return 0
-    from .transient import load_config
-    cfg = load_config(a.config, a.set or [])
+    cfg = api.run_config(a.config, a.set)
     print(f"{a.config}: valid ({cfg.n_cells} cells, u_p = {cfg.u_p:g} m/s, drive {cfg.drive}, "
           f"solid {cfg.params.solid}, closure {cfg.params.closure})")
     return 0
 
 
 def cmd_run(a):
-    from .transient import load_config, run_from_toml
-    if a.output:
-        _check_output(a.output)
-    cfg = load_config(a.config, a.set or [])
-    p = cfg.params
-    summary = run_from_toml(cfg, (), a.output, progress=not a.quiet, restart=a.restart)
-    print(f"model: {p.solid} solid, closure {p.closure} (steady values below are for this pair)")
-    print(transient_summary(summary))
+    cfg, summary = api.compute_run(a.config, a.set, a.output, progress=not a.quiet, restart=a.restart)
+    print(run_summary(cfg, summary))
     return 0
 
 
 def cmd_sweep(a):
-    from .studies import make_security, run_sweeps, summary_table
-    _check_output(a.output)
+    from .studies import make_security
     security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
     t0 = time.perf_counter()
-    tree = run_sweeps(a.config, a.output, a.scheduler, progress=not a.quiet, security=security)
-    print(summary_table(tree))
-    at = tree.attrs
-    print(f"{at.get('n_done', '?')} of {at.get('n_points', '?')} points done "
-          f"({at.get('n_computed', '?')} computed now, {at.get('n_failed', 0)} failed), "
-          f"{time.perf_counter() - t0:.1f} s; written {a.output}")
+    cfg, tree = api.compute_sweep(a.config, a.output, a.workers, None, a.scheduler, security,
+                                  progress=not a.quiet)
+    print(sweep_summary(cfg, tree, time.perf_counter() - t0, a.output))
     return 0
 
 
 def cmd_tube_threshold(a):
     from .studies import make_security
-    from .studies.tube import summary_text, tube_threshold
-    _check_output(a.output)
-    if a.workers is not None and a.scheduler:
-        raise ParameterError(["--workers and --scheduler exclude each other: the scheduler's "
-                              "workers are used"])
-    from .transient import load_config
     security = make_security(a.tls_ca, a.tls_cert, a.tls_key)
-    cfg = load_config(a.config, a.set or [])
-    ds = tube_threshold(cfg, lo=a.lo, hi=a.hi, tol=a.tol, x_min=a.x_min, workers=a.workers,
-                        scheduler=a.scheduler, output=a.output, progress=not a.quiet, security=security)
-    print(f"model: {cfg.params.solid} solid, closure {cfg.params.closure}")
-    print(summary_text(ds))
-    print(f"written {a.output}")
+    cfg, ds = api.compute_tube_threshold(a.config, a.set, a.lo, a.hi, a.tol, a.x_min, a.workers, None,
+                                         a.scheduler, security, a.output, progress=not a.quiet)
+    print(tube_summary(cfg, ds, a.output))
     return 0
 
 
 def cmd_plot(a):
-    from .plotting import plot_file
-    out = plot_file(a.file, a.output)
-    print(f"written {out}")
+    api.plot(a.file, a.output)
+    print(f"written {a.output}")
     return 0
+
+
+# -- summaries: one function per command ---------------------------------------
+def _count(n: int, what: str) -> str:
+    """``1 sweep``, ``2 sweeps``."""
+    return f"{n} {what}{'' if n == 1 else 's'}"
+
+
+def _model(p) -> str:
+    """The model line of every summary (and the closure-A note where it applies)."""
+    note = api.closure_note(p)
+    return f"model: {p.solid} solid, closure {p.closure}" + (f"\n{note}" if note else "")
+
+
+def steady_summary(ds, p, inert, wall, compile_s, output) -> str:
+    """What ``meso-ddt steady`` prints."""
+    at = scalars(ds)
+    lines = [
+        f"steady compaction wave: u_p = {at['u_p']:.4g} m/s, {'inert' if inert else 'reactive'}, "
+        f"N = {at['N']}, method {at['method']}",
+        _model(p),
+        f"  wave speed D          {at['D']:.3f} m/s",
+        f"  end state             phi_f = {at['phi_f']:.5f}, P_s = {at['P_s_f'] / 1e6:.3f} MPa",
+        f"  bulk T, end of path   {float(ds['T'][-1]):.2f} K",
+        f"  r_c start -> end      {at['r_c0'] * 1e6:.3f} -> {float(ds.r_c[-1]) * 1e6:.3f} um",
+        f"  peak S_hat            {at['S_hat_peak'] / 1e15:.3f} GW/cm^3 at phi = {at['phi_at_S_hat_peak']:.3f}",
+        f"  peak centre T_hat     {at['T_hat_peak']:.2f} K at xi = {at['xi_peak'] * 1e3:.3f} mm",
+    ]
+    if not inert:
+        if at["ignited"]:
+            lines.append(f"  IGNITED               {at['message']}; "
+                         f"t = {at['t_ignition'] * 1e6:.3f} us after compaction starts"
+                         + (f" (the front, phi's mid-level, passes at {at['t_front'] * 1e6:.3f} us)"
+                            if math.isfinite(at['t_front']) else " (before the front, phi's mid-level, passes)")
+                         + f", xi = {at['xi_ignition'] * 1e3:.3f} mm")
+        else:
+            lines.append(f"  not ignited           ({at['message']})")
+    lines.append(f"  wall time             {wall:.3f} s (compile {compile_s:.3f} s of it)")
+    if output:
+        lines.append(f"  written               {output}")
+    return "\n".join(lines)
+
+
+def threshold_summary(r, p, output) -> str:
+    """What ``meso-ddt threshold`` prints."""
+    lines = [f"ignition threshold: u_p = {r.u_p_threshold:.3f} m/s "
+             f"(no ignition at {r.u_p_lo:.4f}, ignition at {r.u_p_hi:.4f}; "
+             f"{r.n_solves} solves, {r.wall_time:.2f} s, compile {r.compile_time:.2f} s of it; N = {r.N})",
+             _model(p)]
+    if output:
+        lines.append(f"written {output}")
+    return "\n".join(lines)
+
+
+def run_summary(cfg, s: dict) -> str:
+    """What ``meso-ddt run`` prints: why it stopped, the model, the run."""
+    return "\n".join([stop_reason(cfg, s),
+                      _model(cfg.params) + " (steady values below are for this pair)",
+                      transient_summary(s)])
+
+
+def stop_reason(cfg, s: dict) -> str:
+    """Why the run ended (the progress bar stops there): ``stopped: ...``."""
+    stop = cfg.spheres.get("stop", "beyond-face") if cfg.spheres.get("enabled", True) else "never"
+    if stop == "beyond-face" and s.get("ignition_zone", "none") != "none":
+        return "stopped: first ignition beyond the face (stop = beyond-face)"
+    if stop == "any" and s.get("first_ignition_zone", "none") != "none":
+        return "stopped: first ignition (stop = any)"
+    if cfg.t_end is not None and s["t_end"] >= cfg.t_end * (1.0 - 1e-9):
+        return f"stopped: t = run.t_end = {cfg.t_end * 1e6:g} us"
+    return (f"stopped: the front reached run.front_fraction = {cfg.front_fraction:g} of the bed "
+            f"({cfg.front_fraction * cfg.length * 1e3:g} mm)")
+
+
+def sweep_summary(cfg, tree, wall, output) -> str:
+    """What ``meso-ddt sweep`` prints: the table, the model, the counts."""
+    from .studies import summary_table
+    at = tree.attrs
+    return "\n".join([
+        summary_table(tree), sweep_models(cfg),
+        f"{at.get('n_done', '?')} of {_count(int(at.get('n_points', 0)), 'point')} done "
+        f"({at.get('n_computed', '?')} computed now, {at.get('n_failed', 0)} failed), "
+        f"{wall:.1f} s; written {output}"])
+
+
+def sweep_models(cfg) -> str:
+    """``model: SOLID solid, closure C`` of a sweep config (each pair its sweeps use)."""
+    transient = cfg.kind == "transient"
+    base = dict((cfg.base or {}).get("params", {})) if transient else {}
+    pairs = []
+    for spec in cfg.sweeps:
+        p = {**base, **spec.params}
+        pair = (p.get("solid", "murnaghan" if transient else "incompressible"), p.get("closure", "A"))
+        if pair not in pairs:
+            pairs.append(pair)
+    return "model: " + "; ".join(f"{s} solid, closure {c}" for s, c in pairs)
+
+
+def tube_summary(cfg, ds, output) -> str:
+    """What ``meso-ddt tube-threshold`` prints."""
+    from .studies.tube import summary_text
+    return "\n".join([_model(cfg.params), summary_text(ds), f"written {output}"])
 
 
 def transient_summary(s: dict) -> str:
@@ -296,6 +320,16 @@ def _ignition_lines(s: dict) -> list:
     return out
 
 
+def _set_option(sp):
+    sp.add_argument("--set", action="append", metavar="NAME=VALUE",
+                    help="change a setting (SI units), repeatable: NAME=VALUE for a parameter "
+                         "(params.NAME), e.g. --set phi0=0.7, or SECTION.KEY=VALUE, e.g. --set grid.dx=1e-5")
+
+
+def _workers_option(sp, text="LocalCluster processes on 127.0.0.1 (default: one per core)"):
+    sp.add_argument("--workers", type=int, default=None, help=text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="meso-ddt", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -307,8 +341,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="solid EOS (default: incompressible)")
         sp.add_argument("--method", choices=["numba", "scipy"], default="numba")
         sp.add_argument("-N", type=int, default=100, help="radial cells of the sphere (default 100)")
-        sp.add_argument("--set", action="append", metavar="NAME=VALUE",
-                        help="override a parameter (SI units), e.g. --set R=2.5e-6; repeatable")
+        _set_option(sp)
         sp.add_argument("--solver", action="append", metavar="NAME=VALUE",
                         help="steady solver option (as in a sweep's [solver] table), e.g. --solver T_cut=1800")
         sp.add_argument("-o", "--output", default=None, help="netCDF output file")
@@ -327,8 +360,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="transient piston-driven tube run from a TOML config")
     r.add_argument("config")
-    r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
-    r.add_argument("-o", "--output", default=None)
+    _set_option(r)
+    r.add_argument("-o", "--output", required=True, help="netCDF output file (frames streamed to it)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.add_argument("--restart", default=None, metavar="FILE",
                    help="continue from a restart file (OUTPUT.restart.nc, see output.checkpoint_every)")
@@ -336,7 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("validate", help="check a run configuration, reporting every problem at once")
     v.add_argument("config")
-    v.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    _set_option(v)
     v.set_defaults(func=cmd_validate)
 
     w = sub.add_parser("sweep", help="parameter sweep of ignition thresholds on Dask")
@@ -346,20 +379,20 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--tls-ca", default=None, help="CA certificate (PEM) for a tls:// scheduler")
     w.add_argument("--tls-cert", default=None, help="client certificate (PEM) for a tls:// scheduler")
     w.add_argument("--tls-key", default=None, help="client key (PEM), if not in --tls-cert")
+    _workers_option(w)
     w.add_argument("-o", "--output", required=True)
     w.add_argument("-q", "--quiet", action="store_true")
     w.set_defaults(func=cmd_sweep)
 
     tt = sub.add_parser("tube-threshold", help="the tube's ignition threshold (k-section on Dask)")
     tt.add_argument("config")
-    tt.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
+    _set_option(tt)
     tt.add_argument("--lo", type=_speed, default=None, help="lower bracket (m/s; default 0.8x the steady threshold)")
     tt.add_argument("--hi", type=_speed, default=None, help="upper bracket (m/s; default 1.2x the steady threshold)")
     tt.add_argument("--tol", type=float, default=0.05, help="bracket width to reach (m/s), default 0.05")
     tt.add_argument("--x-min", type=float, default=None, dest="x_min",
                     help="count ignition of cells initially beyond this (m; default spheres.x_face)")
-    tt.add_argument("--workers", type=int, default=None,
-                    help="LocalCluster processes = runs per round (default: one per core)")
+    _workers_option(tt, "LocalCluster processes = runs per round (default: one per core)")
     tt.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     tt.add_argument("--tls-ca", default=None)
     tt.add_argument("--tls-cert", default=None)
@@ -368,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     tt.add_argument("-q", "--quiet", action="store_true")
     tt.set_defaults(func=cmd_tube_threshold)
 
-    pl = sub.add_parser("plot", help="figure of a steady, transient or sweep file")
+    pl = sub.add_parser("plot", help="figure of a steady, transient, sweep or tube-threshold file")
     pl.add_argument("file")
     pl.add_argument("-o", "--output", required=True)
     pl.set_defaults(func=cmd_plot)

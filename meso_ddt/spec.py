@@ -112,6 +112,20 @@ def unknown_name(name: str, allowed, what: str = "parameter") -> str:
     return f"unknown {what} {name!r}{hint}: allowed names are {', '.join(allowed)}"
 
 
+def did_you_mean(name: str, allowed, prefix: str = "") -> str:
+    """`` (did you mean PREFIXNAME?)`` for the closest of ``allowed`` to
+    ``name`` (case and separators ignored first, then difflib), or ''.
+
+    >>> did_you_mean("up", ["u_p", "drive"], "piston.")
+    ' (did you mean piston.u_p?)'
+    """
+    allowed = list(allowed)
+    squash = lambda s: s.lower().replace("_", "").replace("-", "")      # noqa: E731
+    same = [a for a in allowed if squash(a) == squash(name)]
+    close = same or difflib.get_close_matches(name, allowed, n=1, cutoff=0.6)
+    return f" (did you mean {prefix}{close[0]}?)" if close else ""
+
+
 def field(spec: Spec, default=dataclasses.MISSING):
     """A dataclass field whose metadata is ``spec`` (and whose default is
     ``spec.default`` unless given)."""
@@ -135,7 +149,8 @@ def check_table(prefix: str, specs: dict, given: dict, errors: list, allow_unkno
     if not allow_unknown:
         for k in given:
             if k not in specs:
-                errors.append(f"unknown key {where}{k}: allowed keys are {', '.join(specs)}")
+                errors.append(f"unknown key {where}{k}{did_you_mean(k, specs, where)}: "
+                              f"allowed keys are {', '.join(specs)}")
     for name, sp in specs.items():
         if name in given:
             v = given[name]
