@@ -185,15 +185,27 @@ def _load_tree(path) -> xr.DataTree:
 
 
 # -- steady -------------------------------------------------------------------
-def compute_steady(u_p, p, inert=False, N=100, method="numba", solver=None, output=None):
-    """Solve the steady wave and write ``output`` (if given): (Dataset, wall
-    s, compile s). The ``meso-ddt steady`` command's work."""
+def _collect(errors: list, make, *args, **kwargs):
+    """``make(*args, **kwargs)``, or None with its ParameterError's lines in ``errors``."""
+    try:
+        return make(*args, **kwargs)
+    except ParameterError as e:
+        errors += e.errors
+        return None
+
+
+def compute_steady(u_p, set=None, values=None, inert=False, N=100, method="numba", solver=None,
+                   output=None):
+    """Solve the steady wave of the parameters ``set``/``values``
+    (:func:`parameters`) and write ``output`` (if given): (Params,
+    Dataset, wall s, compile s). The ``meso-ddt steady`` command's work."""
     import time
 
     from ._numba import CompileTimer
     from .output import write_netcdf
     from .steady import solve
     errors = []
+    p = _collect(errors, parameters, set, **(values or {}))
     _check_args(errors, u_p=u_p, N=N, method=method, inert=inert)
     _check_output(errors, output)
     _raise(errors)
@@ -203,7 +215,7 @@ def compute_steady(u_p, p, inert=False, N=100, method="numba", solver=None, outp
     wall = time.perf_counter() - t0
     if output is not None:
         write_netcdf(ds, os.fspath(output))
-    return ds, wall, ct.seconds
+    return p, ds, wall, ct.seconds
 
 
 def steady_wave(u_p=85.6, inert=False, N=100, method="numba", solver=None, set=None, output=None,
@@ -219,18 +231,21 @@ def steady_wave(u_p=85.6, inert=False, N=100, method="numba", solver=None, set=N
     >>> float(ds.D)          # m/s
     297.5...
     """
-    p = parameters(set, **values)
     with _target(output) as path:
-        compute_steady(u_p, p, inert, N, method, solver, path)
+        compute_steady(u_p, set, values, inert, N, method, solver, path)
         return _load(path)
 
 
-def compute_threshold(p, lo=1.0, hi=1000.0, tol=0.01, N=100, method="numba", solver=None, output=None):
-    """The steady ignition threshold by bisection, written to ``output`` (if
-    given); returns the :class:`~meso_ddt.steady.ThresholdResult`."""
+def compute_threshold(set=None, values=None, lo=1.0, hi=1000.0, tol=0.01, N=100, method="numba",
+                      solver=None, output=None):
+    """The steady ignition threshold of the parameters ``set``/``values``
+    (:func:`parameters`) by bisection, written to ``output`` (if given):
+    (Params, :class:`~meso_ddt.steady.ThresholdResult`). The ``meso-ddt
+    threshold`` command's work."""
     from .output import write_netcdf
     from .steady import threshold as steady_threshold
     errors = []
+    p = _collect(errors, parameters, set, **(values or {}))
     _check_args(errors, lo=lo, hi=hi, tol=tol, N=N, method=method)
     _check_output(errors, output)
     _raise(errors)
@@ -238,7 +253,7 @@ def compute_threshold(p, lo=1.0, hi=1000.0, tol=0.01, N=100, method="numba", sol
                          **(solver or {}))
     if output is not None:
         write_netcdf(r.to_dataset(), os.fspath(output))
-    return r
+    return p, r
 
 
 def threshold(lo=1.0, hi=1000.0, tol=0.01, N=100, method="numba", solver=None, set=None, output=None,
@@ -254,9 +269,8 @@ def threshold(lo=1.0, hi=1000.0, tol=0.01, N=100, method="numba", solver=None, s
     >>> float(th.u_p_threshold)          # m/s
     85.5...
     """
-    p = parameters(set, **values)
     with _target(output) as path:
-        compute_threshold(p, lo, hi, tol, N, method, solver, path)
+        compute_threshold(set, values, lo, hi, tol, N, method, solver, path)
         return _load(path)
 
 
@@ -349,7 +363,11 @@ def tube_threshold(config, set=None, lo=None, hi=None, tol=0.05, x_min=None, wor
 # -- studies -----------------------------------------------------------------------
 def sweep_config(config):
     """A validated :class:`~meso_ddt.studies.SweepConfig` from a TOML path, a
-    dict (TOML layout) or a SweepConfig."""
+    dict (TOML layout) or a SweepConfig; errors at their line.
+
+    >>> md.sweep_config("runs/sweep_small.toml").n_points
+    7
+    """
     from .studies import SweepConfig, load_config, parse_config
     if isinstance(config, SweepConfig):
         return config

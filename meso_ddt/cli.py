@@ -33,9 +33,9 @@ class _Parser(argparse.ArgumentParser):
         raise ParameterError([f"{self.prog}: {message}"])
 
 
-def _params(sets, solid=None):
-    """The Params of ``--set`` (and ``--solid``)."""
-    return api.parameters(sets, **({"solid": solid} if solid else {}))
+def _solid(a) -> dict:
+    """``--solid`` as a parameter."""
+    return {"solid": a.solid} if a.solid else {}
 
 
 def _speed(text):
@@ -66,16 +66,15 @@ def _solver_options(items) -> dict:
 
 
 def cmd_steady(a):
-    p = _params(a.set, a.solid)
-    ds, wall, compile_s = api.compute_steady(a.up, p, a.inert, a.N, a.method, _solver_options(a.solver),
-                                             a.output)
+    p, ds, wall, compile_s = api.compute_steady(a.up, a.set, _solid(a), a.inert, a.N, a.method,
+                                                _solver_options(a.solver), a.output)
     print(steady_summary(ds, p, a.inert, wall, compile_s, a.output))
     return 0
 
 
 def cmd_threshold(a):
-    p = _params(a.set, a.solid)
-    r = api.compute_threshold(p, a.lo, a.hi, a.tol, a.N, a.method, _solver_options(a.solver), a.output)
+    p, r = api.compute_threshold(a.set, _solid(a), a.lo, a.hi, a.tol, a.N, a.method,
+                                 _solver_options(a.solver), a.output)
     print(threshold_summary(r, p, a.output))
     return 0
 

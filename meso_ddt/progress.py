@@ -1,13 +1,23 @@
 """The one progress bar of runs and sweeps, on stderr.
 
-On a terminal the bar is redrawn in place (at most every ``every``
-seconds); into a log file it writes one line per tenth of the work, so a
-log holds ten lines whatever the run's length.
+On a terminal, and in a Jupyter notebook (its output streams redraw a line
+that starts with a carriage return), the bar is redrawn in place (at most
+every ``every`` seconds); into a log file it writes one line per tenth of
+the work, so a log holds ten lines whatever the run's length. The API's
+``progress=False`` (the command line's ``-q``) turns it off.
 """
 from __future__ import annotations
 
 import sys
 import time
+
+
+def redraws(stream) -> bool:
+    """True where a line can be redrawn in place: a terminal, or a Jupyter
+    kernel's output stream (ipykernel's OutStream)."""
+    if getattr(stream, "isatty", lambda: False)():
+        return True
+    return type(stream).__module__.split(".")[0] == "ipykernel"
 
 
 class Progress:
@@ -20,7 +30,7 @@ class Progress:
         self.stream = stream or sys.stderr
         self.every = every
         self.width = width
-        self.tty = enabled and getattr(self.stream, "isatty", lambda: False)()
+        self.tty = enabled and redraws(self.stream)
         self.last = -1e9
         self.tenth = -1
         self.t0 = time.perf_counter()
