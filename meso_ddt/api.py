@@ -47,7 +47,7 @@ ARG_SPECS = {
     "inert": Spec(kind="bool"),
     "progress": Spec(kind="bool"),
 }
-CLOSURE_A_PHI0 = 0.655      # the porosity closure A is calibrated at (docs/model.md)
+CLOSURE_A_PHI0 = 0.655      # the porosity closure A is calibrated at (docs/closures.md)
 
 
 def _check_args(errors: list, **values) -> None:
@@ -161,7 +161,7 @@ def closure_note(p) -> str | None:
     calibrated at, else None."""
     if p.closure == "A" and abs(p.phi0 - CLOSURE_A_PHI0) > 1e-12:
         return (f"note: closure A is calibrated at phi0 = {CLOSURE_A_PHI0} (this run: phi0 = {p.phi0:g}); "
-                f"it is used unchanged (docs/model.md)")
+                f"it is used unchanged (docs/closures.md, Closure A)")
     return None
 
 

@@ -135,10 +135,10 @@ def _count(n: int, what: str) -> str:
     return f"{n} {what}{'' if n == 1 else 's'}"
 
 
-def _model(p) -> str:
+def _model(p, tail: str = "") -> str:
     """The model line of every summary (and the closure-A note where it applies)."""
     note = api.closure_note(p)
-    return f"model: {p.solid} solid, closure {p.closure}" + (f"\n{note}" if note else "")
+    return f"model: {p.solid} solid, closure {p.closure}{tail}" + (f"\n{note}" if note else "")
 
 
 def steady_summary(ds, p, inert, wall, compile_s, output) -> str:
@@ -184,7 +184,7 @@ def threshold_summary(r, p, output) -> str:
 def run_summary(cfg, s: dict) -> str:
     """What ``meso-ddt run`` prints: why it stopped, the model, the run."""
     return "\n".join([stop_reason(cfg, s),
-                      _model(cfg.params) + " (steady values below are for this pair)",
+                      _model(cfg.params, " (steady values below are for this pair)"),
                       transient_summary(s)])
 
 
@@ -276,6 +276,9 @@ def _ignition_at(s: dict, pre: str, u_key: str, ratio_key: str) -> str:
             f"({_LEVEL.get(s.get(f'{pre}_D_local_level'), '')}D/D_steady = {s[ratio_key]:.4f})")
 
 
+ZONE_PEAKS = (("T_hat_peak_face", "at the face", "none at the face"),
+              ("T_hat_peak_startup", "in the start-up zone", "none in the start-up zone"),
+              ("T_hat_peak_steady", "in the steady wave", "none reached the steady wave"))
 _LEVEL = {"mid-level": "mid-level front, ", "foot": "front's foot at the cell, "}
 
 
@@ -304,9 +307,9 @@ def _ignition_lines(s: dict) -> list:
                        + _ignition_at(s, "ignition", "u_piston_at_ignition", "D_local_over_D_steady"))
         out.append(f"ignited spheres: {s['n_ignited_cells']} ({s['n_ignited_face']} at the face, "
                    f"{s['n_ignited_startup']} in the start-up zone, {s['n_ignited_steady']} in the steady wave)")
-    out.append(f"peak centre T_hat of the spheres that did not ignite: {s['T_hat_peak_face']:.1f} K at the face, "
-               f"{s['T_hat_peak_startup']:.1f} K in the start-up zone, {s['T_hat_peak_steady']:.1f} K in the "
-               f"steady wave")
+    out.append("peak centre T_hat of the spheres that did not ignite: " + ", ".join(
+        f"{s[key]:.1f} K {where}" if np.isfinite(s[key]) else none
+        for key, where, none in ZONE_PEAKS))
     tol = s["steady_tol"]
     if "x_startup" in s:
         out.append(f"zones by distance: start-up to x_startup = {s['x_startup'] * mm:.3f} mm")

@@ -102,3 +102,126 @@ def test_threshold_takes_the_steady_solver_options(capsys):
     assert main(["threshold", "--solver", "T_cutt=1", "--solver", "t_obs=-1"]) == 2
     err = capsys.readouterr().err
     assert "did you mean 'T_cut'" in err
+
+
+# -- one command-line grammar ---------------------------------------------------
+REF = "runs/hmx_piston_85p6.toml"
+
+
+def test_set_takes_both_spellings_everywhere(capsys):
+    for spelling in ("phi0=0.7", "params.phi0=0.7"):
+        assert main(["validate", REF, "--set", spelling]) == 0
+        assert main(["steady", "--inert", "-N", "8", "--set", spelling]) == 0
+    out = capsys.readouterr().out.splitlines()
+    steady = [ln for ln in out if "wave speed D" in ln]
+    assert len(steady) == 2 and steady[0] == steady[1]
+    assert main(["steady", "--inert", "-N", "8"]) == 0
+    assert [ln for ln in capsys.readouterr().out.splitlines() if "wave speed D" in ln] != steady[:1]
+
+
+def test_set_mistakes_are_reported_on_the_command_line(capsys):
+    assert main(["validate", REF, "--set", "grid.ddx=1e-5", "--set", "grid.dx=abc", "--set", "piston.up=3",
+                 "--set", "grdi.dx=1", "--set", "nonsense"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 5, err
+    expect = ["--set grid.ddx=1e-5: unknown key grid.ddx (did you mean grid.dx?)",
+              "--set grid.dx=abc: grid.dx = 'abc' is not a finite number",
+              "--set piston.up=3: unknown key piston.up (did you mean piston.u_p?)",
+              "--set grdi.dx=1: unknown section [grdi] (did you mean grid?)",
+              "--set nonsense: must be SECTION.KEY=VALUE or NAME=VALUE"]
+    for needle in expect:
+        assert any(e.startswith(f"meso-ddt: error: {needle}") for e in err), (needle, err)
+    assert not any("hmx_piston_85p6.toml:" in e for e in err)        # not a line of the file
+
+
+def test_every_unknown_key_gets_a_hint_at_its_line(tmp_path, capsys):
+    f = tmp_path / "typo.toml"
+    f.write_text("[piston]\nup = 80.0\n[grid]\nddx = 1e-5\n")
+    assert main(["validate", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}:2: unknown key piston.up (did you mean piston.u_p?)" in err
+    assert f"{f}:4: unknown key grid.ddx (did you mean grid.dx?)" in err
+
+
+def test_sweep_file_errors_carry_their_line(tmp_path, capsys):
+    f = tmp_path / "bad_sweep.toml"
+    f.write_text('[solver]\nN = 20\n[[sweep]]\nname = "a"\nvalues.gama = [1, 2]\n'
+                 '[[sweep]]\nname = "b"\nlabel = "x"\nvalues.R = []\n[[sweep]]\nname = "1c"\nvalues.R = [1e-6]\n')
+    assert main(["validate", str(f)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3, err
+    assert f"{f}:5: sweep 'a': unknown parameter 'gama' (did you mean 'gamma'?)" in err[0]
+    assert f"{f}:9: sweep 'b'.values.R is empty" in err[1]
+    assert f"{f}:11: [[sweep]] #3: name = '1c' is not allowed" in err[2]
+
+
+def test_run_requires_its_output_and_says_so_in_its_usage():
+    r = _cli("run", "-h")
+    usage = " ".join(r.stdout.split("positional")[0].split())
+    assert " -o OUTPUT " in usage and "[-o OUTPUT]" not in usage
+    r = _cli("run", REF)
+    assert r.returncode == 2 and "the following arguments are required: -o/--output" in r.stderr
+
+
+def test_sweep_takes_workers_and_counts_in_words(tmp_path, capsys):
+    cfg = tmp_path / "one.toml"
+    cfg.write_text('[solver]\nN = 8\ntol = 2.0\nlo = 60.0\nhi = 120.0\n[[sweep]]\nname = "g"\n'
+                   'values.gamma = [12]\n')
+    assert main(["validate", str(cfg)]) == 0
+    assert "(1 point in 1 sweep: g)" in capsys.readouterr().out
+    assert main(["sweep", str(cfg), "--workers", "1", "-q", "-o", str(tmp_path / "one.nc")]) == 0
+    out = capsys.readouterr().out
+    assert "model: incompressible solid, closure A" in out and "1 of 1 point done" in out
+
+
+def test_plot_of_a_threshold_file_says_what_it_plots(tmp_path, capsys):
+    thr = tmp_path / "thr.nc"
+    assert main(["threshold", "-N", "8", "--lo", "80", "--hi", "95", "--tol", "2", "-o", str(thr)]) == 0
+    out = capsys.readouterr().out
+    assert "model: incompressible solid, closure A" in out
+    assert main(["plot", str(thr), "-o", str(tmp_path / "thr.png")]) == 2
+    err = capsys.readouterr().err
+    assert "is a steady threshold file: it holds numbers only" in err
+    assert "draws steady, transient, sweep and tube-threshold files" in err
+
+
+def test_run_summary_says_why_it_stopped_and_names_the_model(tmp_path, capsys):
+    from helpers import TINY_TUBE
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY_TUBE)
+    assert main(["run", str(cfg), "--set", "phi0=0.66", "-q", "-o", str(tmp_path / "tiny.nc")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "stopped: first ignition beyond the face (stop = beyond-face)"
+    assert out[1].startswith("model: murnaghan solid, closure A")
+    assert out[2].startswith("note: closure A is calibrated at phi0 = 0.655 (this run: phi0 = 0.66)")
+    assert not any("nan K" in ln for ln in out)
+    peaks = [ln for ln in out if ln.startswith("peak centre T_hat")]
+    assert len(peaks) == 1 and peaks[0].endswith("none reached the steady wave")
+    assert main(["run", str(cfg), "--set", "run.t_end=2e-7", "-q", "-o", str(tmp_path / "short.nc")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "stopped: t = run.t_end = 0.2 us" and not out[2].startswith("note:")
+
+
+def test_steady_summary_names_the_model(capsys):
+    assert main(["steady", "--inert", "-N", "8", "--solid", "murnaghan", "--set", "phi0=0.6"]) == 0
+    out = capsys.readouterr().out
+    assert "model: murnaghan solid, closure A" in out and "calibrated at phi0 = 0.655" in out
+
+
+def test_transient_sweep_table_without_a_threshold_column():
+    from meso_ddt.studies import summary_table
+    pt = {"dims": "u_p", "data": [90.0]}
+    ds = xr.Dataset({v: ("u_p", [x]) for v, x in (("wall_time", 1.0), ("ignited", 1.0), ("ignition_time", 2e-5),
+                                                  ("ignition_x0", 4e-3), ("ignition_distance", 3e-3),
+                                                  ("u_piston_at_ignition", 90.0),
+                                                  ("D_local_over_D_steady", 1.01))},
+                    coords={"u_p": pt["data"]}, attrs={"study": "transient"})
+    ds["ignition_zone"] = ("u_p", np.array(["start-up"], dtype=object))
+    ds["error"] = ("u_p", np.array([""], dtype=object))
+    text = summary_table(xr.DataTree.from_dict({"/": xr.Dataset(), "/pop": ds}))
+    head, row = text.splitlines()
+    assert "u_p_thr" not in head and "dist_mm" in head and "x0_mm" in head
+    assert "   4.000    3.000 " in row
+    text = summary_table(xr.DataTree.from_dict({"/": xr.Dataset(),
+                                                "/pop": ds.assign(u_p_threshold=("u_p", [85.5]))}))
+    assert "u_p_thr" in text.splitlines()[0] and "85.500" in text

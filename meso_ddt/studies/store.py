@@ -194,10 +194,13 @@ def summary_table(tree_or_path) -> str:
 
 def _transient_table(sweeps: dict) -> str:
     """The table of a transient sweep: per point the first ignition beyond
-    x_face (time us, initial position mm, zone, piston speed then, local
-    D/D_steady), or the tube threshold; the wall time."""
-    lines = [f"{'sweep':<8} {'point':<24} {'ignited':>7} {'t_ign_us':>9} {'x0_mm':>8} {'zone':<12} "
-             f"{'u_pist':>7} {'D/D_st':>7} {'u_p_thr':>8} {'wall_s':>7}  error"]
+    x_face (time us, initial position and distance from the piston then mm,
+    zone, piston speed then, local D/D_steady), the tube threshold (a
+    column only where a sweep computes one); the wall time."""
+    thr = any("u_p_threshold" in ds for k, ds in sweeps.items() if k != "/")
+    lines = [f"{'sweep':<8} {'point':<24} {'ignited':>7} {'t_ign_us':>9} {'x0_mm':>8} {'dist_mm':>8} "
+             f"{'zone':<12} {'u_pist':>7} {'D/D_st':>7} " + (f"{'u_p_thr':>8} " if thr else "")
+             + f"{'wall_s':>7}  error"]
     for name, ds in sweeps.items():
         if name == "/":
             continue
@@ -208,9 +211,10 @@ def _transient_table(sweeps: dict) -> str:
             ig = g("ignited")
             lines.append(f"{name:<8} {pt:<24} {('yes' if ig == 1 else 'no' if ig == 0 else '?'):>7} "
                          f"{g('ignition_time') * 1e6:9.3f} {g('ignition_x0') * 1e3:8.3f} "
+                         f"{g('ignition_distance') * 1e3:8.3f} "
                          f"{str(ds['ignition_zone'].values[idx]):<12} {g('u_piston_at_ignition'):7.2f} "
-                         f"{g('D_local_over_D_steady'):7.4f} {g('u_p_threshold'):8.3f} {g('wall_time'):7.1f}  "
-                         f"{str(ds['error'].values[idx])}")
+                         f"{g('D_local_over_D_steady'):7.4f} " + (f"{g('u_p_threshold'):8.3f} " if thr else "")
+                         + f"{g('wall_time'):7.1f}  {str(ds['error'].values[idx])}")
     return "\n".join(lines)
 
 

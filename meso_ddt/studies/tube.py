@@ -183,5 +183,7 @@ def summary_text(ds) -> str:
     if hot.any():
         i = int(np.flatnonzero(hot)[np.argmin(ds.u_p.values[hot])])
         lines.append(f"lowest igniting run u_p = {float(ds.u_p[i]):.3f} m/s: t = {float(ds.ignition_time[i]) * 1e6:.2f} us, "
-                     f"x0 = {float(ds.ignition_x0[i]) * 1e3:.3f} mm, zone {ds.ignition_zone.values[i]}")
+                     f"x0 = {float(ds.ignition_x0[i]) * 1e3:.3f} mm "
+                     f"({float(ds.ignition_distance[i]) * 1e3:.3f} mm from the piston then), "
+                     f"zone {ds.ignition_zone.values[i]}")
     return "\n".join(lines)
