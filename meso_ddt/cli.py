@@ -1,4 +1,4 @@
-"""``meso-ddt`` command line (docs/cli.md), a thin layer on the Python API
+"""``meso-ddt`` command line (README.md), a thin layer on the Python API
 (:mod:`meso_ddt.api`, docs/python.md): each command parses its arguments,
 calls the API's ``compute_*`` function, which checks everything and writes
 the file, and prints the summary.
@@ -24,6 +24,10 @@ from . import api
 from .output import OutputError, scalars
 from .params import ParameterError
 
+DESCRIPTION = ("meso-ddt: compaction-induced hot spots and ignition in granular HMX (Gonthier's reactive "
+               "compaction model). Every command is also a Python function: import meso_ddt as md "
+               "(docs/python.md). SI units; --set NAME=VALUE for a parameter, --set SECTION.KEY=VALUE "
+               "for a run file's key.")
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
 
@@ -333,7 +337,7 @@ def _workers_option(sp, text="LocalCluster processes on 127.0.0.1 (default: one 
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="meso-ddt", description=__doc__.split("\n\n")[0])
+    p = _Parser(prog="meso-ddt", description=DESCRIPTION)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def common(sp, with_up=True):
