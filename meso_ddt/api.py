@@ -305,6 +305,9 @@ def run(config, set=None, output=None, progress=True, restart=None) -> xr.Datase
     >>> int(ds.ignited)
     0
     """
+    if restart is not None and output is None:
+        raise ParameterError([f"restart = {os.fspath(restart)!r} needs output=, the interrupted run's "
+                              f"file that the restart appends to"])
     with _target(output) as path:
         compute_run(config, set, path, progress, restart)
         return _load(path)

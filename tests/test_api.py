@@ -93,13 +93,15 @@ def test_steady_wave_equals_the_command(tmp_path):
     assert_same(ds, xr.load_dataset(out))
 
 
-def test_tube_threshold_equals_the_command(tmp_path, cluster):
+def test_tube_threshold_equals_the_command(tmp_path, cluster, capsys):
     address, client = cluster
     cfg = tmp_path / "tube.toml"
     cfg.write_text(TINY_TUBE)
     out = tmp_path / "tube.nc"
     assert main(["tube-threshold", str(cfg), "--lo", "40", "--hi", "80", "--tol", "15", "--x-min", "5e-4",
                  "--scheduler", address, "-q", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("model: murnaghan solid, closure A\n") and "mm from the piston then)" in text
     tt = md.tube_threshold(str(cfg), lo=40, hi=80, tol=15, x_min=5e-4, client=client, progress=False)
     assert_same(tt, xr.load_dataset(out))
     assert 40 < float(tt.u_p_threshold) < 80
@@ -132,6 +134,8 @@ def test_errors_list_every_problem(tmp_path):
     assert any("unknown key piston.up (did you mean piston.u_p?)" in m for m in err)
     assert any("phi0 = 2.0 is out of range" in m for m in err)
     assert any("/nonexistent" in m for m in err)
+    with pytest.raises(md.ParameterError, match="restart = 'r.nc' needs output="):
+        md.run(str(cfg), restart="r.nc")
     with pytest.raises(md.ParameterError) as e:
         md.threshold(lo=90, hi=80, tol=-1, N=1, phi0=1.5)
     assert len(e.value.errors) == 4, e.value.errors        # phi0; then tol, N, the bracket
