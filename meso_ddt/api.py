@@ -429,10 +429,10 @@ def plot(data, output=None):
 
     >>> fig = md.plot(md.steady_wave(85.6, inert=True, N=50), output="steady.png")
     """
+    from .plotting import _check_output as check_figure_path
     from .plotting import figure_for_file, save
-    errors = []
-    _check_output(errors, output, ".png, .pdf or .svg")
-    _raise(errors)
+    if output is not None:
+        check_figure_path(output)               # before drawing: the ending, the directory
     with _as_file(data) as path:
         _refuse_unplottable(path, data if isinstance(data, (str, os.PathLike)) else "data")
         fig = figure_for_file(path)
