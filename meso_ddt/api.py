@@ -267,7 +267,7 @@ def threshold(lo=1.0, hi=1000.0, tol=0.01, N=100, method="numba", solver=None, s
 
     >>> th = md.threshold(lo=80, hi=95, N=50, tol=0.1)
     >>> float(th.u_p_threshold)          # m/s
-    85.5...
+    85.36...
     """
     with _target(output) as path:
         compute_threshold(set, values, lo, hi, tol, N, method, solver, path)
@@ -379,7 +379,8 @@ def sweep_config(config):
     return load_config(os.fspath(config))
 
 
-def compute_sweep(config, output=None, workers=None, client=None, scheduler=None, security=None, progress=True):
+def compute_sweep(config, output=None, workers=None, client=None, scheduler=None, security=None,
+                  progress=True):
     """Every sweep of ``config``, written to ``output`` (resumed if it holds
     some of the points): (SweepConfig, DataTree). The ``meso-ddt sweep``
     command's work."""

@@ -95,6 +95,7 @@ def cmd_validate(a):
         kind = "transient tube runs" if cfg.kind == "transient" else "steady ignition thresholds"
         print(f"{a.config}: valid sweep of {kind} ({_count(cfg.n_points, 'point')} in "
               f"{_count(len(cfg.sweeps), 'sweep')}: {', '.join(s.name for s in cfg.sweeps)})")
+        print(sweep_models(cfg))
         return 0
     cfg = api.run_config(a.config, a.set)
     print(f"{a.config}: valid ({cfg.n_cells} cells, u_p = {cfg.u_p:g} m/s, drive {cfg.drive}, "

@@ -168,7 +168,8 @@ def test_sweep_takes_workers_and_counts_in_words(tmp_path, capsys):
     cfg.write_text('[solver]\nN = 8\ntol = 2.0\nlo = 60.0\nhi = 120.0\n[[sweep]]\nname = "g"\n'
                    'values.gamma = [12]\n')
     assert main(["validate", str(cfg)]) == 0
-    assert "(1 point in 1 sweep: g)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "(1 point in 1 sweep: g)" in out and "model: incompressible solid, closure A" in out
     assert main(["sweep", str(cfg), "--workers", "1", "-q", "-o", str(tmp_path / "one.nc")]) == 0
     out = capsys.readouterr().out
     assert "model: incompressible solid, closure A" in out and "1 of 1 point done" in out
