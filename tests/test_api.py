@@ -159,3 +159,24 @@ def test_plot_of_a_dataset_and_of_a_threshold_file(tmp_path):
     with pytest.raises(md.ParameterError, match="is a steady threshold file: it holds numbers only.*"
                                                 "draws steady, transient, sweep and tube-threshold files"):
         md.plot(tmp_path / "thr.nc")
+
+
+def test_the_progress_bar_redraws_in_a_notebook_and_is_off_when_asked():
+    import io
+
+    from meso_ddt.progress import Progress
+
+    class OutStream(io.StringIO):          # as ipykernel's stream: not a tty, redrawn by the front end
+        pass
+    OutStream.__module__ = "ipykernel.iostream"
+    nb, log = OutStream(), io.StringIO()
+    for stream in (nb, log):
+        bar = Progress("run", stream=stream, every=0.0)
+        for k in range(5):
+            bar.update(k / 4, f"step {k}", force=True)
+        bar.close()
+    assert nb.getvalue().count("\r") == 5 and nb.getvalue().endswith("\n")
+    assert "\r" not in log.getvalue() and log.getvalue().count("\n") == 5
+    off = io.StringIO()
+    Progress("run", enabled=False, stream=off).update(0.5, "x")
+    assert off.getvalue() == ""

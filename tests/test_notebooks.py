@@ -4,10 +4,9 @@ they cannot rot; they are stored without outputs."""
 import os
 import time
 
+import nbclient            # the test extra (pyproject.toml) installs nbclient, nbformat, ipykernel
+import nbformat
 import pytest
-
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "examples")
 NOTEBOOKS = sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".ipynb"))
