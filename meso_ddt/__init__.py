@@ -1,7 +1,7 @@
 """meso_ddt: compaction-induced hot spots and ignition in granular explosives.
 
 Implements K. A. Gonthier's reactive compaction model (bulk Eqs. 1-3, energy
-localization Eqs. 7-21, steady wave Eqs. 22-25); see the docs in ``docs/``.
+localization Eqs. 7-21, steady wave Eqs. 22-25); see ``docs/index.md``.
 The Python API (docs/python.md) is the command line's, as functions::
 
     import meso_ddt as md

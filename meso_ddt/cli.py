@@ -1,7 +1,7 @@
-"""``meso-ddt`` command line (README.md), a thin layer on the Python API
-(:mod:`meso_ddt.api`, docs/python.md): each command parses its arguments,
-calls the API's ``compute_*`` function, which checks everything and writes
-the file, and prints the summary.
+"""``meso-ddt`` command line (README, "What it computes"; docs/index.md), a
+thin layer on the Python API (:mod:`meso_ddt.api`, docs/python.md): each
+command parses its arguments, calls the API's ``compute_*`` function, which
+checks everything and writes the file, and prints the summary.
 
 Subcommands: ``steady``, ``threshold``, ``run``, ``validate``, ``sweep``,
 ``tube-threshold``, ``plot``. Units at this edge: speeds in m/s, lengths in
