@@ -228,13 +228,11 @@ class RunConfig:
 
 
 def parse_override(text: str):
-    """``section.key=value`` -> (section, key, typed value). Values are read
-    as TOML (numbers, true/false, quoted strings); anything else is a string."""
-    if "=" not in text or "." not in text.split("=", 1)[0]:
-        raise ParameterError([f"--set {text!r} is not of the form section.key=value"])
-    lhs, raw = (s.strip() for s in text.split("=", 1))
-    section, key = lhs.split(".", 1)
-    return section, key, tomlio.value(raw)
+    """``section.key=value`` or ``name=value`` (meaning ``params.name``) ->
+    (section, key, typed value), by the one ``--set`` grammar
+    (:func:`meso_ddt.tomlio.parse_set`)."""
+    s = tomlio.parse_set(text)
+    return s.section, s.key, s.value
 
 
 def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
