@@ -155,12 +155,13 @@ def test_sweep_file_errors_carry_their_line(tmp_path, capsys):
     assert f"{f}:11: [[sweep]] #3: name = '1c' is not allowed" in err[2]
 
 
-def test_run_requires_its_output_and_says_so_in_its_usage():
-    r = _cli("run", "-h")
-    usage = " ".join(r.stdout.split("positional")[0].split())
+def test_run_requires_its_output_and_says_so_in_its_usage(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "-h"])
+    usage = " ".join(capsys.readouterr().out.split("positional")[0].split())
     assert " -o OUTPUT " in usage and "[-o OUTPUT]" not in usage
-    r = _cli("run", REF)
-    assert r.returncode == 2 and "the following arguments are required: -o/--output" in r.stderr
+    assert main(["run", REF]) == 2
+    assert "the following arguments are required: -o/--output" in capsys.readouterr().err
 
 
 def test_sweep_takes_workers_and_counts_in_words(tmp_path, capsys):
