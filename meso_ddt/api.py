@@ -62,10 +62,12 @@ def _check_args(errors: list, **values) -> None:
         errors.append(f"bracket lo = {lo!r}, hi = {hi!r} is not allowed: need lo < hi (m/s)")
 
 
-def _check_output(errors: list, output, ending: str = ".nc") -> None:
+def _check_output(errors: list, output, ending: str = ".nc", probe: bool = True) -> None:
+    """``output`` checked before any work (a real block written and removed
+    with ``probe``, so a full disk is found then)."""
     from .output import check_writable
     if output is not None:
-        msg = check_writable(os.fspath(output), ending)
+        msg = check_writable(os.fspath(output), ending, probe=probe)
         if msg:
             errors.append(msg)
 
@@ -284,10 +286,9 @@ def compute_run(config, set=None, output=None, progress=True, restart=None):
         errors.append("output = None: the run's file is required (-o FILE.nc)")
     _check_output(errors, output)
     _check_args(errors, progress=progress)
-    try:
-        cfg = run_config(config, set)
-    except ParameterError as e:
-        errors += e.errors
+    cfg = _collect(errors, run_config, config, set)
+    if cfg is not None and output is not None and cfg.checkpoint_every is not None and not errors:
+        _check_output(errors, f"{os.fspath(output)}.restart.nc", probe=False)   # the restart file beside it
     _raise(errors)
     return cfg, run_from_toml(cfg, (), os.fspath(output), progress=progress, restart=restart)
 

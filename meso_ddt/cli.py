@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from . import api
+from . import api, ioerrors
 from .output import OutputError, scalars
 from .params import ParameterError
 
@@ -416,9 +416,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else [str(x) for x in argv]
+    a = None
     try:
         a = build_parser().parse_args(argv)
         return a.func(a)
+    except ioerrors.WriteFailure as e:      # a full disk, a refused write: not a solver failure
+        print(f"meso-ddt: error: {ioerrors.failure_line(e, argv)}", file=sys.stderr)
+        return EXIT_FAILURE
     except ParameterError as e:
         for msg in e.errors:
             print(f"meso-ddt: error: {msg}", file=sys.stderr)
@@ -426,17 +431,25 @@ def main(argv=None) -> int:
     except FileNotFoundError as e:
         print(f"meso-ddt: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_USAGE
-    except OutputError as e:
+    except OutputError as e:                # a result file that could not be written, after the work
+        if getattr(a, "output", None):
+            failed = ioerrors.failure(e.__context__ or e, a.output)
+            print(f"meso-ddt: error: {ioerrors.failure_line(failed, argv)}", file=sys.stderr)
+            return EXIT_FAILURE
         print(f"meso-ddt: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except RuntimeError as e:               # a solver that could not go on: say why, in one line
         if os.environ.get("MESO_DDT_TRACEBACK"):
             raise
+        if ioerrors.is_library_write_error(e) and getattr(a, "output", None):
+            print(f"meso-ddt: error: {ioerrors.failure_line(ioerrors.failure(e, a.output), argv)}",
+                  file=sys.stderr)
+            return EXIT_FAILURE
         print(f"meso-ddt: solver failure: {' '.join(str(e).split())} "
               f"(set MESO_DDT_TRACEBACK=1 for the traceback)", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt as e:
-        print(f"meso-ddt: interrupted{': ' + str(e) if str(e) else ''}", file=sys.stderr)
+        print(f"meso-ddt: {ioerrors.interrupted_line(e, argv)}", file=sys.stderr)
         return 130
 
 

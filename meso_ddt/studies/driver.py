@@ -1,24 +1,28 @@
 """The sweep run loop: submit the points not done, gather results as they
-complete, write the file every ``checkpoint_interval`` seconds and when
-the run ends, fails or is interrupted."""
+complete, write the file (atomically) when the first point finishes, then
+at most every ``checkpoint_interval`` seconds, and when the run ends,
+fails or is interrupted. A failed write is an
+:class:`~meso_ddt.ioerrors.WriteFailure` saying how many points the file
+on disk keeps; Ctrl-C an :class:`~meso_ddt.ioerrors.Interrupted` saying
+how many are kept and how many are left (a rerun computes only those)."""
 from __future__ import annotations
 
 import itertools
 import os
-import time
 import uuid
 
 import numpy as np
 import xarray as xr
 
 from .. import tomlio
+from ..ioerrors import Interrupted
 from ..output import check_writable, global_attrs
 from ..progress import Progress
 from ..spec import ParameterError
 from .cluster import connect
 from .config import load_config
-from .store import (KIND, empty_dataset, is_sweep_file, merge_old, open_sweeps, point_done, result_vars,
-                    write_sweeps)
+from .store import (KIND, PeriodicWriter, empty_dataset, is_sweep_file, merge_old, open_sweeps, point_done,
+                    result_vars, write_sweeps)
 from .worker import compute, warm_worker
 
 
@@ -95,11 +99,27 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                  n_failed=failed, n_computed=state["computed"])
         return a
 
+    def keep(fut) -> dict:
+        """Store a finished point's result in its Dataset; returns it."""
+        spec, idx = keys.pop(fut.key)
+        res = fut.result()
+        ds = sweeps[spec.name]
+        floats, strings = result_vars(ds)
+        for v in floats + strings:
+            ds[v].values[idx] = res[v]
+        state["computed"] += 1
+        fut.release()
+        return res
+
+    keys = {}
     done0, failed0 = counts()
+    saver = PeriodicWriter(output, lambda: write_sweeps(output, root_attrs(), sweeps), done0,
+                           cfg.checkpoint_interval, "points")
     bar = Progress("sweep", progress)
     bar.update(*_progress(done0, failed0, n_total), force=True)
     own_client = own_cluster = None
     futures = []
+    interrupted = None
     try:
         if todo:
             if client is None:
@@ -107,7 +127,6 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                 client = own_client
             client.run(warm_worker)
             token = uuid.uuid4().hex[:12]
-            keys = {}
             for spec, idx in todo:
                 key = f"meso_ddt-point-{spec.name}-{'-'.join(map(str, idx))}-{token}"
                 fut = client.submit(compute, cfg.kind, cfg.base, spec.point(idx), cfg.solver, key=key,
@@ -116,41 +135,47 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
                 keys[fut.key] = (spec, idx)
             from dask.distributed import as_completed
             done, failed = done0, failed0
-            last_write = time.perf_counter()
             for fut in as_completed(futures):
                 spec, idx = keys[fut.key]
-                res = fut.result()
-                ds = sweeps[spec.name]
-                floats, strings = result_vars(ds)
-                for v in floats:
-                    ds[v].values[idx] = res[v]
-                for v in strings:
-                    ds[v].values[idx] = res[v]
-                state["computed"] += 1
+                res = keep(fut)
                 done += 1
                 failed += bool(res["error"])
-                fut.release()
                 bar.update(*_progress(done, failed, n_total))
                 if on_result is not None:
                     on_result(spec.name, idx, res)
-                now = time.perf_counter()
-                if now - last_write >= cfg.checkpoint_interval:
-                    write_sweeps(output, root_attrs(), sweeps)
-                    last_write = time.perf_counter()
+                saver.maybe(done, first=state["computed"] == 1)
+    except KeyboardInterrupt as e:
+        interrupted = e
     finally:
         if futures and client is not None:
             try:
                 client.cancel([f for f in futures if not f.done()])
             except Exception:  # noqa: BLE001
                 pass
-        write_sweeps(output, root_attrs(), sweeps)
         d, f = counts()
+        lost = saver.final(d)
         bar.update(*_progress(d, f, n_total), force=True)
         bar.close()
-        if own_client is not None:
-            own_client.close()
-        if own_cluster is not None:
-            own_cluster.close()
+        close_quietly(own_client, own_cluster)
+    if lost is not None:
+        lost.kept = (f"{saver.on_disk} of {n_total} points are kept in {output}, "
+                     f"{n_total - saver.on_disk} would be computed by a rerun")
+        raise lost
+    if interrupted is not None:
+        raise Interrupted(f"{d} of {n_total} points kept in {output} ({state['computed']} computed now), "
+                          f"{n_total - d} to compute") from None
     tree = xr.DataTree.from_dict({"/": xr.Dataset(attrs=root_attrs()),
                                   **{f"/{k}": v for k, v in sweeps.items()}})
     return tree
+
+
+def close_quietly(client, cluster):
+    """Close a client and the cluster we started (either may be None),
+    whatever state an interrupt left them in."""
+    for obj in (client, cluster):
+        if obj is None:
+            continue
+        try:
+            obj.close()
+        except Exception:  # noqa: BLE001 - shutting down after an error or Ctrl-C
+            pass
