@@ -16,6 +16,8 @@ subpackage.)
 from .params import ParameterError, Params
 
 __version__ = "0.1.0"
+
+from . import plugin_checks  # noqa: E402,F401  (installs the plug-in registration checks)
 API = ("steady_wave", "threshold", "run", "tube_threshold", "sweep", "plot", "parameters", "run_config",
        "sweep_config")
 __all__ = ["Params", "ParameterError", "__version__", *API]

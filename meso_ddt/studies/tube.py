@@ -35,17 +35,18 @@ from ..ioerrors import Interrupted
 from ..output import check_writable, global_attrs, var_attrs, write_netcdf
 from ..progress import Progress
 from ..spec import ParameterError
-from ..transient.threshold import IGNITION_KEYS, run_record, threshold
+from ..records import RunRecord
+from ..transient.threshold import run_record, threshold
 from .cluster import connect, single_thread
 from .driver import close_quietly
 from .store import PeriodicWriter
 
 KIND = "tube_threshold"
 CHECKPOINT_INTERVAL = 5.0       # s (wall clock) between writes of the file while runs finish
-RUN_VARS = ("u_p", "ignited") + IGNITION_KEYS + ("wall_time", "compile_time", "round")
+RUN_VARS = ("u_p", "ignited") + RunRecord.EVENT + ("wall_time", "compile_time", "round")
 
 
-def tube_point(base: dict, u_p: float, x_min: float) -> dict:
+def tube_point(base: dict, u_p: float, x_min: float) -> RunRecord:
     """One threshold run on a worker (single-threaded): its record."""
     single_thread()
     return run_record(base, u_p, x_min)
@@ -64,7 +65,8 @@ def default_bracket(cfg, lo=None, hi=None) -> tuple[float, float]:
 def to_dataset(cfg, x_min, tol, runs, result=None, message="", workers=1) -> xr.Dataset:
     """The tube-threshold file's Dataset (see the module docstring)."""
     nan = math.nan
-    cols = {k: [r.get(k, nan) for r in runs] for k in RUN_VARS}
+    rows = [r.encode() for r in runs]
+    cols = {k: [r.get(k, nan) for r in rows] for k in RUN_VARS}
     data = {k: ("run", np.asarray(cols[k], dtype=float), var_attrs(k)) for k in RUN_VARS
             if k not in ("ignited", "ignition_zone", "round")}
     data["ignited"] = ("run", np.asarray(cols["ignited"], dtype=np.int8), var_attrs("ignited"))
@@ -110,7 +112,7 @@ class _DaskMap:
         return [recs[float(u)] for u in speeds]
 
     def _done(self, rec):
-        rec["round"] = self.rounds[0]
+        rec.round = self.rounds[0]
         if self.on_run is not None:
             self.on_run(rec)
         return rec
@@ -134,10 +136,8 @@ def cached_runs(output, cfg, x_min) -> dict:
         return {}
     out = {}
     for i in range(ds.sizes.get("run", 0)):
-        rec = {k: ds[k].values[i].item() for k in RUN_VARS if k in ds}
-        rec["ignited"] = bool(rec["ignited"])
-        rec["ignition_zone"] = str(rec.get("ignition_zone", ""))
-        out[float(rec["u_p"])] = rec
+        rec = RunRecord.decode({k: ds[k].values[i].item() for k in RUN_VARS if k in ds})
+        out[rec.u_p] = rec
     return out
 
 
@@ -190,7 +190,7 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
 
         def on_run(rec):
             runs.append(rec)
-            if output is not None and rec["u_p"] not in cache:
+            if output is not None and rec.u_p not in cache:
                 state["message"] = "running"
                 state["computed"] = state.get("computed", 0) + 1
                 saver.maybe(len(runs), first=state["computed"] == 1)
@@ -206,7 +206,7 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
         dmap = _DaskMap(client, base, float(x_min), rounds, cache, on_run)
         bar.update(0.0, f"[{lo:g}, {hi:g}] m/s, {k} workers", force=True)
         try:
-            state["result"] = threshold(base, lo, hi, tol=tol, x_min=float(x_min), k=k,
+            state["result"] = threshold(base, lo, hi, tol=tol, x_face=float(x_min), k=k,
                                         map_runs=lambda us: in_order(dmap(us)), on_round=on_round)
             state["message"] = "converged"
         except ParameterError as e:
@@ -226,7 +226,7 @@ def tube_threshold(config, overrides=(), lo=None, hi=None, tol=0.05, x_min=None,
                      f"only the runs not there")
         raise lost
     if interrupted is not None:
-        raise Interrupted(f"{len(runs)} runs kept in {output} ({len(runs) - sum(r['u_p'] in cache for r in runs)} "
+        raise Interrupted(f"{len(runs)} runs kept in {output} ({len(runs) - sum(r.u_p in cache for r in runs)} "
                           f"computed now); a rerun computes only the others") from None
     return dataset(state["message"])
 

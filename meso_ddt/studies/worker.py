@@ -9,7 +9,7 @@ import time
 from .._numba import CompileTimer
 from ..output import result
 from ..params import DEFAULT
-from .config import SOLVER_DEFAULTS
+from .config import STEADY_SOLVER_DEFAULTS
 from .store import FLOAT_VARS
 
 
@@ -22,7 +22,7 @@ def compute_point(changes: dict, solver: dict) -> dict:
     try:
         from ..steady import end_state, solve, threshold
         p = DEFAULT.replace(**changes)
-        opts = {k: v for k, v in solver.items() if k not in SOLVER_DEFAULTS}
+        opts = {k: v for k, v in solver.items() if k not in STEADY_SOLVER_DEFAULTS}
         N = solver["N"]
         u_ref = solver.get("u_p_ref")
         if u_ref:
@@ -75,10 +75,10 @@ def compute_tube_point(base: dict, changes: dict, solver: dict) -> dict:
         if solver.get("threshold"):
             from .tube import default_bracket
             lo, hi = default_bracket(cfg, solver.get("lo"), solver.get("hi"))
-            r = threshold(data, lo, hi, tol=solver["tol"], x_min=x_min)
+            r = threshold(data, lo, hi, tol=solver["tol"], x_face=x_min)
             out.update(u_p_threshold=r.u_p_threshold, u_p_lo=r.u_p_lo, u_p_hi=r.u_p_hi, n_runs=float(r.n_runs))
         else:
-            rec = run_record(data, cfg.u_p, x_min)
+            rec = run_record(data, cfg.u_p, x_min).encode()
             out.update({k: rec[k] for k in rec if k in out})
             out["ignited"] = float(rec["ignited"])
     except Exception as e:  # noqa: BLE001 - a failed point is data, not a crash

@@ -38,12 +38,13 @@ from . import state as st
 from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
 from .drives import DRIVES, drive_table, full_speed_time
-from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, frames_dataset, sphere_fields
+from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, sphere_fields
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
 from .implicit import ImplicitBulk
 from .stepper import Bulk, front_position
+from .layout import TITLE, frames_dataset
 from .writer import FrameWriter
 from .zones import IgnitionLog, foot_level
 
@@ -259,6 +260,7 @@ class TubeRun:
         self.next_profile = cfg.profile_every
         self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
         self.summary = None
+        self.record = None          # the typed ignition record (meso_ddt.records), with spheres
         self.wall = 0.0
         self.compile_time = 0.0
 
@@ -290,7 +292,7 @@ class TubeRun:
             return None
         try:
             loop = None if self._restart is None else self._restart[1]
-            return FrameWriter(self.output, self.cells, "meso_ddt transient compaction run", self.toml_text,
+            return FrameWriter(self.output, self.cells, TITLE, self.toml_text,
                                self.info, fields=self.fields,
                                r=self.spheres.grid.r if self.with_profiles else None,
                                append_at=None if loop is None else loop["frames_written"],
@@ -504,7 +506,8 @@ class TubeRun:
         if cfg.scheme == "implicit":
             s.update(b.stats())
         if sph is not None:
-            s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
+            self.record = self.log.record(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN])
+            s.update(self.record.encode())
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s":
@@ -518,8 +521,7 @@ class TubeRun:
         self.summary = s
         if self.writer is not None:
             try:
-                self.writer.close({k: v for k, v in s.items() if isinstance(v, (int, float, str))
-                                   and v is not None and k not in ("u_p", "output")})
+                self.writer.close(s)
             except WRITE_ERRORS as e:       # the summary did not fit: the frames are all there
                 raise self._write_failed(e, self.output) from None
         if caught is not None:

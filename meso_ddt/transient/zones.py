@@ -59,6 +59,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..records import ZONE_NAMES, Ignition, IgnitionRecord, Zone
+
 WINDOW = 2e-6          # s: the front crosses ~60 cells of 10 um in that time
 FOOT = 0.01            # the front's foot: this fraction of the way from phi0 to phi_f
 
@@ -162,9 +164,6 @@ def zones_of_cells(x0, x_face, x_startup, t_arr, t_event, t, dev, tol):
     return out
 
 
-ZONE_NAMES = ("face", "start-up", "steady-wave")
-
-
 def zone(x0, x_face, x_startup, t_arr, t_event, t, dev, tol):
     """Zone name of one hot spot (see :func:`zones_of_cells`); a cell the
     front has not reached counts as start-up."""
@@ -202,7 +201,9 @@ class IgnitionLog:
         self.hist_t = [0.0]
         self.hist_x = [0.0]
         self.hist_in = [False]        # the mid-level front is inside the bed at the sample
-        self.ign = {"first": None, "beyond_face": None, "n_ignited": 0}
+        # the first ignition anywhere and the first beyond x_face (a cell,
+        # time, x0, distance, zone each: :meth:`typed` types them)
+        self.ign = {"anywhere": None, "beyond_face": None, "n_ignited": 0}
 
     # loop state (restart files) -----------------------------------------
     def state(self) -> dict:
@@ -227,7 +228,10 @@ class IgnitionLog:
             raise ValueError(msg)
         self.hist_t, self.hist_x = list(loop["hist_t"]), list(loop["hist_x"])
         self.hist_in = [bool(v) for v in np.atleast_1d(loop["hist_in"])]
-        self.ign.update(loop["ign"])
+        ign = dict(loop["ign"])
+        if "first" in ign:                 # a restart file of an earlier release: the same event
+            ign["anywhere"] = ign.pop("first")
+        self.ign.update(ign)
         self.t_arr[:] = loop["t_arr"]
         self.phi_prev[:] = loop["phi_prev"]
 
@@ -283,7 +287,7 @@ class IgnitionLog:
         self.ign["n_ignited"] = int(ig.size)
         x0 = self.x0
         t, dev, _, _ = self.events()
-        for key, sel in (("first", ig), ("beyond_face", ig[x0[ig] > self.x_face])):
+        for key, sel in (("anywhere", ig), ("beyond_face", ig[x0[ig] > self.x_face])):
             if self.ign[key] is None and sel.size:
                 c = int(sel[np.argmin(t_ign[sel])])
                 tc = float(t_ign[c])
@@ -303,43 +307,35 @@ class IgnitionLog:
         t, dev, _, _ = self.events()
         return zones_of_cells(self.x0, self.x_face, self.x_startup, self.t_arr, t_event, t, dev, self.tol)
 
-    def summary(self, T_peak, t_peak, t_ign) -> dict:
-        """The ignition report: ignited flags, first ignitions (cell, time
-        from the piston start, initial position, distance from the piston,
-        zone, piston speed then, local wave speed at the cell and its ratio
-        to the steady D), steadiness of the wave, ignited spheres per zone,
-        and the peak centre T_hat per zone of the spheres that did not
-        ignite (``T_peak`` at ``t_peak`` per cell; ``t_ign`` the ignition
-        time per cell, nan where none: the step that crosses T_cut ends on
-        the burnt state, 4000-4800 K, which is no peak of the wave's)."""
+    def typed(self, g) -> Ignition | None:
+        """The typed event of a logged ignition ``g`` (of :attr:`ign`; None:
+        none): its local wave speed (:meth:`local_speed_at`) and the piston
+        speed then."""
+        if g is None:
+            return None
+        D_loc, level = self.local_speed_at(g["cell"], g["time"])
+        return Ignition(g["cell"], g["time"], g["x0"], g["distance"], g["zone"], float(self.u_piston(g["time"])),
+                        D_loc, level, D_loc / self.D_s)
+
+    def record(self, T_peak, t_peak, t_ign) -> IgnitionRecord:
+        """The ignition record (:class:`~meso_ddt.records.IgnitionRecord`):
+        the first ignitions anywhere and beyond the face, steadiness of the
+        wave, ignited spheres per zone, and the peak centre T_hat per zone
+        of the spheres that did not ignite (``T_peak`` at ``t_peak`` per
+        cell; ``t_ign`` the ignition time per cell, nan where none: the step
+        that crosses T_cut ends on the burnt state, 4000-4800 K, which is no
+        peak of the wave's)."""
         t, dev, x_mid, _ = self.events()
         t_st, x_st = steady_since(t, x_mid, dev, self.tol)
-        ign = self.ign
-        out = {"ignited": int(ign["beyond_face"] is not None),
-               "face_ignited": int(ign["first"] is not None and ign["first"]["zone"] == "face"),
-               "n_ignited_cells": ign["n_ignited"], "x_face": self.x_face, "steady_tol": self.tol,
-               "t_steady": t_st, "x_front_steady": x_st, "stop": self.stop}
-        if self.x_startup is not None:
-            out["x_startup"] = self.x_startup
-        for key, pre, u_key, ratio_key in (("first", "first_ignition", "u_piston_at_first_ignition",
-                                            "first_ignition_D_local_over_D_steady"),
-                                           ("beyond_face", "ignition", "u_piston_at_ignition",
-                                            "D_local_over_D_steady")):
-            g = ign[key]
-            out[f"{pre}_zone"] = "none" if g is None else g["zone"]
-            for f in ("cell", "time", "x0", "distance"):
-                out[f"{pre}_{f}"] = (-1 if f == "cell" else float("nan")) if g is None else g[f]
-            D_loc, level = (float("nan"), "none") if g is None else self.local_speed_at(g["cell"], g["time"])
-            out[f"{pre}_D_local"] = D_loc
-            out[f"{pre}_D_local_level"] = level
-            out[ratio_key] = D_loc / self.D_s
-            out[u_key] = float("nan") if g is None else float(self.u_piston(g["time"]))
         ignited = np.isfinite(t_ign)
         zc = zones_of_cells(self.x0, self.x_face, self.x_startup, self.t_arr, np.where(ignited, t_ign, t_peak),
                             t, dev, self.tol)
         zc[(zc < 0) & ignited] = 1          # ignited before the foot arrived: start-up, as zone() says
-        for k, name in enumerate(("face", "startup", "steady")):
+        zones = []
+        for k, name in enumerate(ZONE_NAMES):
             sel = (zc == k) & ~ignited
-            out[f"T_hat_peak_{name}"] = float(T_peak[sel].max()) if sel.any() else float("nan")
-            out[f"n_ignited_{name}"] = int(np.count_nonzero((zc == k) & ignited))
-        return out
+            zones.append(Zone(name, int(np.count_nonzero((zc == k) & ignited)),
+                              float(T_peak[sel].max()) if sel.any() else float("nan")))
+        return IgnitionRecord(self.typed(self.ign["anywhere"]), self.typed(self.ign["beyond_face"]),
+                              tuple(zones), self.ign["n_ignited"], self.x_face, self.tol, t_st, x_st, self.stop,
+                              self.x_startup)
