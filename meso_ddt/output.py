@@ -85,6 +85,12 @@ VAR_ATTRS = {
     "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
     "T_hat_peak": ("K", "peak centre hot-spot temperature so far (an ignited sphere, sphere_state 2, "
                         "holds the value of the step that crossed T_cut, the burnt state: no peak)"),
+    # melting in the sphere (docs/melting.md)
+    "f_melt": ("1", "melt fraction averaged over the hot-spot sphere"),
+    "r_melt": ("m", "molten radius: outer edge of the melt in the hot-spot sphere"),
+    "e_withheld": ("J kg-1", "cumulative Eq. 5 dissipation withheld from molten material (melt = cap)"),
+    "f_melt_peak": ("1", "peak melt fraction averaged over the hot-spot sphere"),
+    "r_melt_peak": ("m", "peak molten radius of the hot-spot sphere"),
     "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
                             "dissipation of the hydro step)"),
     "sphere_state": ("", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
@@ -200,7 +206,7 @@ AXES = {"xi": "X", "cell": "X"}
 RESULTS = {
     "steady": ("D", "phi_f", "P_s_f", "rho_s_f", "ignited", "t_end", "t_front",
                "T_hat_peak", "t_peak", "xi_peak", "S_hat_peak", "phi_at_S_hat_peak", "t_ignition",
-               "xi_ignition"),
+               "xi_ignition", "f_melt_peak", "r_melt_peak"),
     "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "ignited", "wave_formed",
                   "D_measured", "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work",
                   "face_ignited", "n_ignited_cells", "t_steady", "x_front_steady",

@@ -32,6 +32,9 @@ class Params:
     grain), ``Pc_over_Y`` (Eq. 10), ``PY_over_Y`` (Eq. 12).
     Bulk: ``phi0`` (initial packing), ``T0``, ``mu_c`` (Eq. 2),
     ``mu_tilde`` (Eq. 3, transient only).
+    Melting (beyond the paper, docs/melting.md): ``melt`` (``"off"``,
+    ``"latent"`` or ``"cap"``), ``T_melt``, ``L_melt``, ``melt_rate`` (factor
+    on ``z`` in molten material), ``dTm_dP`` (at the contact stress ``P_Y``).
     Plug-ins: ``closure`` (DESIGN 1.2, default ``"A"``) and ``solid``
     (DESIGN 1.3, default ``"incompressible"``), and the parameters each
     declares (``plugin_values``; read them as attributes).
@@ -58,6 +61,16 @@ class Params:
     T0: float = field(Spec("K", "initial temperature", 0.0, default=300.0))
     mu_c: float = field(Spec("kg m-1 s-1", "compaction viscosity", 0.0, default=100.0))
     mu_tilde: float = field(Spec("s", "no-load relaxation time", 0.0, lo_open=False, default=1.0e-9))
+    # melting in the hot-spot sphere (beyond the paper; docs/melting.md)
+    melt: str = field(Spec("", "melting in the sphere: off, latent (plastic work continues in the melt) or "
+                           "cap (no plastic work in molten material)", kind="choice",
+                           choices=("off", "latent", "cap"), default="off"))
+    T_melt: float = field(Spec("K", "melting temperature at zero pressure", 0.0, 1.0e4, default=553.0))
+    L_melt: float = field(Spec("J kg-1", "latent heat of melting", 0.0, 1.0e7, False, default=2.36e5))
+    melt_rate: float = field(Spec("1", "factor on the Arrhenius prefactor z in molten material", 0.0, 1.0e6,
+                                  False, default=1.0))
+    dTm_dP: float = field(Spec("K Pa-1", "pressure shift of T_melt, taken at the contact stress P_Y",
+                               -1.0e-6, 1.0e-6, False, False, default=0.0))
     # plug-ins
     closure: str = field(Spec("", "bulk closure (registered plug-in)", kind="str", default="A"))
     solid: str = field(Spec("", "solid equation of state (registered plug-in)", kind="str",
@@ -165,6 +178,12 @@ class Params:
     def P_Y(self) -> float:
         """Plastic flow stress P_Y = (P_Y/Y) Y (Pa), Eq. 12."""
         return self.PY_over_Y * self.Y
+
+    @property
+    def T_m(self) -> float:
+        """Melting temperature in the hot spot, T_melt + dTm_dP P_Y (K): the
+        contact region flows plastically at the stress P_Y (Eq. 12)."""
+        return self.T_melt + self.dTm_dP * self.P_Y
 
     @property
     def alpha(self) -> float:

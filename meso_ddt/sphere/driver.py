@@ -19,12 +19,15 @@ import numpy as np
 
 from .._numba import njit, prange
 from .deposit import quad_interp, step_deposits
-from .layout import (B_LN, B_TN, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_DONE, RES_IGNITED, RES_ITERS,
-                     RES_LAVG, RES_PEAK, RES_PEAK_T, RES_TAVG, RES_TMAX, SP_CV, SP_MAXLEVEL, SP_TCUT,
-                     SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1, STP_SIG2, STP_T0, WK_CF,
-                     WK_QF, WK_TS)
+from .layout import (B_LN, B_TN, G_W, MELT_CAP, N_BUF, N_RES, N_STP, N_WORK, RES_DONE, RES_HELD, RES_IGNITED,
+                     RES_ITERS, RES_LAVG, RES_PEAK, RES_PEAK_T, RES_TAVG, RES_TMAX, SP_CV, SP_LC, SP_MAXLEVEL,
+                     SP_MELT, SP_TCUT, SP_TM, SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1,
+                     STP_SIG2, STP_T0, WK_CF, WK_QF, WK_TS)
 from .linalg import FAST, factor_conduction, value_range, weighted_sums
-from .stage import C_STAGE, GAMMA, ignited, trbdf2_step_f, within_bounds
+from .melt import T_of_H, cap_deposits, melt_twin
+from .stage import C_STAGE, GAMMA, ignited, melt_or_fast, trbdf2_step_f, within_bounds
+
+MELT_ON = False     # True in the melting twins (melt_twin), a compile-time constant
 
 
 @njit(cache=True, fastmath=FAST)
@@ -61,7 +64,12 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
     fraction of the step done (1, or less where it ignited), the ignited
     flag, max, and volume-averaged ``T_hat`` and ``lam_hat``; it carries the
     running centre peak (K, s) in and out. Returns False if the step failed
-    (``T``, ``lam`` then hold where it got)."""
+    (``T``, ``lam`` then hold where it got). With melting on ``T`` holds the
+    enthalpy ``H`` (:mod:`.melt`): the peak, the maximum and the ignition
+    test use ``T(H)`` (monotone, so ``max T = T(max H)``); the averages are
+    of ``H`` (the energy); ``melt = cap`` scales the deposits
+    (:func:`~meso_ddt.sphere.melt.cap_deposits`) and reports what it withheld
+    in ``res[RES_HELD]`` (K)."""
     N = T.shape[0]
     w = grid[G_W]
     c_v = sp[SP_CV]
@@ -86,6 +94,9 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
     t_lo, t_hi = value_range(T)
     pk = res[RES_PEAK]
     pkt = res[RES_PEAK_T]
+    T_m = sp[SP_TM]
+    Lc = sp[SP_LC]
+    held = 0.0
     total = 0
     th0 = 0.0
     dth = 1.0
@@ -107,6 +118,9 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
             sg = quad_interp(thg, sig0, sig1, sig2)
             sf = quad_interp(th1, sig0, sig1, sig2)
         d_lo, d_hi = step_deposits(Eg - E0, Ef - E0, s0, sg, sf, grid, c_v, bufs)
+        held_s = 0.0
+        if MELT_ON and sp[SP_MELT] == MELT_CAP:
+            held_s = cap_deposits(T, bufs, w, sp)
         hs = (th1 - th0) * h
         if whole:
             it = trbdf2_step_f(T, lam, hs, bufs, grid, F, sp, wk)
@@ -121,14 +135,19 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
                 return False
             continue
         total += it
-        pk, pkt = _centre_peak(T[0], wk[WK_TS, 0], Tn[0], t0, th0, th1, h, pk, pkt)
+        held += held_s
+        if MELT_ON:
+            pk, pkt = _centre_peak(T_of_H(T[0], T_m, Lc), T_of_H(wk[WK_TS, 0], T_m, Lc),
+                                   T_of_H(Tn[0], T_m, Lc), t0, th0, th1, h, pk, pkt)
+        else:
+            pk, pkt = _centre_peak(T[0], wk[WK_TS, 0], Tn[0], t0, th0, th1, h, pk, pkt)
         for i in range(N):
             T[i] = Tn[i]
             lam[i] = Ln[i]
         ta, la = weighted_sums(w, T, lam)
         t_lo, t_hi = value_range(T)
         th0 = th1
-        if ignited(t_hi, la, T_cut, z):
+        if ignited(T_of_H(t_hi, T_m, Lc) if MELT_ON else t_hi, la, T_cut, z):
             ign = True
             break
         dth = min(2.0 * dth, 1.0)
@@ -137,7 +156,8 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
     res[RES_ITERS] = total
     res[RES_DONE] = th0
     res[RES_IGNITED] = 1.0 if ign else 0.0
-    res[RES_TMAX] = t_hi
+    res[RES_TMAX] = T_of_H(t_hi, T_m, Lc) if MELT_ON else t_hi
+    res[RES_HELD] = held
     res[RES_TAVG] = ta
     res[RES_LAVG] = la
     return True
@@ -175,3 +195,8 @@ def advance_spheres(T, lam, stage, h, grid, sp, active, status):
         res[RES_PEAK] = -np.inf
         ok = sphere_step(T[c], lam[c], stp, grid, F, sp, wk, bufs, res)
         status[c] = int(res[RES_ITERS]) if ok else -1
+
+
+# the melting twins (meso_ddt.sphere.melt.melt_twin): T holds the enthalpy H
+sphere_step_melt = melt_twin(sphere_step, "sphere_step_melt", trbdf2_step_f=melt_or_fast)
+advance_spheres_melt = melt_twin(advance_spheres, "advance_spheres_melt", sphere_step=sphere_step_melt)

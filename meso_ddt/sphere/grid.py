@@ -71,6 +71,28 @@ def make_grid(N: int, r_o: float, alpha: float) -> SphereGrid:
     return SphereGrid(N, r_o, r, faces, g)
 
 
+def make_slab_grid(N: int, length: float, alpha: float) -> SphereGrid:
+    """Planar grid of ``N`` equal cells on [0, length] (m) for diffusivity
+    ``alpha`` (m^2/s), zero flux at both ends, in the layout of
+    :func:`make_grid` (``a``, ``b`` the normalized x of the faces, volume
+    fractions 1/N). The sphere kernels see only the conduction coefficients
+    and the volume fractions, so they run unchanged on it: exact planar
+    solutions (the Neumann melting problem, docs/melting.md) test them
+    without curvature."""
+    if int(N) != N or N < 2:
+        raise ParameterError([f"N = {N!r} is out of range: must be an integer >= 2"])
+    N = int(N)
+    dx = length / N
+    faces = np.arange(N + 1) * dx
+    g = np.zeros((N_G, N))
+    g[G_A] = np.arange(N) / N
+    g[G_B] = np.arange(1, N + 1) / N
+    g[G_W] = g[G_B] - g[G_A]
+    g[G_L, 1:] = alpha / dx ** 2
+    g[G_U, :-1] = alpha / dx ** 2
+    return SphereGrid(N, length, 0.5 * (faces[1:] + faces[:-1]), faces, g)
+
+
 def sphere_energy(T, lam, w, c_v, q):
     """Volume-averaged thermal energy c_v T - q lam (J/kg) of sphere(s)."""
     return c_v * (np.asarray(T) @ w) - q * (np.asarray(lam) @ w)

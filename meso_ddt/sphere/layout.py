@@ -31,8 +31,13 @@ N_F = 3
  SP_ATOL,      # error estimate: absolute tolerance (K)
  SP_T0,        # initial (bulk) temperature (K)
  SP_SKIP_E,    # transient: a cell's sphere is stepped once its dissipation exceeds this (J/kg)
- ) = range(12)
-N_SP = 12
+ SP_MELT,      # melting: 0 off, MELT_LATENT, MELT_CAP (meso_ddt.sphere.melt)
+ SP_TM,        # melting temperature in the hot spot (K)
+ SP_LC,        # L_melt / c_v (K): the state row holds H = h/c_v = T + SP_LC f
+ SP_MRATE,     # factor on z in molten material
+ ) = range(16)
+N_SP = 16
+MELT_LATENT, MELT_CAP = 1, 2
 
 # workspace rows; error_norm reuses the first rows for the rates
 (WK_JAC,    # stage Newton: reaction Jacobian        | error_norm: f0 of T
@@ -74,5 +79,6 @@ N_STP = 8
  RES_LAVG,      # volume-averaged lam_hat
  RES_PEAK,      # running peak centre T_hat (K), in/out
  RES_PEAK_T,    # its time (s), in/out
- ) = range(8)
-N_RES = 8
+ RES_HELD,      # melt = cap: deposit withheld from molten material in the step (K, volume average)
+ ) = range(9)
+N_RES = 9

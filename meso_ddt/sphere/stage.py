@@ -20,10 +20,11 @@ import math
 import numpy as np
 
 from .._numba import njit
-from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, F_CF, G_L, G_U, SP_ATOL, SP_MAXIT, SP_QC, SP_RTOL, SP_TA,
-                     SP_TOL, SP_Z, WK_CF, WK_CFH, WK_DI, WK_ERR, WK_FGT, WK_JAC, WK_LO, WK_LS, WK_QF,
-                     WK_RES, WK_RHS, WK_RL, WK_RT, WK_TS)
-from .linalg import FAST, factor_conduction, hot_sweep, solve_partial, thomas, value_range
+from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, F_CF, G_L, G_U, SP_MAXIT, SP_MELT, SP_MRATE, SP_QC, SP_TA,
+                     SP_TM, SP_TOL, SP_Z, WK_CF, WK_CFH, WK_JAC, WK_LS, WK_QF, WK_RES, WK_RL, WK_RT, WK_TS)
+from .linalg import FAST, factor_conduction, hot_sweep, solve_partial, value_range
+from .melt import clip_lam as _clip_lam
+from .melt import melt_step
 
 GAMMA = 2.0 - math.sqrt(2.0)               # TR-BDF2 stage fraction
 C_STAGE = 1.0 - 1.0 / math.sqrt(2.0)       # = GAMMA/2 = (1-GAMMA)/(2-GAMMA)
@@ -91,16 +92,6 @@ def _residual(T, rhs_T, rhs_L, ch, grid, sp, T_lin, jac, res, top):
             ih = i
         res[i] = -(T[i] - ch * acc - rhs_T[i])
     return ih
-
-
-@njit(cache=True, fastmath=FAST)
-def _clip_lam(rhs_T, rhs_L, qc, i):
-    """A stage right-hand side may ask for lam > 1 (the BDF2 extrapolation,
-    or a burning node): take the excess back out of T too, so that
-    c_v T - q lam (the energy) is unchanged and lam <= 1."""
-    if rhs_L[i] > 1.0:
-        rhs_T[i] -= qc * (rhs_L[i] - 1.0)
-        rhs_L[i] = 1.0
 
 
 @njit(cache=True, fastmath=FAST)
@@ -279,27 +270,6 @@ def _nonlinear_top(T, dx, jac, ih, ch, T_a, cut):
     return top
 
 
-@njit(cache=True)
-def full_rate(T, lam, srate, grid, sp, outT, outL):
-    """Full right-hand side f = A T + qc w + srate (K/s), and w (the lam
-    rate, 1/s), w = z (1 - lam) exp(-T_a/T) (Eq. 14)."""
-    L = grid[G_L]
-    U = grid[G_U]
-    qc, z, T_a = sp[SP_QC], sp[SP_Z], sp[SP_TA]
-    n = T.shape[0]
-    for i in range(n):
-        acc = 0.0
-        if i > 0:
-            acc += L[i] * (T[i - 1] - T[i])
-        if i < n - 1:
-            acc += U[i] * (T[i + 1] - T[i])
-        outT[i] = acc
-    for i in range(n):
-        w = 0.0 if z == 0.0 else z * (1.0 - lam[i]) * math.exp(-T_a / T[i])
-        outT[i] += qc * w + srate[i]
-        outL[i] = w
-
-
 @njit(cache=True, fastmath=FAST)
 def trbdf2_step(T, lam, h, bufs, grid, sp, wk):
     """One TR-BDF2 step of one sphere with its own factors of
@@ -365,7 +335,8 @@ def trbdf2_step_f(T, lam, h, bufs, grid, F, sp, wk):
     result goes to ``bufs[B_TN]``, ``bufs[B_LN]``; stage values are left in
     ``wk[WK_TS]``, ``wk[WK_LS]``. A sphere with no node above the reaction's
     linear limit takes :func:`_linear_step`. Returns the total Newton
-    iterations (2 for a linear step), or -1 on failure.
+    iterations (2 for a linear step), or -1 on failure. Without melting;
+    with melting on, :func:`melt_or_fast`.
     """
     n = T.shape[0]
     qc, z, T_a = sp[SP_QC], sp[SP_Z], sp[SP_TA]
@@ -408,60 +379,24 @@ def trbdf2_step_f(T, lam, h, bufs, grid, F, sp, wk):
     return it1 + it2
 
 
-@njit(cache=True)
-def error_norm(T, lam, h, sr, grid, sp, wk, bufs, est):
-    """Scaled max-norm of the embedded TR-BDF2 error estimate of the step
-    from (T, lam) to ``bufs[B_TN]``, ``bufs[B_LN]``.
-
-    ``sr[0:3]``: point deposition rates (K/s) at t, t + GAMMA h, t + h.
-    The temperature estimate is filtered by ``(I - C_STAGE h A)^-1``
-    (Shampine) so that stiff conduction does not inflate it; ``lam`` errors
-    are weighted by ``qc = q/c_v``; tolerances ``sp[SP_RTOL]``,
-    ``sp[SP_ATOL]`` (K). ``est`` receives f(t+h) of T (K/s) for Hermite
-    interpolation; ``wk[WK_JAC]`` f(t). Non-finite values give ``inf``.
-    """
-    L = grid[G_L]
-    U = grid[G_U]
-    qc = sp[SP_QC]
-    rtol, atol = sp[SP_RTOL], sp[SP_ATOL]
-    T1 = bufs[B_TN]
-    lam1 = bufs[B_LN]
-    n = T.shape[0]
-    f0T = wk[WK_JAC]
-    f0L = wk[WK_CFH]
-    fgT = wk[WK_FGT]
-    fgL = wk[WK_RES]
-    Ts = wk[WK_TS]
-    Ls = wk[WK_LS]
-    f1L = wk[WK_RL]
-    full_rate(T, lam, sr[0], grid, sp, f0T, f0L)
-    full_rate(Ts, Ls, sr[1], grid, sp, fgT, fgL)
-    full_rate(T1, lam1, sr[2], grid, sp, est, f1L)
-    lo = wk[WK_LO]
-    di = wk[WK_DI]
-    up = wk[WK_RT]
-    rhs = wk[WK_RHS]
-    e = wk[WK_ERR]
+@njit(cache=True, fastmath=FAST)
+def melt_or_fast(T, lam, h, bufs, grid, F, sp, wk):
+    """The step with melting on (``sp[SP_MELT]``; ``T`` holds the enthalpy
+    ``H``, K, :mod:`~meso_ddt.sphere.melt`): :func:`trbdf2_step_f` while
+    every value (start, stage, end) stays below ``T_m``, where ``T(H) = H``
+    and that step is exact for the enthalpy form too; else (redone by)
+    :func:`~meso_ddt.sphere.melt.melt_step`, whose reaction is negligible
+    below the linear limit of ``z max(1, melt_rate)``. The melting twins of
+    the drivers (:func:`~meso_ddt.sphere.melt.melt_twin`) call it in place
+    of :func:`trbdf2_step_f`."""
+    T_m = sp[SP_TM]
+    if value_range(T)[1] < T_m:
+        it = trbdf2_step_f(T, lam, h, bufs, grid, F, sp, wk)
+        if it < 0 or (value_range(bufs[B_TN])[1] < T_m and value_range(wk[WK_TS])[1] < T_m):
+            return it
     ch = C_STAGE * h
-    errL = 0.0
-    for i in range(n):
-        rhs[i] = h * (E1 * f0T[i] + E2 * fgT[i] + E3 * est[i])
-        lo[i] = -ch * L[i]
-        up[i] = -ch * U[i]
-        di[i] = 1.0 + ch * (L[i] + U[i])
-        el = h * (E1 * f0L[i] + E2 * fgL[i] + E3 * f1L[i]) * qc
-        d = abs(el) / (atol + rtol * qc * max(lam[i], lam1[i]))
-        if not (d <= errL):
-            errL = d
-    thomas(lo, di, up, rhs, e, f0L)
-    err = errL
-    for i in range(n):
-        d = abs(e[i]) / (atol + rtol * max(abs(T[i]), abs(T1[i])))
-        if not (d <= err):
-            err = d
-    if not (err < 1e300):
-        return math.inf
-    return err
+    T_lin = linear_limit(ch, sp[SP_QC], sp[SP_Z] * max(1.0, sp[SP_MRATE]), sp[SP_TA])
+    return melt_step(T, lam, h, bufs, grid, sp, wk, (C_STAGE, GAMMA, W_STAR, W_N), T_lin)
 
 
 @njit(cache=True, fastmath=FAST)

@@ -24,12 +24,16 @@ from .._numba import njit
 
 from ..material import beta_eq, compressible, fprime, solid_state_of
 from ..sphere.deposit import point_weights
-from ..sphere.driver import sphere_step
-from ..sphere.layout import (B_LN, B_TN, G_A, G_B, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_ITERS, SP_CV, SP_TCUT,
-                             SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1, STP_SIG2,
-                             STP_T0, WK_CF, WK_JAC, WK_QF)
+from ..sphere.driver import sphere_step, sphere_step_melt
+from ..sphere.layout import (B_LN, B_TN, G_A, G_B, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_HELD, RES_ITERS, SP_CV,
+                             SP_LC, SP_TCUT, SP_TM, SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0,
+                             STP_SIG1, STP_SIG2, STP_T0, WK_CF, WK_JAC, WK_QF)
+from ..sphere.melt import T_of_H, melt_state, melt_twin
 from ..sphere.linalg import factor_conduction, value_range
-from ..sphere.stage import C_STAGE, GAMMA, error_norm, ignited
+from ..sphere.errest import error_norm
+from ..sphere.stage import C_STAGE, GAMMA, ignited
+
+MELT_ON = False     # True in march_melt (melt_twin), a compile-time constant
 
 # status codes of march()
 ST_DONE = 0         # reached t_front + t_obs without ignition
@@ -221,6 +225,13 @@ def _dot(x, w):
 
 
 @njit(cache=True)
+def _temperatures(H, T_m, Lc, out):
+    """T(H) of every cell into ``out`` (K, :mod:`meso_ddt.sphere.melt`)."""
+    for i in range(H.shape[0]):
+        out[i] = T_of_H(H[i], T_m, Lc)
+
+
+@njit(cache=True)
 def march(grid, sp, bc, m, ct):
     """Follow one particle through the steady wave, bulk + sphere.
 
@@ -235,9 +246,13 @@ def march(grid, sp, bc, m, ct):
 
     Returns (status, scalars, rec_bulk, rec_T, rec_lam) where ``scalars`` is
     [t_end, t_front, T_peak, t_peak, xi_peak, S_rate_peak, phi_S_peak,
-    t_ign, xi_ign, n_steps, n_reject, n_newton, h_fail] and ``rec_bulk``
-    columns are [t, xi, phi, E, sigma, rho_s, P_s, dEdt, T_centre, T_max,
-    lam_avg, T_avg].
+    t_ign, xi_ign, n_steps, n_reject, n_newton, h_fail, f_melt_peak,
+    r_melt_peak/r_o, held] and ``rec_bulk`` columns are [t, xi, phi, E,
+    sigma, rho_s, P_s, dEdt, T_centre, T_max, lam_avg, T_avg, f_melt_avg,
+    r_melt/r_o, held]. With melting on (:mod:`meso_ddt.sphere.melt`) the
+    sphere's state row is the enthalpy H; temperatures (records, peak,
+    ignition) are T(H), ``f_melt`` the melt fraction, ``r_melt`` the molten
+    radius, ``held`` the cumulative deposit withheld by ``melt = cap`` (K).
     """
     a = grid[G_A]
     b = grid[G_B]
@@ -253,7 +268,13 @@ def march(grid, sp, bc, m, ct):
     max_steps = int(ct[CT_MAX_STEPS])
     record = ct[CT_RECORD] != 0.0
     jh = ct[CT_JH]
+    T_m = sp[SP_TM]
+    Lc = sp[SP_LC]
     N = a.shape[0]
+    Tt = np.empty(N)
+    f_pk = 0.0
+    rm_pk = 0.0
+    held = 0.0
     T = np.empty(N)
     for i in range(N):
         T[i] = T_init
@@ -275,7 +296,7 @@ def march(grid, sp, bc, m, ct):
     y1 = np.empty(4)
     rho_s = bc[BC_RHO_S0]
     cap = 1024 if record else 1
-    rec_b = np.empty((cap, 12))
+    rec_b = np.empty((cap, 15))
     rec_T = np.empty((cap, N if record else 1))
     rec_L = np.empty((cap, N if record else 1))
     n_rec = 0
@@ -313,12 +334,20 @@ def march(grid, sp, bc, m, ct):
                 r[5] = rho_s
                 r[6] = bc[BC_RHO0] * bc[BC_D] ** 2 * (1.0 - bc[BC_RHO0] / (rho_s * y[Y_PHI])) / y[Y_PHI]
                 r[7] = dEdt0
-                r[8] = T[0]
-                r[9] = value_range(T)[1]        # max (NaN if any is NaN, as T.max())
+                if MELT_ON:
+                    _temperatures(T, T_m, Lc, Tt)
+                    r[12], r[13] = melt_state(T, a, b, T_m, Lc)
+                else:
+                    for i in range(N):
+                        Tt[i] = T[i]
+                    r[12] = r[13] = 0.0
+                r[14] = held
+                r[8] = Tt[0]
+                r[9] = value_range(Tt)[1]        # max (NaN if any is NaN, as T.max())
                 r[10] = _dot(lam, w)
-                r[11] = _dot(T, w)
+                r[11] = _dot(Tt, w)
                 for i in range(N):
-                    rec_T[n_rec, i] = T[i]
+                    rec_T[n_rec, i] = Tt[i]
                     rec_L[n_rec, i] = lam[i]
                 n_rec += 1
             first = False
@@ -390,6 +419,8 @@ def march(grid, sp, bc, m, ct):
         Ln = bufs[B_LN]
         f0c = wk[WK_JAC, 0]
         Tp, th = _hermite_max(T[0], f0c, Tn[0], f1[0], h)
+        if MELT_ON:         # T(H) is monotone: the peak of T is T of the peak of H
+            Tp = T_of_H(Tp, T_m, Lc)
         if Tp > T_peak:
             T_peak = Tp
             t_peak = t + th * h
@@ -409,11 +440,17 @@ def march(grid, sp, bc, m, ct):
             T[i] = Tn[i]
             lam[i] = Ln[i]
         n_steps += 1
+        if MELT_ON:
+            held += res[RES_HELD]
+            fm, rm = melt_state(T, a, b, T_m, Lc)
+            f_pk = max(f_pk, fm)
+            rm_pk = max(rm_pk, rm)
         if t_front < 0.0 and y[Y_PHI] >= phi_mid:
             t_front = t
             t_end = t + t_obs
         lam_avg = _dot(lam, w)
-        if ignited(value_range(T)[1], lam_avg, T_cut, z):
+        T_hi = value_range(T)[1]
+        if ignited(T_of_H(T_hi, T_m, Lc) if MELT_ON else T_hi, lam_avg, T_cut, z):
             status = ST_IGNITED_LAM if lam_avg >= 0.5 else ST_IGNITED_TCUT
             t_ign = t
             xi_ign = y[Y_XI]
@@ -426,5 +463,9 @@ def march(grid, sp, bc, m, ct):
         err_old = e
         h = h * min(5.0, max(0.2, fac))
     scal = np.array([t, t_front, T_peak, t_peak, xi_peak, S_peak, phi_S, t_ign, xi_ign,
-                     float(n_steps), float(n_rej), float(n_newt), h])
+                     float(n_steps), float(n_rej), float(n_newt), h, f_pk, rm_pk, held])
     return status, scal, rec_b[:n_rec], rec_T[:n_rec], rec_L[:n_rec]
+
+
+# march with melting on (meso_ddt.sphere.melt.melt_twin): the sphere's row holds H
+march_melt = melt_twin(march, "march_melt", sphere_step=sphere_step_melt)

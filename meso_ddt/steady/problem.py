@@ -152,6 +152,15 @@ def accepted_rows(t: np.ndarray) -> np.ndarray:
     return np.concatenate([np.ones(min(t.size, 1), dtype=bool), np.diff(t) > 0.0])
 
 
+def melt_vars(rb, r_o: float, c_v: float) -> dict:
+    """The melting variables along the path (docs/melting.md) from the
+    record columns 12-14 of :func:`meso_ddt.steady.path.march`: melt
+    fraction averaged over the sphere, molten radius (m) and the Eq. 5
+    dissipation withheld from molten material by ``melt = cap`` (J/kg)."""
+    return {"f_melt": ("xi", rb[:, 12]), "r_melt": ("xi", r_o * rb[:, 13]),
+            "e_withheld": ("xi", c_v * rb[:, 14])}
+
+
 def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
                   rb, rT, rL, method: str) -> xr.Dataset:
     """Assemble the steady Dataset from the kernel's records (columns of
@@ -178,6 +187,8 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
         "T": ("xi", rb[:, 11]), "lam": ("xi", rb[:, 10]),
         "T_hat_centre": ("xi", rb[:, 8]), "T_hat_max": ("xi", rb[:, 9]),
     }
+    if p.melt != "off" and rb.shape[1] > 12:
+        data.update(melt_vars(rb, r_o, p.c_v))
     if rT.shape[1] == g.N:
         data["T_hat"] = (("xi", "r"), rT)
         data["lam_hat"] = (("xi", "r"), rL)

@@ -16,9 +16,10 @@ from .problem import (STATUS_MESSAGES, PathProblem, SteadyOptions, SteadySolverE
 def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
     """Call the Numba kernel; returns (status, scalars, rec_b, rec_T, rec_L)."""
     from ..sphere import settings
+    from ..sphere.layout import SP_MELT
     p = prob.params
     sp = settings(p, inert=inert, T_cut=o.T_cut, maxit=25, tol=o.newton_tol, max_level=0, rtol=o.rtol,
-                  atol=o.atol)
+                  atol=o.atol, melt_ok=True)
     ct = np.zeros(path.N_CT)
     ct[path.CT_T_INIT] = p.T0
     ct[path.CT_PHI_START] = prob.phi_start
@@ -28,7 +29,8 @@ def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
     ct[path.CT_MAX_STEPS] = o.max_steps
     ct[path.CT_RECORD] = 1.0 if record else 0.0
     ct[path.CT_JH] = o.jh
-    return path.march(prob.grid.g, sp, prob.bc, prob.model.m, ct)
+    march = path.march_melt if sp[SP_MELT] != 0.0 else path.march
+    return march(prob.grid.g, sp, prob.bc, prob.model.m, ct)
 
 
 def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int = 100,
@@ -60,6 +62,8 @@ def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int 
                 t_peak=scal[3], xi_peak=scal[4], S_hat_peak=params.rho_s0 * scal[5],
                 phi_at_S_hat_peak=scal[6], t_ignition=scal[7], xi_ignition=scal[8],
                 n_steps=int(scal[9]), n_rejected=int(scal[10]), n_newton=int(scal[11]))
+    if params.melt != "off":
+        info.update(f_melt_peak=scal[13], r_melt_peak=scal[14] * prob.grid.r_o)
     return build_dataset(prob, inert, o, info, rb, rT, rL, method="numba")
 
 
