@@ -35,7 +35,7 @@ from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, G_L, G_U, SP_LC, SP_MAXIT, SP_M
 from .linalg import FAST, thomas
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def T_of_H(H, T_m, Lc):
     """Temperature (K) of enthalpy ``H = T + Lc f`` (K): piecewise linear,
     slopes 1, 0, 1 (module docstring)."""
@@ -46,7 +46,7 @@ def T_of_H(H, T_m, Lc):
     return T_m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def melt_fraction(H, T_m, Lc):
     """Melt fraction f in [0, 1] of enthalpy ``H`` (K); with ``Lc = 0`` a
     step at ``T_m`` (molten above it)."""
@@ -57,13 +57,20 @@ def melt_fraction(H, T_m, Lc):
     return (H - T_m) / Lc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _slope(H, T_m, Lc):
     """dT/dH (0 or 1), the solid (and molten) side at the kinks."""
     return 0.0 if T_m < H < T_m + Lc else 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _piece(H, T_m, Lc):
+    """0 solid (H <= T_m), 1 melting, 2 molten (H >= T_m + Lc): the linear
+    pieces of T(H)."""
+    return 0 if H <= T_m else (2 if H >= T_m + Lc else 1)
+
+
+@njit(cache=True, inline="always")
 def _rate_k(H, T, sp, T_lin):
     """(k, dk/dH) of ``k = z (1 + (m - 1) f) exp(-T_a/T)`` (1/s), zero at or
     below ``T_lin`` (the reaction is negligible there, :func:`.stage.linear_limit`)."""
@@ -113,15 +120,18 @@ def full_rate_melt(H, lam, srate, grid, sp, outT, outL):
         outL[i] = w
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
     """Solve one implicit stage ``X - ch (A T(X) + qc w(X)) = rhs`` in place
     by semismooth Newton; ``rhs`` in ``wk[WK_RT]`` (H) and ``wk[WK_RL]``
     (lam). ``lam`` is eliminated exactly per cell,
     ``lam = (rhs_L + ch k)/(1 + ch k)``. On entry ``X`` holds the guess.
     Converged when the correction is within ``tol (1 + max |X|)`` and no
-    iterate was stopped at a kink. Returns the iterations, or -1 (no
-    convergence within ``maxit``, or a temperature <= 0 or NaN)."""
+    iterate was stopped at a kink, or at once when the stage is linear where
+    it was linearized (no reaction, every cell on the piece of ``T(H)`` it
+    started the iteration on: the Newton step was then exact). Returns the
+    iterations, or -1 (no convergence within ``maxit``, or a temperature
+    <= 0 or NaN)."""
     L = grid[G_L]
     U = grid[G_U]
     qc, T_m, Lc = sp[SP_QC], sp[SP_TM], sp[SP_LC]
@@ -142,6 +152,7 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
         for i in range(n):
             T[i] = T_of_H(X[i], T_m, Lc)
             Tp[i] = _slope(X[i], T_m, Lc)
+        react = False
         for i in range(n):
             acc = 0.0
             d = 1.0
@@ -155,6 +166,7 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
                 d += ch * U[i] * Tp[i]
             k, dk = _rate_k(X[i], T[i], sp, T_lin)
             if k != 0.0 or dk != 0.0:
+                react = True
                 den = 1.0 / (1.0 + ch * k)
                 acc += qc * k * (1.0 - rL[i]) * den
                 d -= ch * qc * (1.0 - rL[i]) * dk * den * den
@@ -164,6 +176,7 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
         d_max = 0.0
         x_hi = 0.0
         stopped = False
+        same = True
         for i in range(n):
             x_old = X[i]
             x_new = x_old + dx[i]
@@ -173,11 +186,12 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
                     x_new = kink
                     stopped = True
             X[i] = x_new
+            same = same and _piece(x_new, T_m, Lc) == _piece(x_old, T_m, Lc)
             d_max = max(d_max, abs(x_new - x_old))
             x_hi = max(x_hi, abs(x_new))
         if not (d_max <= 1e30 * tol * (1.0 + x_hi)):
             return -1
-        if d_max <= tol * (1.0 + x_hi) and not stopped:
+        if not stopped and (d_max <= tol * (1.0 + x_hi) or (same and not react)):
             for i in range(n):
                 Ti = T_of_H(X[i], T_m, Lc)
                 if not (Ti > 0.0):
@@ -188,7 +202,7 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def melt_step(H, lam, h, bufs, grid, sp, wk, tab, T_lin):
     """One TR-BDF2 step of the enthalpy form (as
     :func:`~meso_ddt.sphere.stage.trbdf2_step_f`: deposits ``bufs[B_DEP1]``,
