@@ -206,7 +206,7 @@ AXES = {"xi": "X", "cell": "X"}
 RESULTS = {
     "steady": ("D", "phi_f", "P_s_f", "rho_s_f", "ignited", "t_end", "t_front",
                "T_hat_peak", "t_peak", "xi_peak", "S_hat_peak", "phi_at_S_hat_peak", "t_ignition",
-               "xi_ignition", "f_melt_peak", "r_melt_peak"),
+               "xi_ignition"),
     "transient": ("D_steady", "phi_f_steady", "P_s_f_steady", "ignited", "wave_formed",
                   "D_measured", "D_rel_error", "phi_f", "P_s_f", "t_end", "piston_impulse", "piston_work",
                   "face_ignited", "n_ignited_cells", "t_steady", "x_front_steady",

@@ -10,8 +10,10 @@ TR-BDF2 (gamma = 2 - sqrt 2), L-stable and stiffly accurate: both stages
 solve ``U - c h F(U) = rhs`` with the same ``c = 1 - 1/sqrt 2``.
 ``lam_hat`` is eliminated exactly per cell, so each Newton iteration is one
 tridiagonal solve (:mod:`.linalg`). The deposits (K) of the step come from
-:mod:`.deposit` in ``bufs``. Arrays and floats only; named rows in
-:mod:`.layout`.
+:mod:`.deposit` in ``bufs``; the error estimate is in :mod:`.errest`;
+with melting on, :func:`melt_or_fast` takes the enthalpy form of
+:mod:`.melt` where the sphere reaches ``T_m``. Arrays and floats only;
+named rows in :mod:`.layout`.
 """
 from __future__ import annotations
 

@@ -152,6 +152,9 @@ def accepted_rows(t: np.ndarray) -> np.ndarray:
     return np.concatenate([np.ones(min(t.size, 1), dtype=bool), np.diff(t) > 0.0])
 
 
+MELT_RESULTS = ("f_melt_peak", "r_melt_peak")     # results of a steady file with melting on
+
+
 def melt_vars(rb, r_o: float, c_v: float) -> dict:
     """The melting variables along the path (docs/melting.md) from the
     record columns 12-14 of :func:`meso_ddt.steady.path.march`: melt
@@ -198,8 +201,9 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
                   solid=p.solid, inert=int(inert), ignited=int(ignited), method=method,
                   message=STATUS_MESSAGES[info["status"]], N=g.N, r_o=r_o,
                   r_c0=loc.r_c0(p), t_obs=o.t_obs, T_cut=o.T_cut, rtol=o.rtol, atol=o.atol, **info)
+    melt_peaks = {k: values.pop(k) for k in MELT_RESULTS if k in values}
     results, settings = split_results(values, "steady")
-    data.update(scalar_vars(results, "steady"))
+    data.update(scalar_vars({**results, **melt_peaks}, "steady"))
     ds = xr.Dataset(data, coords={"xi": ("xi", xi, var_attrs("xi")), "r": ("r", g.r, var_attrs("r"))})
     ds.attrs = {**global_attrs("meso_ddt steady compaction wave", params_toml(p)), **settings}
     return ds
