@@ -68,12 +68,13 @@ def test_T_of_H_is_piecewise_linear_and_reversible():
         assert T + Lc * f == pytest.approx(H, rel=1e-15)
 
 
-def test_plateau_at_T_melt_lasts_rho_L_over_S_hat():
+@pytest.mark.parametrize("dTm_dP", [0.0, 6e-8])
+def test_plateau_at_T_melt_lasts_rho_L_over_S_hat(dTm_dP):
     """k = 0, uniform deposit at a constant rate: every cell heats at
-    S_hat/(rho c_v), stays at T_melt for exactly rho L_melt / S_hat, then
-    heats again; the temperature follows the exact piecewise-linear history
-    at every step to round-off."""
-    p = Params(melt="latent", k=0.0)
+    S_hat/(rho c_v), stays at T_m (T_melt + dTm_dP P_Y) for exactly
+    rho L_melt / S_hat, then heats again; the temperature follows the exact
+    piecewise-linear history at every step to round-off."""
+    p = Params(melt="latent", k=0.0, dTm_dP=dTm_dP)
     g = make_grid(8, 13.76e-6, p.alpha)
     e_rate = 1.0e8                           # J kg-1 s-1, S_hat = rho_s0 e_rate
     S_hat = p.rho_s0 * e_rate
@@ -102,6 +103,28 @@ def test_plateau_at_T_melt_lasts_rho_L_over_S_hat():
     start = t[j0] + (p.T_m - T_hist[j0]) * p.c_v / e_rate
     end = t[j1] - (T_hist[j1] - p.T_m) * p.c_v / e_rate
     assert end - start == pytest.approx(p.rho_s0 * p.L_melt / S_hat, rel=1e-10)
+
+
+@pytest.mark.parametrize("melt_rate", [0.0, 10.0])
+def test_melt_rate_scales_the_reaction_in_molten_material(melt_rate):
+    """k = 0, no deposit: over one short step a molten cell reacts
+    melt_rate times as fast as with melt_rate = 1, a half-molten one
+    (1 + melt_rate)/2 times, a solid one as fast."""
+    base = Params(melt="latent", k=0.0, T_melt=900.0, q=1500.0)     # heat release 1 K per unit lam
+    Lc = base.L_melt / base.c_v
+    H0 = np.array([890.0, base.T_m + 0.5 * Lc, 910.0 + Lc])     # solid, half molten, molten
+    g = make_grid(3, 13.76e-6, 0.0)
+    h = 1e-8 / (C_STAGE * base.z * math.exp(-base.T_a / 890.0))   # ch k ~ 1e-8: lam linear in k
+    dlam = {}
+    for m in (1.0, melt_rate):
+        p = base.replace(melt_rate=m)
+        st = Stepper(g, settings(p, max_level=0, melt_ok=True), h)
+        H, lam = H0.copy(), np.zeros(3)
+        st.step(H, lam)
+        dlam[m] = lam
+    ratio = dlam[melt_rate] / dlam[1.0]
+    assert dlam[1.0].min() > 0.0
+    assert ratio == pytest.approx([1.0, 0.5 * (1.0 + melt_rate), melt_rate], rel=1e-5)
 
 
 def _neumann_lambda(Lc, T1, T_m, T2):
