@@ -266,3 +266,19 @@ def test_numba_and_scipy_paths_agree_latent(R, u_inert):
     r = threshold(p, lo=0.5 * u_inert, hi=2.0 * u_inert)
     assert not ignites(r.u_p_lo - 0.1, p, method="scipy")
     assert ignites(r.u_p_hi + 0.1, p, method="scipy")
+
+
+def test_melt_state_is_the_outer_edge_of_the_melt():
+    """melt_state: the volume-averaged melt fraction, and the molten radius
+    placed in the outermost melting cell by volume (a molten ball of three
+    cells and a quarter of the fourth: r_m^3 = r_3^3 + (r_4^3 - r_3^3)/4)."""
+    from meso_ddt.sphere.melt import melt_state
+    g = make_grid(10, 1.0, 1.0)
+    Lc = 100.0
+    H = np.full(10, 300.0)
+    H[:3] = 700.0                    # molten
+    H[3] = 553.0 + 0.25 * Lc         # a quarter molten
+    f_avg, r_m = melt_state(H, g.a, g.b, 553.0, Lc)
+    assert f_avg == pytest.approx(g.b[2] + 0.25 * g.w[3], rel=1e-14)
+    assert r_m == pytest.approx((g.a[3] + 0.25 * g.w[3]) ** (1.0 / 3.0), rel=1e-14)
+    assert melt_state(np.full(10, 300.0), g.a, g.b, 553.0, Lc) == (0.0, 0.0)
