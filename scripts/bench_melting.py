@@ -7,7 +7,7 @@ sphere at fixed steps ``--h`` through the driver
 (:func:`meso_ddt.sphere.driver.sphere_step`, and its melting twin), as the
 transient solver's spheres take it; both runs do the same steps, so the
 ratio is the cost of the melting kernel itself. Prints both times (best of
-``--repeat``), the ratio, and the peak centre temperatures.
+``--repeat``, interleaved), the ratio, and the peak centre temperatures.
 
     python scripts/bench_melting.py [--u-p 85.6] [--h 2e-9] [--N 100]
 """
@@ -78,23 +78,26 @@ def main(argv=None):
     ap.add_argument("--u-p", type=float, default=85.6)
     ap.add_argument("--h", type=float, default=2e-9)
     ap.add_argument("--N", type=int, default=100)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args(argv)
     from meso_ddt.sphere import make_grid
     hist, r_o = history(a.u_p, a.h, a.N)
-    out = {}
+    runs = {}
     for melt, kernel in (("off", replay), ("latent", replay_melt)):
         p = Params(melt=melt)
         g = make_grid(a.N, r_o, p.alpha).g
         sp = settings(p, inert=True, max_level=20, melt_ok=True)
-        best = np.inf
-        for _ in range(a.repeat + 1):          # the first call compiles (or loads) the kernel
-            T = np.full(a.N, p.T0)
+        kernel(np.full(a.N, p.T0), np.zeros(a.N), hist, a.h, g, sp)    # compile (or load) it
+        runs[melt] = (kernel, g, sp, p.T0)
+    out = {m: (np.inf, 0.0) for m in runs}
+    for _ in range(a.repeat):                  # interleaved, so that both see the same load
+        for melt, (kernel, g, sp, T0) in runs.items():
+            T = np.full(a.N, T0)
             lam = np.zeros(a.N)
             t = time.perf_counter()
             peak = kernel(T, lam, hist, a.h, g, sp)
-            best = min(best, time.perf_counter() - t) if _ else best
-        out[melt] = (best, peak)
+            out[melt] = (min(out[melt][0], time.perf_counter() - t), peak)
+    for melt, (best, peak) in out.items():
         print(f"melt = {melt:7s} {hist.shape[1]} steps of {a.h:g} s: {best * 1e3:8.2f} ms, "
               f"peak centre T_hat {peak:.2f} K")
     print(f"ratio latent / off: {out['latent'][0] / out['off'][0]:.3f}")

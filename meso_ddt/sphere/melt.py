@@ -18,7 +18,8 @@ so the sphere's energy ``c_v <H> - q <lam>`` (J/kg, ``<.>`` the volume
 average) changes only by the deposit, to round-off, melting and
 refreezing alike. Each implicit stage is solved by a semismooth Newton
 method: the Jacobian ``I - ch (A diag(T') + diag(R'))`` (``T'`` in {0, 1},
-the solid side at a kink) is tridiagonal, one Thomas solve per iteration;
+the solid side at a kink) is tridiagonal, one solve per iteration (the
+factors of ``I - ch A`` beyond the melting and reacting cells);
 an iterate that crosses a kink of ``T(H)`` stops on it, so that the next
 linearization is the one of the piece it moves into. Arrays and floats
 only; the TR-BDF2 tableau comes in as a tuple from :mod:`.stage`.
@@ -29,10 +30,10 @@ import math
 import types
 
 from .._numba import njit
-from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, G_L, G_U, SP_LC, SP_MAXIT, SP_MRATE, SP_QC, SP_TA, SP_TM,
-                     SP_TOL, SP_Z, WK_CFH, WK_DI, WK_ERR, WK_FGT, WK_JAC, WK_LO, WK_LS, WK_RES, WK_RHS,
-                     WK_RL, WK_RT, WK_TS)
-from .linalg import FAST, thomas
+from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, F_CF, F_IM, F_QF, G_L, G_U, SP_LC, SP_MAXIT, SP_MRATE,
+                     SP_QC, SP_TA, SP_TM, SP_TOL, SP_Z, WK_CFH, WK_DI, WK_ERR, WK_JAC, WK_LS, WK_RES,
+                     WK_RHS, WK_RL, WK_RT, WK_TS)
+from .linalg import FAST
 
 
 @njit(cache=True, inline="always")
@@ -121,11 +122,44 @@ def full_rate_melt(H, lam, srate, grid, sp, outT, outL):
 
 
 @njit(cache=True, fastmath=FAST)
-def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
+def _newton_solve(res, dx, ch, grid, F, Tp, dR, top, cp):
+    """Solve ``J dx = res`` for the stage Jacobian
+    ``J = I - ch (A diag(Tp) + diag(dR))``: rows above ``top`` are those of
+    ``I - ch A`` (``Tp = 1`` there and on row ``top``'s neighbour, no
+    reaction), eliminated with the shared factors ``F``
+    (:func:`~meso_ddt.sphere.linalg.factor_conduction`); rows ``0..top``
+    afresh (``cp`` scratch)."""
+    L = grid[G_L]
+    U = grid[G_U]
+    cf = F[F_CF]
+    im = F[F_IM]
+    qf = F[F_QF]
+    n = res.shape[0]
+    y_next = 0.0
+    for i in range(n - 1, top, -1):
+        y_next = res[i] * im[i] + qf[i] * y_next
+        dx[i] = y_next
+    c_next = cf[top + 1] if top + 1 < n else 0.0
+    for i in range(top, -1, -1):
+        up = ch * U[i] * Tp[i + 1] if i < n - 1 else 0.0          # -(upper entry)
+        lo = ch * L[i] * Tp[i - 1] if i > 0 else 0.0              # -(lower entry)
+        inv = 1.0 / (1.0 + ch * (L[i] + U[i]) * Tp[i] - ch * dR[i] + up * c_next)
+        y_next = (res[i] + up * y_next) * inv
+        dx[i] = y_next
+        c_next = -lo * inv
+        cp[i] = c_next
+    for i in range(1, n):
+        dx[i] -= (cp[i] if i <= top else cf[i]) * dx[i - 1]
+
+
+@njit(cache=True, fastmath=FAST)
+def melt_stage_solve(X, lam, ch, grid, F, sp, T_lin, wk):
     """Solve one implicit stage ``X - ch (A T(X) + qc w(X)) = rhs`` in place
     by semismooth Newton; ``rhs`` in ``wk[WK_RT]`` (H) and ``wk[WK_RL]``
     (lam). ``lam`` is eliminated exactly per cell,
     ``lam = (rhs_L + ch k)/(1 + ch k)``. On entry ``X`` holds the guess.
+    ``F``: the factors of ``I - ch A``, which serve the rows beyond the
+    outermost melting or reacting cell (:func:`_newton_solve`).
     Converged when the correction is within ``tol (1 + max |X|)`` and no
     iterate was stopped at a kink, or at once when the stage is linear where
     it was linearized (no reaction, every cell on the piece of ``T(H)`` it
@@ -141,38 +175,35 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
     rL = wk[WK_RL]
     T = wk[WK_JAC]
     Tp = wk[WK_RHS]
-    lo = wk[WK_LO]
-    di = wk[WK_DI]
-    up = wk[WK_FGT]
+    dR = wk[WK_DI]
     res = wk[WK_RES]
     dx = wk[WK_ERR]
     cp = wk[WK_CFH]
     n = X.shape[0]
     for it in range(1, maxit + 1):
+        top = -1
         for i in range(n):
             T[i] = T_of_H(X[i], T_m, Lc)
             Tp[i] = _slope(X[i], T_m, Lc)
+            if Tp[i] == 0.0 or T[i] > T_lin:
+                top = i
+        top = min(top + 1, n - 1) if top >= 0 else -1
         react = False
         for i in range(n):
             acc = 0.0
-            d = 1.0
             if i > 0:
                 acc += L[i] * (T[i - 1] - T[i])
-                lo[i] = -ch * L[i] * Tp[i - 1]
-                d += ch * L[i] * Tp[i]
             if i < n - 1:
                 acc += U[i] * (T[i + 1] - T[i])
-                up[i] = -ch * U[i] * Tp[i + 1]
-                d += ch * U[i] * Tp[i]
+            dR[i] = 0.0
             k, dk = _rate_k(X[i], T[i], sp, T_lin)
             if k != 0.0 or dk != 0.0:
                 react = True
                 den = 1.0 / (1.0 + ch * k)
                 acc += qc * k * (1.0 - rL[i]) * den
-                d -= ch * qc * (1.0 - rL[i]) * dk * den * den
-            di[i] = d
+                dR[i] = qc * (1.0 - rL[i]) * dk * den * den
             res[i] = rT[i] + ch * acc - X[i]
-        thomas(lo, di, up, res, dx, cp)
+        _newton_solve(res, dx, ch, grid, F, Tp, dR, top, cp)
         d_max = 0.0
         x_hi = 0.0
         stopped = False
@@ -203,13 +234,14 @@ def melt_stage_solve(X, lam, ch, grid, sp, T_lin, wk):
 
 
 @njit(cache=True, fastmath=FAST)
-def melt_step(H, lam, h, bufs, grid, sp, wk, tab, T_lin):
+def melt_step(H, lam, h, bufs, grid, F, sp, wk, tab, T_lin):
     """One TR-BDF2 step of the enthalpy form (as
     :func:`~meso_ddt.sphere.stage.trbdf2_step_f`: deposits ``bufs[B_DEP1]``,
     ``bufs[B_DEPT]`` (K), result in ``bufs[B_TN]``, ``bufs[B_LN]``, stage
     values in ``wk[WK_TS]``, ``wk[WK_LS]``). ``tab`` = (C_STAGE, GAMMA,
-    W_STAR, W_N), the tableau of :mod:`.stage`; ``T_lin`` (K): the reaction
-    is negligible at or below it. Returns the Newton iterations, or -1."""
+    W_STAR, W_N), the tableau of :mod:`.stage`; ``F`` the factors of
+    ``I - C_STAGE h A``; ``T_lin`` (K): the reaction is negligible at or
+    below it. Returns the Newton iterations, or -1."""
     c_stage, gam, w_star, w_n = tab
     L = grid[G_L]
     U = grid[G_U]
@@ -244,7 +276,7 @@ def melt_step(H, lam, h, bufs, grid, sp, wk, tab, T_lin):
             rT[i] += ch * qc * w
             rL[i] += ch * w
             clip_lam(rT, rL, qc, i)
-    it1 = melt_stage_solve(Hs, Ls, ch, grid, sp, T_lin, wk)
+    it1 = melt_stage_solve(Hs, Ls, ch, grid, F, sp, T_lin, wk)
     if it1 < 0:
         return -1
     # stage 2: BDF2 through t, t + GAMMA h, t + h
@@ -253,7 +285,7 @@ def melt_step(H, lam, h, bufs, grid, sp, wk, tab, T_lin):
         rL[i] = w_star * Ls[i] - w_n * lam[i]
         H_out[i] = Hs[i] + (Hs[i] - H[i]) * (1.0 - gam) / gam
         clip_lam(rT, rL, qc, i)
-    it2 = melt_stage_solve(H_out, lam_out, ch, grid, sp, T_lin, wk)
+    it2 = melt_stage_solve(H_out, lam_out, ch, grid, F, sp, T_lin, wk)
     if it2 < 0:
         return -1
     return it1 + it2

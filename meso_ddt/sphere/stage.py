@@ -398,7 +398,7 @@ def melt_or_fast(T, lam, h, bufs, grid, F, sp, wk):
             return it
     ch = C_STAGE * h
     T_lin = linear_limit(ch, sp[SP_QC], sp[SP_Z] * max(1.0, sp[SP_MRATE]), sp[SP_TA])
-    return melt_step(T, lam, h, bufs, grid, sp, wk, (C_STAGE, GAMMA, W_STAR, W_N), T_lin)
+    return melt_step(T, lam, h, bufs, grid, F, sp, wk, (C_STAGE, GAMMA, W_STAR, W_N), T_lin)
 
 
 @njit(cache=True, fastmath=FAST)
