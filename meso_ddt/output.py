@@ -86,6 +86,12 @@ VAR_ATTRS = {
     "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
     "T_hat_peak": ("K", "peak centre hot-spot temperature so far (an ignited sphere, sphere_state 2, "
                         "holds the value of the step that crossed T_cut, the burnt state: no peak)"),
+    # melting in the sphere (docs/melting.md)
+    "f_melt": ("1", "melt fraction averaged over the hot-spot sphere"),
+    "r_melt": ("m", "molten radius: outer edge of the melt in the hot-spot sphere"),
+    "e_withheld": ("J kg-1", "cumulative Eq. 5 dissipation withheld from molten material (melt = cap)"),
+    "f_melt_peak": ("1", "peak melt fraction averaged over the hot-spot sphere"),
+    "r_melt_peak": ("m", "peak molten radius of the hot-spot sphere"),
     "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
                             "dissipation of the hydro step)"),
     "sphere_state": ("", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),

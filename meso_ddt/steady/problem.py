@@ -152,6 +152,18 @@ def accepted_rows(t: np.ndarray) -> np.ndarray:
     return np.concatenate([np.ones(min(t.size, 1), dtype=bool), np.diff(t) > 0.0])
 
 
+MELT_RESULTS = ("f_melt_peak", "r_melt_peak")     # results of a steady file with melting on
+
+
+def melt_vars(rb, r_o: float, c_v: float) -> dict:
+    """The melting variables along the path (docs/melting.md) from the
+    record columns 12-14 of :func:`meso_ddt.steady.path.march`: melt
+    fraction averaged over the sphere, molten radius (m) and the Eq. 5
+    dissipation withheld from molten material by ``melt = cap`` (J/kg)."""
+    return {"f_melt": ("xi", rb[:, 12]), "r_melt": ("xi", r_o * rb[:, 13]),
+            "e_withheld": ("xi", c_v * rb[:, 14])}
+
+
 def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
                   rb, rT, rL, method: str) -> xr.Dataset:
     """Assemble the steady Dataset from the kernel's records (columns of
@@ -178,6 +190,8 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
         "T": ("xi", rb[:, 11]), "lam": ("xi", rb[:, 10]),
         "T_hat_centre": ("xi", rb[:, 8]), "T_hat_max": ("xi", rb[:, 9]),
     }
+    if p.melt != "off" and rb.shape[1] > 12:
+        data.update(melt_vars(rb, r_o, p.c_v))
     if rT.shape[1] == g.N:
         data["T_hat"] = (("xi", "r"), rT)
         data["lam_hat"] = (("xi", "r"), rL)
@@ -187,8 +201,9 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
                   solid=p.solid, inert=int(inert), ignited=int(ignited), method=method,
                   message=STATUS_MESSAGES[info["status"]], N=g.N, r_o=r_o,
                   r_c0=loc.r_c0(p), t_obs=o.t_obs, T_cut=o.T_cut, rtol=o.rtol, atol=o.atol, **info)
+    melt_peaks = {k: values.pop(k) for k in MELT_RESULTS if k in values}
     results, settings = split_results(values, "steady")
-    data.update(scalar_vars(results, "steady"))
+    data.update(scalar_vars({**results, **melt_peaks}, "steady"))
     ds = xr.Dataset(data, coords={"xi": ("xi", xi, var_attrs("xi")), "r": ("r", g.r, var_attrs("r"))})
     ds.attrs = {**global_attrs("meso_ddt steady compaction wave", params_toml(p)), **settings}
     return ds
