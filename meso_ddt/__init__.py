@@ -13,9 +13,8 @@ The functions are imported on first use, so ``import meso_ddt`` stays fast.
 (The steady solver is ``md.steady_wave``: ``meso_ddt.steady`` is its
 subpackage.)
 """
+from ._version import __version__
 from .params import ParameterError, Params
-
-__version__ = "0.1.0"
 
 from . import plugin_checks  # noqa: E402,F401  (installs the plug-in registration checks)
 API = ("steady_wave", "threshold", "run", "tube_threshold", "sweep", "plot", "parameters", "run_config",

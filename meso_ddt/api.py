@@ -431,8 +431,8 @@ def plot(data, output=None):
 
     >>> fig = md.plot(md.steady_wave(85.6, inert=True, N=50), output="steady.png")
     """
-    from .plotting import _check_output as check_figure_path
-    from .plotting import figure_for_file, save
+    from .figures import figure_for_file, save
+    from .figures.style import _check_output as check_figure_path
     if output is not None:
         check_figure_path(output)               # before drawing: the ending, the directory
     with _as_file(data) as path:

@@ -45,7 +45,7 @@ import sys
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import __version__
 from .records import result_names
 
 CONVENTIONS = "CF-1.11"

@@ -9,5 +9,5 @@ from _figcommon import done, steady_args, steady_dataset
 if __name__ == "__main__":
     a = steady_args(__doc__.split("\n\n")[0], "fig2.png", 85.6, inert=True)
     ds = steady_dataset(a, inert=True)
-    from meso_ddt.plotting import fig2, save
+    from meso_ddt.figures import fig2, save
     done(save(fig2(ds), a.output), ds)

@@ -10,5 +10,5 @@ from _figcommon import done, steady_args, steady_dataset
 if __name__ == "__main__":
     a = steady_args(__doc__.split("\n\n")[0], "fig4.png", 85.6, inert=True)
     ds = steady_dataset(a, inert=True)
-    from meso_ddt.plotting import fig4, save
+    from meso_ddt.figures import fig4, save
     done(save(fig4(ds), a.output), ds)

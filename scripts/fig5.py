@@ -14,5 +14,5 @@ from _figcommon import done, steady_args, steady_dataset
 if __name__ == "__main__":
     a = steady_args(__doc__.split("\n\n")[0], "fig5.png", 85.58, inert=False)
     ds = steady_dataset(a, inert=False)
-    from meso_ddt.plotting import fig5, save
+    from meso_ddt.figures import fig5, save
     done(save(fig5(ds), a.output), ds)

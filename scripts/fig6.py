@@ -10,5 +10,5 @@ from _figcommon import done, steady_args, steady_dataset
 if __name__ == "__main__":
     a = steady_args(__doc__.split("\n\n")[0], "fig6.png", 85.58, inert=False)
     ds = steady_dataset(a, inert=False)
-    from meso_ddt.plotting import fig6, save
+    from meso_ddt.figures import fig6, save
     done(save(fig6(ds), a.output), ds)

@@ -19,7 +19,7 @@ if __name__ == "__main__":
     ap.add_argument("--config", default=os.path.join(os.path.dirname(__file__), "..", "runs", "fig7.toml"))
     ap.add_argument("--scheduler", default=None)
     a = ap.parse_args()
-    from meso_ddt.plotting import fig7, save
+    from meso_ddt.figures import fig7, save
     from meso_ddt.studies import open_sweeps, run_sweeps, summary_table
     if a.run:
         run_sweeps(a.config, a.file, scheduler=a.scheduler)

@@ -23,7 +23,7 @@ import numpy as np
 import _figcommon  # noqa: F401  (puts the repository on sys.path)
 
 from meso_ddt.params import DEFAULT
-from meso_ddt.plotting import PARAM_LABELS, fig7_closures, save
+from meso_ddt.figures import PARAM_LABELS, fig7_closures, save
 from meso_ddt.studies import open_sweeps
 from meso_ddt.tomlio import embedded
 

@@ -17,7 +17,7 @@ if __name__ == "__main__":
     a = ap.parse_args()
     import xarray as xr
 
-    from meso_ddt.plotting import fig_transient, save
+    from meso_ddt.figures import fig_transient, save
     with xr.open_dataset(a.file) as ds:
         ds = ds.drop_vars(["T_hat", "lam_hat"], errors="ignore").load()
     print(f"written {save(fig_transient(ds, cells=a.cells), a.output)}")

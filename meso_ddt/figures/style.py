@@ -1,0 +1,138 @@
+"""Shared pieces of the figures (the bottom of :mod:`meso_ddt.figures`):
+units and labels, the Agg-canvas Figure, panel tags, tick labels without
+offset text, log-axis labels as plain numbers, and :func:`save`.
+
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas,
+so importing this package never changes the pyplot backend.
+"""
+from __future__ import annotations
+
+import os
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib import ticker
+from matplotlib.figure import Figure
+
+from ..params import ParameterError
+
+FORMATS = (".png", ".pdf", ".svg")
+MM, UM, US, MPA = 1e3, 1e6, 1e6, 1e-6
+PER_CM3 = 1e-6          # m-3 -> cm-3
+GW_CM3 = 1e-15          # W m-3 -> GW cm-3
+PARAM_LABELS = {
+    "gamma": (r"contacts/grain, $\gamma$", 1.0),
+    "Pc_over_Y": (r"$P_c/Y$", 1.0),
+    "PY_over_Y": (r"$P_Y/Y$", 1.0),
+    "R": (r"grain radius, $R$ ($\mu$m)", UM),
+    "phi0": (r"initial solid volume fraction, $\phi_0$", 1.0),
+    "mu_c": (r"compaction viscosity, $\mu_c$ (kg/(m s))", 1.0),
+    "k": (r"thermal conductivity, $k$ (W/(m K))", 1.0),
+    "T0": (r"initial temperature, $T_0$ (K)", 1.0),
+}
+# a swept run setting of a transient study: (axis label, scale from SI)
+RUN_AXES = {"u_p": (r"piston speed, $u_p$ (m/s)", 1.0), "dx": (r"cell size, $dx$ ($\mu$m)", 1e6),
+            "t_ramp": (r"ramp time, $t_{ramp}$ ($\mu$s)", 1e6), "accel": (r"piston acceleration (m/s$^2$)", 1.0),
+            "length": ("bed length (mm)", 1e3), "x_face": (r"$x_{face}$ (mm)", 1e3)}
+
+
+# ----------------------------------------------------------------------
+def _fig(nrows, ncols, w=4.2, h=3.2):
+    fig = Figure(figsize=(w * ncols, h * nrows), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    return fig, axes
+
+
+def _tag(ax, letter):
+    ax.set_title(f"({letter})", loc="left", fontsize="medium")
+
+
+def _pow10(values):
+    """The power of ten of the largest |value| (0 for none or all zero)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v) & (v > 0)]
+    return int(np.floor(np.log10(v.max()))) if v.size else 0
+
+
+def _unit_label(quantity, unit="", k=0):
+    """'quantity (10^k unit)': a power of ten goes into the label, never an
+    offset text over the axis."""
+    inner = " ".join(s for s in ((f"$10^{{{k}}}$" if k else ""), unit) if s)
+    return f"{quantity} ({inner})" if inner else quantity
+
+
+def _plain(ax, axis="y"):
+    """No offset or scientific-notation text on a linear axis."""
+    ax.ticklabel_format(axis=axis, style="plain", useOffset=False)
+
+
+class _LogLabels(ticker.Formatter):
+    """Tick labels of a log axis as plain numbers (5, 10, 20, not 10^1):
+    the decades and, over less than two decades, the 2 and 5 (over less
+    than one, every minor tick)."""
+
+    def __init__(self, minor=False):
+        self.minor = minor
+
+    def __call__(self, v, pos=None):
+        if not v > 0:
+            return ""
+        k = np.floor(np.log10(v) + 1e-9)
+        m = v / 10.0 ** k
+        if not self.minor:
+            return f"{v:g}" if np.isclose(m, 1.0) else ""
+        lo, hi = sorted(self.axis.get_view_interval()) if self.axis is not None else (1.0, 1e9)
+        span = np.log10(hi / lo) if lo > 0 else 9.0
+        if span < 1.0 or (span < 2.0 and any(np.isclose(m, s) for s in (2.0, 5.0))):
+            return f"{v:.3g}"
+        return ""
+
+
+def _log_labels(axis):
+    """Plain-number labels (:class:`_LogLabels`) on the log ``axis``
+    (an ``Axes.xaxis`` or ``yaxis``)."""
+    axis.set_major_formatter(_LogLabels())
+    axis.set_minor_formatter(_LogLabels(minor=True))
+    xy = axis.axis_name
+    rc = mpl.rcParams
+    axis.set_tick_params(which="minor", pad=rc[f"{xy}tick.major.size"] + rc[f"{xy}tick.major.pad"]
+                         - rc[f"{xy}tick.minor.size"])      # minor labels level with the major ones
+
+
+def run_axis(ds, dim):
+    """(label, scale) of a swept coordinate."""
+    if dim in RUN_AXES:
+        return RUN_AXES[dim]
+    units = str(ds[dim].attrs.get("units", "")).replace("m s-1", "m/s")
+    name = ds[dim].attrs.get("long_name", dim)
+    return (f"{name} ({units})" if units else name), 1.0
+
+
+def _need(ds, names, what):
+    missing = [n for n in names if n not in ds.variables]
+    if missing:
+        raise ParameterError([f"{what} needs variable(s) {', '.join(missing)}, which the file lacks"])
+
+
+
+def _check_output(output) -> str:
+    output = os.fspath(output)
+    ext = os.path.splitext(output)[1].lower()
+    if ext not in FORMATS:
+        raise ParameterError([f"output = {output!r}: the figure file must end in "
+                              f"{', '.join(FORMATS)}"])
+    from ..output import check_writable
+    msg = check_writable(output, ext)
+    if msg:
+        raise ParameterError([msg])
+    return output
+
+
+def save(fig: Figure, output: str) -> str:
+    """Write ``fig`` to ``output`` (.png, .pdf or .svg, 150 dpi); returns it."""
+    output = _check_output(output)
+    fig.savefig(output, dpi=150)
+    return output
+

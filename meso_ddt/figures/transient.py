@@ -1,0 +1,193 @@
+"""The transient figure: x-t diagrams of phi and P, the hot-spot map and the
+hot-spot history of a transient file (:func:`fig_transient`)."""
+from __future__ import annotations
+
+import warnings
+
+import matplotlib as mpl
+import matplotlib.patches  # noqa: F401  (mpl.patches)
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..output import result, scalars
+from ..records import IgnitionRecord
+from .style import MM, MPA, UM, US, _fig, _need, _plain, _tag
+
+IGNITED_GREY = "0.8"           # the hot-spot map where the spheres have ignited
+
+
+def _refine_time(t, fields, rows=400):
+    """The frames linearly interpolated in time onto about ``rows`` times
+    (at most 16 per frame interval), so that an x-t map is not a staircase
+    of the frame spacing: (fine times, fields on them). NaN stays NaN."""
+    k = int(np.clip(np.ceil(rows / max(t.size - 1, 1)), 1, 16))
+    if t.size < 2 or k == 1:
+        return t, fields
+    s = np.linspace(0.0, 1.0, k + 1)[:-1]
+    tf = np.append((t[:-1, None] + s[None, :] * np.diff(t)[:, None]).ravel(), t[-1])
+    j = np.minimum(np.repeat(np.arange(t.size - 1), k), t.size - 2)
+    j = np.append(j, t.size - 2)
+    w = np.append(np.tile(s, t.size - 1), 1.0)[:, None]
+    return tf, [f[j] * (1.0 - w) + f[j + 1] * w for f in fields]
+
+
+def _x_digits(ds):
+    """Decimals of a position in mm that resolve the cell size."""
+    dx = float(ds.attrs.get("dx", 0.0) or 0.0) * MM
+    return max(2, int(np.ceil(-np.log10(dx))) + 1) if dx > 0 else 3
+
+
+def _ignition_marks(ds, x, t):
+    """[(label, marker, colour, x (mm), t (us), cell)] of the first ignition
+    (any cell) and, where another, the first ignition beyond x_face (the
+    file's :class:`~meso_ddt.records.IgnitionRecord`)."""
+    rec = IgnitionRecord.decode(scalars(ds))
+    if rec is None:
+        return []
+    marks = []
+    nd = _x_digits(ds)
+    cells = ds["cell"].values if "cell" in ds else np.arange(x.shape[1])
+    for g, what, marker, colour in ((rec.anywhere, "first ignition", "*", "red"),
+                                    (rec.beyond_face, r"first beyond $x_{face}$", "P", "deepskyblue")):
+        if g is None or not np.isfinite(g.time) or (marks and g.cell == marks[0][5]):
+            continue
+        col = int(np.argmin(np.abs(cells - g.cell)))
+        xi = float(np.interp(g.time * US, t, x[:, col]))
+        label = (f"{what}: cell {g.cell}, t = {g.time * US:.3g} $\\mu$s"
+                 + (f", $x_0$ = {g.x0 * MM:.{nd}f} mm" if np.isfinite(g.x0) else ""))
+        marks.append((label, marker, colour, xi, g.time * US, g.cell))
+    return marks
+
+
+def _transient_title(ds):
+    a = ds.attrs
+    drive = str(a.get("drive", "") or "")
+    if drive == "ramp" and a.get("t_ramp") is not None:
+        drive += rf" drive ($t_{{ramp}}$ = {float(a['t_ramp']) * US:g} $\mu$s)"
+    elif drive:
+        drive += " drive"
+    bits = [f"$u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s", drive]
+    if a.get("dx"):
+        bits.append(rf"dx = {float(a['dx']) * UM:g} $\mu$m")
+    if a.get("length"):
+        bits.append(f"bed {float(a['length']) * MM:g} mm")
+    if a.get("N"):
+        bits.append(f"N = {int(a['N'])}")
+    if int(result(ds, "ignited", 0)):
+        bits.append("ignited")
+    return "Transient run: " + ", ".join(b for b in bits if b)
+
+
+def _hot_spot_scale(T, ignited):
+    """vmin/vmax of the hot-spot map: the temperatures of the spheres that
+    are not ignited and do not ignite by the next frame (a sphere's last
+    frame before it ignites is its thermal runaway, no hot spot of the
+    wave's). {} when there are none."""
+    keep = np.isfinite(T)
+    if ignited is not None:
+        soon = np.zeros_like(ignited)
+        soon[:-1] = ignited[1:]
+        keep &= ~ignited & ~soon
+    if not keep.any():
+        keep = np.isfinite(T)
+    if not keep.any():
+        return {}
+    lo, hi = float(np.min(T[keep])), float(np.max(T[keep]))
+    return {"vmin": lo, "vmax": max(hi, lo + 1e-9)}
+
+
+def fig_transient(ds, cells=None) -> Figure:
+    """x-t diagrams of phi and P, the hot-spot map T_hat_max(x, t) and the
+    hot-spot history (max T_hat over the bed, and at a few cells) of a
+    transient file (dims t_frame, cell; x(t_frame, cell)). The maps are
+    interpolated linearly in time between the frames; the compaction
+    front (x_front) is dashed, the piston face solid. Ignited spheres
+    (``sphere_state`` 2) are left out of the hot-spot map and history,
+    whose colour scale is that of the spheres not ignited
+    (:func:`_hot_spot_scale`, their runaway saturates it): they are frozen
+    at the burnt state of the step that crossed T_cut (4000-4800 K), no
+    peak of the wave's; their ignitions are marked instead (small stars:
+    the first frame in which each had ignited; the map is blank where they
+    are), and the run's first ignition (cell, time) by a large star."""
+    _need(ds, ["x", "phi"], "the x-t diagram")
+    ignited = None
+    if "sphere_state" in ds and "T_hat_max" in ds:
+        ignited = ds["sphere_state"].values == 2
+        ds = ds.assign(T_hat_max=ds["T_hat_max"].where(~ignited))
+    t = ds["t_frame"].values * US
+    x = ds["x"].values * MM
+    fig, ax = _fig(2, 2, w=4.8, h=3.4)
+    marks = _ignition_marks(ds, x, t)
+    front = ds["x_front"].values * MM if "x_front" in ds.variables and ds["x_front"].ndim == 1 else None
+    piston = ds["x_piston"].values * MM if "x_piston" in ds.variables and ds["x_piston"].ndim == 1 else None
+
+    def xt(a, var, scale, label, cmap, robust=False):
+        raw = ds[var].values * scale
+        tf, (xf, z) = _refine_time(t, [x, raw])
+        tt = np.broadcast_to(tf[:, None], xf.shape)
+        kw, extend = {}, "neither"
+        if robust:
+            kw = _hot_spot_scale(raw, ignited)
+            extend = "max" if kw and np.nanmax(raw) > kw["vmax"] else "neither"
+        cm = mpl.colormaps[cmap].with_extremes(bad=IGNITED_GREY)
+        m = a.pcolormesh(xf, tt, np.ma.masked_invalid(z), shading="auto", cmap=cm, rasterized=True, **kw)
+        fig.colorbar(m, ax=a, label=label, extend=extend)
+        if front is not None:
+            a.plot(front, t, "--", color="tab:red", lw=1.0, label="compaction front")
+        if piston is not None:
+            a.plot(piston, t, "k-", lw=1.0, label="piston face")
+        for lab, mk, col, xm, tm, _ in marks:
+            a.plot([xm], [tm], mk, ms=13, mfc=col, mec="k", mew=0.8, ls="none", label=lab, zorder=6,
+                   clip_on=False)
+        a.set_xlim(np.nanmin(x), np.nanmax(x))
+        a.set_ylim(t.min(), t.max())
+        a.set_xlabel(r"$x$ (mm)")
+        a.set_ylabel(r"$t$ ($\mu$s)")
+
+    xt(ax[0], "phi", 1.0, r"$\phi$", "viridis")
+    ax[0].legend(fontsize="x-small", loc="upper left", framealpha=0.7)
+    _tag(ax[0], "a")
+    if "P" in ds:
+        xt(ax[1], "P", MPA, r"$P$ (MPa)", "cividis")
+    else:
+        ax[1].set_axis_off()
+    _tag(ax[1], "b")
+    hot = "T_hat_max" if "T_hat_max" in ds else ("T" if "T" in ds else None)
+    if hot:
+        xt(ax[2], hot, 1.0, (r"$\hat{T}_{max}$, not ignited" if hot == "T_hat_max" else r"$T$") + " (K)",
+           "inferno", robust=True)
+        if ignited is not None and ignited.any():
+            k = np.argmax(ignited, axis=0)                  # first frame in which each cell had ignited
+            c = np.flatnonzero(ignited.any(axis=0))
+            star, = ax[2].plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
+                               label="ignited")
+            grey = mpl.patches.Patch(color=IGNITED_GREY)
+            ax[2].legend([star, grey], ["ignited (first frame)", "ignited, frozen (not shown)"],
+                         fontsize="x-small", loc="upper left", framealpha=0.7)
+        _history(ax[3], ds, hot, t, x, cells, ignited is not None)
+    else:
+        ax[2].set_axis_off()
+        ax[3].set_axis_off()
+    _tag(ax[2], "c")
+    _tag(ax[3], "d")
+    fig.suptitle(_transient_title(ds), fontsize="medium")
+    return fig
+
+
+def _history(a, ds, hot, t, x, cells, masked):
+    """Panel (d): the bed's max of ``hot`` and a few cells' histories."""
+    Tm = ds[hot].values
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN frames (all ignited)
+        bed_max = np.nanmax(Tm, axis=1)
+    a.plot(t, bed_max, "k-", lw=1.5, label="max over the bed" + (" (spheres not ignited)" if masked else ""))
+    n = Tm.shape[1]
+    pick = cells if cells is not None else np.unique(np.linspace(0, n - 1, 5).astype(int))
+    nd = _x_digits(ds)
+    for c in pick:
+        a.plot(t, Tm[:, c], lw=1.0, label=f"cell {int(ds['cell'].values[c])} "
+                                          f"($x_0$ = {x[0, c]:.{nd}f} mm)")
+    a.set_xlabel(r"$t$ ($\mu$s)")
+    a.set_ylabel((r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"bulk $T$") + " (K)")
+    _plain(a)
+    a.legend(fontsize="x-small")
