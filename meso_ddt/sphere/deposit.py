@@ -12,10 +12,11 @@ from __future__ import annotations
 import math
 
 from .._numba import njit
+from ..tableau import TR_BDF2
 from .layout import B_DEP1, B_DEP2, B_DEPT, G_A, G_B
 from .linalg import FAST
 
-GAMMA = 2.0 - math.sqrt(2.0)               # TR-BDF2 stage fraction
+GAMMA = TR_BDF2.gamma          # TR-BDF2 stage fraction (meso_ddt.tableau)
 
 
 @njit(cache=True)

@@ -20,19 +20,19 @@ import math
 import numpy as np
 
 from .._numba import njit
+from ..tableau import TR_BDF2
 from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, F_CF, G_L, G_U, SP_ATOL, SP_MAXIT, SP_QC, SP_RTOL, SP_TA,
                      SP_TOL, SP_Z, WK_CF, WK_CFH, WK_DI, WK_ERR, WK_FGT, WK_JAC, WK_LO, WK_LS, WK_QF,
                      WK_RES, WK_RHS, WK_RL, WK_RT, WK_TS)
 from .linalg import FAST, factor_conduction, hot_sweep, solve_partial, thomas, value_range
 
-GAMMA = 2.0 - math.sqrt(2.0)               # TR-BDF2 stage fraction
-C_STAGE = 1.0 - 1.0 / math.sqrt(2.0)       # = GAMMA/2 = (1-GAMMA)/(2-GAMMA)
-W_STAR = 1.0 / (GAMMA * (2.0 - GAMMA))     # BDF2 weight of the stage value
-W_N = (1.0 - GAMMA) ** 2 / (GAMMA * (2.0 - GAMMA))  # BDF2 weight of U_n (subtracted)
+# the coefficients (meso_ddt.tableau.TR_BDF2)
+GAMMA = TR_BDF2.gamma          # stage fraction
+C_STAGE = TR_BDF2.d            # diagonal coefficient of both stages, GAMMA/2
+W_STAR = TR_BDF2.w_star        # BDF2 weight of the stage value
+W_N = TR_BDF2.w_n              # BDF2 weight of U_n (subtracted)
 # embedded error estimate (Hosea & Shampine 1996): h (E1 f_n + E2 f_g + E3 f_n+1)
-E1 = (math.sqrt(2.0) - 1.0) / 3.0
-E2 = -1.0 / 3.0
-E3 = (2.0 - math.sqrt(2.0)) / 3.0
+E1, E2, E3 = TR_BDF2.e
 # reaction heating (K per stage) below which a node is treated as inert:
 # 30x below the Newton tolerance at 300 K (1e-10 (1 + T)), so that over a
 # run of ~1e4 stages the neglected heating stays below 1e-5 K

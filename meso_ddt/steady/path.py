@@ -30,6 +30,7 @@ from ..sphere.layout import (B_LN, B_TN, G_A, G_B, G_W, N_BUF, N_RES, N_STP, N_W
                              STP_T0, WK_CF, WK_JAC, WK_QF)
 from ..sphere.linalg import factor_conduction, value_range
 from ..sphere.stage import C_STAGE, GAMMA, error_norm, ignited
+from ..stepsize import accept_factor, reject_factor
 
 # status codes of march()
 ST_DONE = 0         # reached t_front + t_obs without ignition
@@ -377,10 +378,7 @@ def march(grid, sp, bc, m, ct):
         err = error_norm(T, lam, h, sr, grid, sp, wk, bufs, f1)
         if not (err <= 1.0):
             n_rej += 1
-            if err == math.inf:
-                h *= 0.25
-            else:
-                h *= max(0.2, 0.9 * err ** (-1.0 / 3.0))
+            h *= reject_factor(err, 0.25)
             if h < h_min:
                 status = ST_STEP_FAIL
                 break
@@ -417,14 +415,11 @@ def march(grid, sp, bc, m, ct):
             status = ST_IGNITED_LAM if lam_avg >= 0.5 else ST_IGNITED_TCUT
             t_ign = t
             xi_ign = y[Y_XI]
-        # predictive (Gustafsson) step-size controller, order 2 method
-        e = max(err, 1e-10)
-        fac = 0.9 * e ** (-1.0 / 3.0)
-        if n_steps > 1:
-            fac = min(fac, 0.9 * e ** (-1.0 / 3.0) * (h / h_old) * (err_old / e) ** (1.0 / 3.0))
+        # the predictive (Gustafsson) controller of meso_ddt.stepsize
+        fac = accept_factor(err, h, h_old, err_old, n_steps <= 1)
         h_old = h
-        err_old = e
-        h = h * min(5.0, max(0.2, fac))
+        err_old = max(err, 1e-10)
+        h = h * fac
     scal = np.array([t, t_front, T_peak, t_peak, xi_peak, S_peak, phi_S, t_ign, xi_ign,
                      float(n_steps), float(n_rej), float(n_newt), h])
     return status, scal, rec_b[:n_rec], rec_T[:n_rec], rec_L[:n_rec]

@@ -9,7 +9,7 @@
   the equilibrium limit, ``phi_tilde = max(phi_tilde, f(phi))``.
 
 Time integration: SDIRK2 (Alexander; L-stable, stiffly accurate, second
-order, ``gamma = 1 - 1/sqrt(2)``), a Newton solve per stage (analytic
+order, diagonal ``d = 1 - 1/sqrt(2)``, :data:`meso_ddt.tableau.SDIRK2`), a Newton solve per stage (analytic
 Jacobian, damped so that ``0 < phi < 1`` and ``phi - phi_tilde < psi_star``).
 A cell at rest has zero residual and is accepted before any iteration.
 
@@ -36,12 +36,13 @@ import math
 import numpy as np
 
 from .._numba import njit, prange
+from ..tableau import SDIRK2
 from ..material import B, e_cold, f, fprime, psi_max, rho_s_of, solid_state_of, stress_fixed_V, stress_partials_V
 from .state import row_length
 from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, DE_STEP, PHI,
                     PHI_TILDE, S_EQUILIBRIUM, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, V)
 
-GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+D_SDIRK = SDIRK2.d   # the diagonal coefficient of both stages (meso_ddt.tableau)
 TOL = 1e-8        # Newton accepts x + dx once |dx| <= TOL: quadratic convergence
                   # leaves an error ~ C dx^2 far below round-off
 SKIP = 1e-15      # a cell whose change h G is within a few ulps of phi is left as it is
@@ -165,7 +166,7 @@ def relax_cell(V, phi, pt, h, m, s):
     Returns (phi_new, phi_tilde_new, dissipation J/kg, Newton iterations, ok)."""
     mu_c, mu_t = s[S_MU_C], s[S_MU_TILDE]
     maxit = int(s[S_NEWTON_MAXIT])
-    g = GAMMA * h
+    g = D_SDIRK * h
     if s[S_EQUILIBRIUM] != 0.0:
         G0, dG0 = eval_eq(phi, V, pt, m, mu_c)
         if abs(h * G0) <= SKIP * phi:
@@ -176,7 +177,7 @@ def relax_cell(V, phi, pt, h, m, s):
             xg = phi
         x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, pt, m, mu_c, maxit)
         G1 = (x1 - phi) / g          # G(x1) from the stage equation
-        a = phi + (1.0 - GAMMA) * h * G1
+        a = phi + (1.0 - D_SDIRK) * h * G1
         # stage 2 from the guess linearized about x1
         xg = (a + g * (G1 - dG1 * x1)) / (1.0 - g * dG1)
         if not (xg > 0.0 and xg < 1.0):
@@ -191,8 +192,8 @@ def relax_cell(V, phi, pt, h, m, s):
             return phi, pt, 0.0, 0, True
         x1, y1, i1, ok1 = _stage_finite(phi, pt, g, phi + g * G0, pt + g * H0, V, m, mu_c, mu_t, maxit)
         G1, H1, _, _, _, _ = rates_finite(x1, y1, V, m, mu_c, mu_t)
-        a1 = phi + (1.0 - GAMMA) * h * G1
-        a2 = pt + (1.0 - GAMMA) * h * H1
+        a1 = phi + (1.0 - D_SDIRK) * h * G1
+        a2 = pt + (1.0 - D_SDIRK) * h * H1
         x2, pt2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, m, mu_c, mu_t, maxit)
         it = i1 + i2
         ok = ok1 and ok2
@@ -248,7 +249,7 @@ def _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st):
     """Pass 1: rate G0 at the old state, skip test (``s_st`` 0 at rest, else
     1) and the stage-1 guess phi + g G0/(1 - g dG0) (linearly implicit Euler)
     to ``s_xg``."""
-    g = GAMMA * h
+    g = D_SDIRK * h
     for i in range(lo, hi):
         p = phi[i]
         G0, dG0 = eval_eq(p, V[i], pt[i], m, mu_c)
@@ -266,8 +267,8 @@ def _pass_stage1(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2):
     linearized about x1 to ``s_g2`` (NaN where stage 1 needs relax_cell).
     (Every pass writes arrays it does not read: LLVM does not vectorize a
     loop that reads and writes one array through Numba's index.)"""
-    g = GAMMA * h
-    c1 = (1.0 - GAMMA) * h
+    g = D_SDIRK * h
+    c1 = (1.0 - D_SDIRK) * h
     for i in range(lo, hi):
         p = phi[i]
         xg = s_xg[i]
@@ -286,7 +287,7 @@ def _pass_stage1(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2):
 def _pass_stage2(lo, hi, V, pt, h, m, mu_c, s_g2, s_a, s_x):
     """Pass 3: stage-2 Newton iteration from ``s_g2``; the new phi to ``s_x``
     (NaN where either stage needs relax_cell)."""
-    g = GAMMA * h
+    g = D_SDIRK * h
     for i in range(lo, hi):
         xg = s_g2[i]
         G, dG = eval_eq(xg, V[i], pt[i], m, mu_c)
