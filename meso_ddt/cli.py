@@ -211,7 +211,9 @@ def cmd_plot(a):
 def transient_summary(s: dict) -> str:
     """The summary of a tube run (``meso-ddt run``), SI values shown in us and mm.
     A run that stopped before its wave formed (``wave_formed`` 0) prints no
-    wave speed; it gives the local wave speed at the igniting cell instead."""
+    wave speed; it gives the local wave speed at the igniting cell instead.
+    The bulk scheme describes its own statistics."""
+    from .transient.schemes import scheme_class
     lines = []
     if "ignited" in s and "sphere_N" in s:
         lines += _ignition_lines(s)
@@ -238,9 +240,7 @@ def transient_summary(s: dict) -> str:
     return "\n".join(lines + [
         f"front at {s['x_front'] * 1e3:.3f} mm, t = {s['t_end'] * 1e6:.3f} us; {s['cells']} cells, "
         f"{s['steps']} steps ({s.get('scheme', 'explicit')} scheme"
-        + (f", {s['newton_per_stage']:.2f} Newton increments per stage, {s['reject_error']} error / "
-           f"{s['reject_energy']} energy / {s['reject_newton']} Newton rejections, energy residual "
-           f"{s['energy_residual']:+.1e}" if s.get("scheme") == "implicit" and "newton_per_stage" in s else "")
+        + scheme_class(s.get("scheme", "explicit")).describe(s)
         + f"), wall {s['wall_time']:.2f} s, compile {s.get('compile_time', 0.0):.2f} s of it "
         f"({s['cell_updates_per_s'] / 1e6:.2f} M cell-updates/s, compile excluded)",
         f"output: {s['output']}" + (f" (restart file {s['restart_file']})" if s.get("restart_file") else ""),

@@ -11,7 +11,7 @@ COMPRESSIBLE_SOLIDS = tuple(n for n in SOLIDS if plugins.get("solid", n).compres
 
 def simulate(config, **kw):
     """Run a tube problem; returns (frames Dataset or None, summary dict,
-    Bulk) with the run's Spheres as ``bulk.spheres``."""
+    bulk) with the run's Spheres as ``bulk.spheres``."""
     run = TubeRun(config, **kw)
     ds = run.run()
     run.bulk.spheres = run.spheres
@@ -21,19 +21,20 @@ def simulate(config, **kw):
 def sphere_energy_error(cfg, t_end):
     """Advance a coupled run of ``cfg`` to ``t_end`` (s), checking after
     every sphere step that each cell's sphere holds the bulk thermal energy
-    e - e_cold - B; returns (largest difference (J/kg), Bulk, Spheres,
+    e - e_cold - B; returns (largest difference (J/kg), bulk, Spheres,
     final bulk thermal energy per cell)."""
     import numpy as np
 
-    from meso_ddt.transient.spheres import thermal_energy
     from meso_ddt.transient.tuberun import initial_bulk, make_spheres
     b = initial_bulk(cfg)
     s = make_spheres(cfg)
     e_th = np.zeros(cfg.n_cells)
     worst = 0.0
     while b.t < t_end:
-        s.advance_chunk(b, t_end)
-        thermal_energy(b.q, b.model.m, e_th)
+        rec = b.step(t_end)
+        if rec is not None:
+            s.advance(rec)
+        b.thermal_energy(e_th)
         worst = max(worst, float(np.max(np.abs(s.sphere_energy() - e_th))))
     return worst, b, s, e_th
 
@@ -140,12 +141,12 @@ def smooth_bulk(n, model, length=1e-3, order=2, limiter="vanleer", compaction=Tr
     """The smooth problem of the order tests (both bulk schemes): a bed of
     initial length ``length`` (m) in ``n`` cells between walls (u = 0 at
     both ends), rho_s and phi perturbed by mirror-symmetric cosines (1.5e-3
-    and 0.01), phi_tilde at equilibrium, at rest; an explicit Bulk, not
-    advanced (``ImplicitBulk.from_bulk`` makes it implicit)."""
+    and 0.01), phi_tilde at equilibrium, at rest; an ExplicitBulk, not
+    advanced (``ImplicitBulk.from_state`` makes it implicit)."""
     import numpy as np
 
     from meso_ddt.transient.muscl import LIMITERS
-    from meso_ddt.transient.stepper import Bulk
+    from meso_ddt.transient.stepper import ExplicitBulk
     p = model.params
     dm = 1600.0 * length / n
     m = (np.arange(n) + 0.5) * dm
@@ -154,13 +155,13 @@ def smooth_bulk(n, model, length=1e-3, order=2, limiter="vanleer", compaction=Tr
     pt = model.f(phi)
     x_f = np.concatenate([[0.0], np.cumsum(dm / (rs * phi))])
     E = model.e_cold(rs) + model.B(phi, pt)
-    return Bulk.of(1.0 / (rs * phi), np.zeros(n), E, phi, pt, x_f, model, dm=dm, mu_c=p.mu_c,
-                   mu_tilde=p.mu_tilde, cfl=0.8, order=order, limiter=LIMITERS[limiter], compaction=compaction,
-                   equilibrium=True, drive=0, u_p=0.0, u_wall=0.0)
+    return ExplicitBulk.of(1.0 / (rs * phi), np.zeros(n), E, phi, pt, x_f, model, dm=dm, mu_c=p.mu_c,
+                           mu_tilde=p.mu_tilde, cfl=0.8, order=order, limiter=LIMITERS[limiter], compaction=compaction,
+                           equilibrium=True, drive=0, u_p=0.0, u_wall=0.0)
 
 
 def assert_conserved(b, vol0, rtol=1e-12):
-    """Conservation of a Bulk ``b`` driven by the piston against a fixed
+    """Conservation of a bulk ``b`` driven by the piston against a fixed
     wall, to ``rtol``: the cells' volume is the faces' span (``vol0`` the
     initial span, m), momentum = piston impulse - wall impulse, energy =
     piston work (the wall does none) (per unit area, from ``b.acc``)."""

@@ -6,7 +6,8 @@ import pytest
 import xarray as xr
 
 from meso_ddt.cli import main
-from meso_ddt.transient import spheres, tuberun
+from meso_ddt.transient import tuberun
+from meso_ddt.transient.schemes import SCHEMES
 
 from helpers import SMALL_COUPLED
 
@@ -45,15 +46,16 @@ CASES = {
 BULK_ONLY = {"T"}
 
 
-def _poisoning(orig, poison, bulk_only):
-    """``orig`` (a bulk's advance or the spheres' advance_chunk) followed by
+def _poisoning(orig, poison, bulk=None):
+    """``orig`` (a bulk's advance or the spheres' advance) followed by
     ``poison`` after every chunk past T_POISON: a state that stays bad (the
-    spheres are checked in full at frame times only)."""
+    spheres are checked in full at frame times only). ``bulk``: the run's
+    bulk, for the spheres' advance (None: ``orig`` is the bulk's)."""
     def advance(self, *args):
         out = orig(self, *args)
-        b = self if bulk_only else args[0]
+        b = self if bulk is None else bulk
         if b.t > T_POISON:
-            poison(None if bulk_only else self, b)
+            poison(None if bulk is None else self, b)
         return out
     return advance
 
@@ -61,8 +63,9 @@ def _poisoning(orig, poison, bulk_only):
 def _poisoned(monkeypatch, run, poison, bulk_only):
     """Poison ``run`` through the advance method of its own bulk scheme
     (explicit or implicit) or of its spheres."""
-    obj, meth = (run.bulk, "advance") if bulk_only else (run.spheres, "advance_chunk")
-    monkeypatch.setattr(type(obj), meth, _poisoning(getattr(type(obj), meth), poison, bulk_only))
+    obj = run.bulk if bulk_only else run.spheres
+    monkeypatch.setattr(type(obj), "advance", _poisoning(type(obj).advance, poison,
+                                                         None if bulk_only else run.bulk))
 
 
 def _config(tmp_path, bulk_only, scheme=None):
@@ -74,7 +77,7 @@ def _config(tmp_path, bulk_only, scheme=None):
     return str(cfg)
 
 
-@pytest.mark.parametrize("scheme", sorted(tuberun.SCHEMES))
+@pytest.mark.parametrize("scheme", sorted(SCHEMES))
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypatch, name, scheme):
     poison, head, allowed = CASES[name]
@@ -97,7 +100,13 @@ def test_each_unphysical_state_stops_the_run_with_its_message(tmp_path, monkeypa
 
 
 def test_the_cli_reports_a_health_stop_in_one_line_exit_1(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(spheres.Spheres, "advance_chunk", _poisoning(spheres.Spheres.advance_chunk, _poison_phi, False))
+    orig = tuberun.TubeRun._health
+
+    def poisoned_health(self, full=True):      # the chunk's state, poisoned before its check
+        if self.bulk.t > T_POISON:
+            _poison_phi(self.spheres, self.bulk)
+        return orig(self, full)
+    monkeypatch.setattr(tuberun.TubeRun, "_health", poisoned_health)
     assert main(["run", _config(tmp_path, False), "-q", "-o", str(tmp_path / "h.nc")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "phi = 1.2 in cell 7" in err[0], err

@@ -45,15 +45,15 @@ def test_newton_failure_in_a_coupled_run_is_a_solver_failure(tmp_path, monkeypat
     cells that need more fail. The run stops with a one-line solver
     failure naming the cell, time and step (exit 1), the frames before it
     kept and the file closed with the reason."""
-    from meso_ddt.transient import spheres
-    orig = spheres.Spheres.advance_chunk
+    from meso_ddt.transient.stepper import ExplicitBulk
+    orig = ExplicitBulk.step
 
-    def one_iteration(self, b, t_stop):
-        if b.t > 0.6e-6:
-            b.s[st.S_NEWTON_MAXIT] = 1
-        return orig(self, b, t_stop)
+    def one_iteration(self, t_stop):
+        if self.t > 0.6e-6:
+            self.s[st.S_NEWTON_MAXIT] = 1
+        return orig(self, t_stop)
 
-    monkeypatch.setattr(spheres.Spheres, "advance_chunk", one_iteration)
+    monkeypatch.setattr(ExplicitBulk, "step", one_iteration)
     out = str(tmp_path / "fail.nc")
     # the explicit scheme's source step (the implicit one's hard failure: test_implicit.py)
     cfg = dict(IMPULSIVE, run=dict(IMPULSIVE["run"], scheme="explicit"))

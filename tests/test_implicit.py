@@ -13,13 +13,16 @@ from exact_riemann import ExactRiemann
 from helpers import CLOSURES, assert_conserved, smooth_bulk
 from meso_ddt.model import Model
 from meso_ddt.params import Params
-from meso_ddt.transient import implicit as im
+from meso_ddt.tableau import TR_BDF2
+from meso_ddt.transient.implicit import ImplicitBulk, banded, cells, faces, make_opt
+from meso_ddt.transient.implicit import layout as L
 from meso_ddt.transient import state as st
 from meso_ddt.transient.checkpoint import restore, state_of
 from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.drives import steady_history
 from meso_ddt.transient.muscl import LIMITERS, limited_slope, slope_d
-from meso_ddt.transient.stepper import Bulk, SolverFailure
+from meso_ddt.transient.bulk import SolverFailure
+from meso_ddt.transient.stepper import ExplicitBulk
 from meso_ddt.transient.steady_compare import SteadyReference, compare_rates, record_bulk, steady_history_case
 from meso_ddt.transient.tuberun import initial_bulk
 
@@ -39,7 +42,7 @@ def _cfg(drive, length=2e-3, dx=10e-6, order=2, equilibrium=True, closure="A", s
 
 def _bulk(drive, **kw):
     b = initial_bulk(_cfg(drive, **kw))
-    assert isinstance(b, im.ImplicitBulk)
+    assert isinstance(b, ImplicitBulk)
     return b
 
 
@@ -86,9 +89,9 @@ def test_eval_cells_is_the_material(closure):
         rs = RS0 * rng.uniform(1.001, 1.01)
         V = 1.0 / (phi * rs)
         f = mo.f(phi)
-        wk = im.scratch(1)
-        wk[im.R_PT0, 0] = f
-        assert im.eval_cells(np.array([V]), np.array([phi]), np.array([f]), wk, mo.m, p.mu_c, p.mu_tilde,
+        wk = L.scratch(1)
+        wk[L.R_PT0, 0] = f
+        assert cells.eval_cells(np.array([V]), np.array([phi]), np.array([f]), wk, mo.m, p.mu_c, p.mu_tilde,
                              True, True)
 
         def G_of(ph, v):
@@ -97,24 +100,24 @@ def test_eval_cells_is_the_material(closure):
         Ps = mo.P_s(rs)
         beta = mo.beta(phi, f, rs)
         G = G_of(phi, V)
-        assert np.isclose(wk[im.R_P, 0], phi * Ps, rtol=1e-12)
-        assert np.isclose(wk[im.R_G, 0], G, rtol=1e-9, atol=1e-9 * abs(G))
-        assert np.isclose(wk[im.R_W, 0], V * ((Ps - beta) * G + beta * mo.fprime(phi) * G), rtol=1e-8)
+        assert np.isclose(wk[L.R_P, 0], phi * Ps, rtol=1e-12)
+        assert np.isclose(wk[L.R_G, 0], G, rtol=1e-9, atol=1e-9 * abs(G))
+        assert np.isclose(wk[L.R_W, 0], V * ((Ps - beta) * G + beta * mo.fprime(phi) * G), rtol=1e-8)
         d, dv = 1e-7, 1e-8 * V
-        assert np.isclose(wk[im.R_GPHI, 0], (G_of(phi + d, V) - G_of(phi - d, V)) / (2 * d), rtol=1e-5)
-        assert np.isclose(wk[im.R_GV, 0], (G_of(phi, V + dv) - G_of(phi, V - dv)) / (2 * dv), rtol=1e-5)
+        assert np.isclose(wk[L.R_GPHI, 0], (G_of(phi + d, V) - G_of(phi - d, V)) / (2 * d), rtol=1e-5)
+        assert np.isclose(wk[L.R_GV, 0], (G_of(phi, V + dv) - G_of(phi, V - dv)) / (2 * dv), rtol=1e-5)
 
 
 def _stage_residual(V, u, phi, pt, g, dm, wk, up, m, limiter):
     """Residual (r_V, r_u, r_phi) of a stage at an iterate (fresh evaluation)."""
     N = V.size
-    im.eval_cells(V, phi, pt, wk, m, P.mu_c, P.mu_tilde, True, True)
-    im.eval_faces(u, wk, up, 0.0, limiter, 1.0)
+    cells.eval_cells(V, phi, pt, wk, m, P.mu_c, P.mu_tilde, True, True)
+    faces.eval_faces(u, wk, up, 0.0, limiter, 1.0)
     lam = g / dm
-    Pf, uf = wk[im.R_PF, :N + 1], wk[im.R_UF, :N + 1]
-    rV = V - wk[im.R_AV, :N] - lam * np.diff(uf)
-    ru = u - wk[im.R_AU, :N] + lam * np.diff(Pf)
-    rphi = phi - wk[im.R_APHI, :N] - g * wk[im.R_G, :N]
+    Pf, uf = wk[L.R_PF, :N + 1], wk[L.R_UF, :N + 1]
+    rV = V - wk[L.R_AV, :N] - lam * np.diff(uf)
+    ru = u - wk[L.R_AU, :N] + lam * np.diff(Pf)
+    rphi = phi - wk[L.R_APHI, :N] - g * wk[L.R_G, :N]
     return np.concatenate([rV, ru, rphi])
 
 
@@ -136,20 +139,20 @@ def test_newton_increment_is_the_jacobian_solve(h, limiter, closure):
     # pt^n > f) in the second; not at the kink, where a central difference straddles it
     pt0 = mo.f(phi) + np.where(s > 0.5, 1e-4, -1e-6)
     dm = 1.2e-2
-    g = im.D_IMP * h
-    wk = im.scratch(N)
-    wk[im.R_PT0, :N] = pt0
-    im.frozen_impedance(V, phi, wk, mo.m)
-    im.face_coefficients(wk, N)
-    wk[im.R_AV, :N] = V * (1 + 1e-4 * rng.standard_normal(N))
-    wk[im.R_AU, :N] = u + 0.1 * rng.standard_normal(N)
-    wk[im.R_APHI, :N] = phi - 1e-4 * rng.uniform(size=N)
+    g = TR_BDF2.d * h
+    wk = L.scratch(N)
+    wk[L.R_PT0, :N] = pt0
+    cells.frozen_impedance(V, phi, wk, mo.m)
+    faces.face_coefficients(wk, N)
+    wk[L.R_AV, :N] = V * (1 + 1e-4 * rng.standard_normal(N))
+    wk[L.R_AU, :N] = u + 0.1 * rng.standard_normal(N)
+    wk[L.R_APHI, :N] = phi - 1e-4 * rng.uniform(size=N)
     up = 85.0
     pt = pt0.copy()
     R0 = _stage_residual(V, u, phi, pt, g, dm, wk, up, mo.m, limiter)
-    im.eliminate_cells(V, u, phi, pt, g, dm, wk, True, True, 1e-5, 1e-9)
-    assert im.solve_pentadiagonal(N, g / dm, wk)
-    dx = np.concatenate([wk[im.R_DV, :N], wk[im.R_DUU, :N], wk[im.R_DPHI, :N]])
+    cells.eliminate_cells(V, u, phi, pt, g, dm, wk, True, True, 1e-5, 1e-9)
+    assert banded.solve_pentadiagonal(N, g / dm, wk)
+    dx = np.concatenate([wk[L.R_INC_V, :N], wk[L.R_INC_U, :N], wk[L.R_INC_PHI, :N]])
     X = np.concatenate([V, u, phi])
     scale = np.concatenate([V * 1e-7, np.full(N, 1e-6), np.full(N, 1e-8)])
     J = np.empty((3 * N, 3 * N))
@@ -170,18 +173,18 @@ def test_stage_matches_sphere_stage():
     (t + GAMMA h), so de_stage is the sphere's stage deposit exactly; and
     de_step is the method's quadrature of the stage rates."""
     from meso_ddt.sphere.stage import GAMMA
-    assert im.GAMMA == GAMMA
-    assert np.isclose(im.D_IMP, im.GAMMA / 2) and np.isclose(2 * im.W_EXP + im.D_IMP, 1.0)
+    assert TR_BDF2.gamma == GAMMA
+    assert np.isclose(TR_BDF2.d, TR_BDF2.gamma / 2) and np.isclose(2 * TR_BDF2.w + TR_BDF2.d, 1.0)
     b = _bulk("ramp", length=2e-3, dx=20e-6)
     b.advance(3e-6)
     t0 = b.t
     n = b.n
-    w_n = b.fs[im.FS_W, :n].copy()
+    w_n = b.fs[L.FS_W, :n].copy()
     b.advance(1.0, 1)
     h = b.t - t0
-    w_1 = b.de_stage / (im.D_IMP * h) - w_n
-    w_2 = b.fs[im.FS_W, :n]
-    assert np.allclose(b.de_step, h * (im.W_EXP * (w_n + w_1) + im.D_IMP * w_2), rtol=1e-12, atol=1e-12)
+    w_1 = b.de_stage / (TR_BDF2.d * h) - w_n
+    w_2 = b.fs[L.FS_W, :n]
+    assert np.allclose(b.de_step, h * (TR_BDF2.w * (w_n + w_1) + TR_BDF2.d * w_2), rtol=1e-12, atol=1e-12)
     assert np.all(b.rho_s_stage > 0)
 
 
@@ -238,24 +241,24 @@ def test_energy_check_rejects_steps_that_create_energy():
     b = _bulk("impulsive", length=4e-3, dx=20e-6, **loose)
     b.advance(10e-6)
     assert b.acc[st.ACC_REJECT_ENERGY] > 0
-    assert b.acc[st.ACC_ENERGY_RES_MIN] >= -b.opt[im.OPT_EPS_E]
+    assert b.acc[st.ACC_ENERGY_RES_MIN] >= -b.opt[L.OPT_EPS_E]
     off = _bulk("impulsive", length=4e-3, dx=20e-6, eps_E=1e9, **loose)
     off.advance(10e-6)
-    assert off.acc[st.ACC_ENERGY_RES_MIN] < -b.opt[im.OPT_EPS_E]
+    assert off.acc[st.ACC_ENERGY_RES_MIN] < -b.opt[L.OPT_EPS_E]
 
 
 def test_restart_state_continues_bit_for_bit():
-    """The arrays of an ImplicitBulk (state, FSAL rates fs, controller ctl,
+    """The arrays of an ImplicitBulk (state, stage rates with the FSAL rates, controller ctl,
     accounts) restored into a fresh object continue the run exactly."""
     a = _bulk("ramp", length=2e-3, dx=20e-6)
     a.advance(3e-6)
     snap = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state_of(a).items()}
-    assert {"q", "fs", "ctl", "acc", "opt"} <= set(snap)
+    assert {"q", "rates", "ctl", "acc", "opt"} <= set(snap)
     a.advance(6e-6)
     b = _bulk("ramp", length=2e-3, dx=20e-6)
     restore(b, snap)
     b.advance(6e-6)
-    for k in ("q", "x_f", "fs", "ctl", "acc"):
+    for k in ("q", "x_f", "rates", "ctl", "acc"):
         assert np.array_equal(getattr(a, k), getattr(b, k)), k
     assert a.t == b.t and a.steps == b.steps
 
@@ -279,8 +282,8 @@ def test_config_refuses_bad_scheme_and_options():
     with pytest.raises(ParameterError, match=r"unknown key implicit.slopes"):
         config_from_dict({"piston": {"u_p": 80.0}, "implicit": {"slopes": 0}})
     c = config_from_dict({"piston": {"u_p": 80.0}, "implicit": {"h_max": 5e-7}})
-    assert set(c.implicit) == set(im.DEFAULTS) - {"slopes"}
-    assert im.make_opt(**c.implicit)[im.OPT_H_MAX] == 5e-7
+    assert set(c.implicit) == set(L.OPT_NAMES) - {"slopes"}
+    assert make_opt(c.implicit)[L.OPT_H_MAX] == 5e-7
 
 
 # ----------------------------------------------------------------------
@@ -386,9 +389,11 @@ def _riemann_l1(left, right, n, **options):
     phi = np.where(lf, left[2], right[2])
     x_f = np.concatenate([[0.0], np.cumsum(dm / (rs * phi))])
     E = 0.5 * u ** 2 + MODEL.e_cold(rs)
-    b0 = Bulk.of(1.0 / (rs * phi), u, E, phi, phi, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde, cfl=0.8,
+    slopes = options.pop("slopes", 1.0)
+    b0 = ExplicitBulk.of(1.0 / (rs * phi), u, E, phi, phi, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde, cfl=0.8,
                  order=2, limiter=LIMITERS["vanleer"], compaction=False, drive=0, u_p=left[1], u_wall=right[1])
-    b = im.ImplicitBulk.from_bulk(b0, options)
+    b = ImplicitBulk.from_state(b0, options)
+    b.opt[L.OPT_SLOPES] = slopes
     Zmax = max(left[0] * left[2] * _c(left[0]), right[0] * right[2] * _c(right[0]))
     t = 0.5 * m_int / (1.3 * Zmax)
     b.advance(t)
@@ -434,7 +439,7 @@ def test_smooth_second_order():
     (2) of the CFL step (step control off: error norm, energy check)."""
     runs = []
     for n in (100, 200, 400, 800):
-        b = im.ImplicitBulk.from_bulk(smooth_bulk(n, MODEL, L_R),
+        b = ImplicitBulk.from_state(smooth_bulk(n, MODEL, L_R),
                                       dict(cfl_max=2.0, t_grow=0.0, atol_phi=1.0, rtol_w=1e9, eps_E=1e9))
         b.advance(2e-7)
         runs.append(b)

@@ -56,17 +56,16 @@ def test_restart_of_another_config_is_refused(tmp_path, capsys):
 
 
 def test_nan_stops_the_run_and_keeps_the_last_good_frame(tmp_path, monkeypatch):
-    from meso_ddt.transient import spheres, tuberun
+    from meso_ddt.transient import tuberun
 
-    orig = spheres.Spheres.advance_chunk
+    orig = tuberun.TubeRun._health
 
-    def poisoned(self, b, t_stop):
-        out = orig(self, b, t_stop)
-        if b.t > 6e-7:
-            b.phi[7] = np.nan
-        return out
+    def poisoned(self, full=True):       # the chunk's state, poisoned before its check
+        if self.bulk.t > 6e-7:
+            self.bulk.phi[7] = np.nan
+        return orig(self, full)
 
-    monkeypatch.setattr(spheres.Spheres, "advance_chunk", poisoned)
+    monkeypatch.setattr(tuberun.TubeRun, "_health", poisoned)
     out = str(tmp_path / "nan.nc")
     with pytest.raises(tuberun.HealthError) as e:
         tuberun.TubeRun(_cfg(tmp_path, "n.toml", 2e-6), output=out, keep_frames=False).run()

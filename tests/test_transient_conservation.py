@@ -8,7 +8,7 @@ from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.relaxation import eval_eq, relax_cell
-from meso_ddt.transient.stepper import make_settings
+from meso_ddt.transient.state import make_settings
 from meso_ddt.transient.tuberun import initial_bulk
 from helpers import CLOSURES, COMPRESSIBLE_SOLIDS, assert_conserved
 

@@ -8,7 +8,7 @@ from helpers import smooth_bulk
 from meso_ddt.model import Model
 from meso_ddt.params import Params
 from meso_ddt.transient.muscl import LIMITERS
-from meso_ddt.transient.stepper import Bulk
+from meso_ddt.transient.stepper import ExplicitBulk
 
 P = Params(solid="murnaghan")
 MODEL = Model(P)
@@ -19,7 +19,7 @@ L = 1e-3   # m, initial length of the domain
 def riemann_run(left, right, n, order, t_frac=0.5):
     """Frozen system (compaction off) on n cells: left/right (rho_s, u, phi),
     interface at the middle of the mass; boundaries move with the outer
-    states, so no wave comes from them. Returns (Bulk, mass coordinates
+    states, so no wave comes from them. Returns (ExplicitBulk, mass coordinates
     from the interface, time)."""
     x_f = np.linspace(0.0, L, n + 1)
     xc = 0.5 * (x_f[1:] + x_f[:-1])
@@ -39,7 +39,7 @@ def riemann_run(left, right, n, order, t_frac=0.5):
     rho = rs * phi
     x_f = np.concatenate([[0.0], np.cumsum(dm / rho)])
     E = 0.5 * u ** 2 + np.array([_e_cold(r) for r in rs])
-    b = Bulk.of(1.0 / rho, u, E, phi, phi, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde, cfl=0.8,
+    b = ExplicitBulk.of(1.0 / rho, u, E, phi, phi, x_f, MODEL, dm=dm, mu_c=P.mu_c, mu_tilde=P.mu_tilde, cfl=0.8,
                 order=order, limiter=LIMITERS["vanleer"], compaction=False, drive=0, u_p=left[1],
                 u_wall=right[1])
     Zmax = max(left[0] * left[2] * _c(left[0]), right[0] * right[2] * _c(right[0]))

@@ -17,7 +17,7 @@ from meso_ddt.transient import state as S
 from meso_ddt.transient.hydro import cell_state, hydro_step
 from meso_ddt.transient.relaxation import BLOCK, relax_all, relax_cell
 from meso_ddt.transient.riemann import acoustic_flux
-from meso_ddt.transient.stepper import make_settings
+from meso_ddt.transient.state import make_settings
 
 P = Params(solid="murnaghan")
 MODEL = Model(P)

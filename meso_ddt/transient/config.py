@@ -79,11 +79,12 @@ from ..spec import ParameterError, Spec, check_table, field, specs_of
 from .drives import DRIVES as DRIVE_CODES
 from .drives import read_table, table_path
 from .muscl import LIMITERS as LIMITER_CODES
+from .schemes import SCHEMES as SCHEME_CLASSES
 
 DRIVES = tuple(DRIVE_CODES)
 LIMITERS = tuple(LIMITER_CODES)
 STOPS = ("any", "beyond-face", "never")
-SCHEMES = ("explicit", "implicit")
+SCHEMES = tuple(SCHEME_CLASSES)
 
 
 def _flag(long_name, default):
@@ -127,7 +128,8 @@ class RunOptions:
 
 @dataclass(frozen=True)
 class Implicit:
-    """[implicit]: step control of the implicit scheme (meso_ddt.transient.implicit.DEFAULTS)."""
+    """[implicit]: step control of the implicit scheme (meso_ddt.transient.implicit); the
+    defaults here are the scheme's."""
     rtol_w: float = field(Spec("1", "Eq. 5 integral error per step, relative to h w_ref", 0.0,
                                default=3e-3))
     atol_phi: float = field(Spec("1", "phi error per step", 0.0, 0.1, default=3e-7))

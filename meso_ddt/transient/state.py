@@ -7,6 +7,8 @@ are separate. ``s`` is the settings vector of a run, ``w`` the scratch of a
 step, ``acc`` the boundary and Newton accounts, ``rec`` what a chunk of
 steps records for the spheres, ``tab`` the piston drive's table.
 """
+import numpy as np
+
 from .._numba import njit
 # bulk state rows
 (V,          # specific volume (m3/kg)
@@ -88,3 +90,15 @@ def row_length(n):
     if lines % 2 == 0:
         lines += 1
     return 8 * lines
+
+
+def make_settings(dm, mu_c, mu_tilde, cfl=0.8, order=2, limiter=1, drive=0, u_p=0.0, t_ramp=2e-6,
+                  u_wall=0.0, equilibrium=True, compaction=True, P_Y=1.11e9, newton_maxit=50) -> np.ndarray:
+    """The settings vector ``s`` (the ``S_*`` entries above), SI units."""
+    s = np.zeros(N_S)
+    s[S_DM], s[S_CFL], s[S_ORDER], s[S_LIMITER] = dm, cfl, order, limiter
+    s[S_DRIVE], s[S_U_P], s[S_T_RAMP], s[S_U_WALL] = drive, u_p, t_ramp, u_wall
+    s[S_MU_C], s[S_MU_TILDE] = mu_c, mu_tilde
+    s[S_EQUILIBRIUM], s[S_COMPACTION] = float(bool(equilibrium)), float(bool(compaction))
+    s[S_P_Y], s[S_NEWTON_MAXIT] = P_Y, newton_maxit
+    return s

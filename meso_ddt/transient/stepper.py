@@ -13,25 +13,29 @@ records after each the time, the dissipation since the chunk start and
 ``sigma = (r_c/r_o)^3`` grown by Eq. 12 with the actual ``rho_s``. It is
 the one parallel function of the bulk (the source step's cells are dealt
 to the threads), called from Python. A Newton failure of the source step
-ends the chunk; :meth:`Bulk.check` turns it into a :class:`SolverFailure`.
+ends the chunk; :meth:`ExplicitBulk.check` turns it into a
+:class:`~meso_ddt.transient.bulk.SolverFailure`.
+
+For the hot-spot spheres (:meth:`ExplicitBulk.step`) a chunk is
+``substeps`` hydro steps; its :class:`~meso_ddt.transient.bulk.StageRecord`
+holds the dissipation and ``sigma`` at the start, the end and the TR-BDF2
+stage ``t + gamma h``, the last from a quadratic through the chunk start,
+the hydro step nearest the stage and the chunk end (for a one-step chunk:
+the previous hydro step, the start and the end).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .._numba import njit
+from ..tableau import TR_BDF2
 from .hydro import cell_state, hydro_step
 from . import state as st
+from .bulk import BulkState, SolverFailure, StageRecord
 from .relaxation import source_step
 from .state import row_length
-from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, DE_STEP, E_DISS, N_ACC, N_Q, N_REC, N_S,
-                    N_W, PHI, REC_E, REC_S, REC_T, S_CFL, S_COMPACTION, S_DM, S_DRIVE, S_EQUILIBRIUM,
-                    S_LIMITER, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, S_ORDER, S_P_Y, S_T_RAMP, S_U_P,
-                    S_U_WALL, SIGMA, W_ITERS, W_P, W_RS, W_Z)
-
-
-class SolverFailure(RuntimeError):
-    """A solver could not go on (Newton failed); the run stops."""
+from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, DE_STEP, E_DISS, N_REC, N_W, PHI, REC_E,
+                    REC_S, REC_T, S_CFL, S_COMPACTION, S_DM, S_P_Y, SIGMA, W_ITERS, W_P, W_RS, W_Z)
 
 
 @njit(cache=True, inline="always")
@@ -45,8 +49,8 @@ def strang_step(q, xf, t, dt, s, tab, m, w, acc):
     iters = w[W_ITERS, :N]
     # one call site of source_step for both halves: it is inlined (Numba
     # IR) with its parallel loops, and each inlined copy is compiled again
-    for k in range(3):
-        if k == 1:
+    for part in range(3):
+        if part == 1:
             hydro_step(q, xf, t, dt, s, tab, m, w, acc)
         elif s[S_COMPACTION] != 0.0:
             source_step(q, 0.5 * dt, t, m, s, iters, acc)
@@ -65,7 +69,7 @@ def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
     Eq. 12, ``dsigma = rho_s de / P_Y`` with ``rho_s`` the mean over the
     step; row 0 is the start. Returns (t, steps taken)."""
     N = xf.shape[0] - 1
-    k = rec.shape[1] - 1
+    n_max = rec.shape[1] - 1
     record = rec.shape[2] >= N
     P_Y = s[S_P_Y]
     Vq, phi, e_diss, de, sig = q[st.V, :N], q[PHI, :N], q[E_DISS, :N], q[DE_STEP, :N], q[SIGMA, :N]
@@ -78,7 +82,7 @@ def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
             rec[REC_E, 0, i] = 0.0
             rec[REC_S, 0, i] = sig[i]
     steps = 0
-    while t < t_stop and steps < k:
+    while t < t_stop and steps < n_max:
         zmax = cell_state(Vq, phi, m, P, Z)
         dt = s[S_CFL] * s[S_DM] / zmax
         last = False
@@ -126,67 +130,88 @@ def front_position(xf, phi, level):
     return xc + s * (xn - xc)
 
 
-# ----------------------------------------------------------------------
-def make_settings(dm, mu_c, mu_tilde, cfl=0.8, order=2, limiter=1, drive=0, u_p=0.0, t_ramp=2e-6,
-                  u_wall=0.0, equilibrium=True, compaction=True, P_Y=1.11e9, newton_maxit=50) -> np.ndarray:
-    """The settings vector ``s`` (:mod:`~meso_ddt.transient.state`), SI units."""
-    s = np.zeros(N_S)
-    s[S_DM], s[S_CFL], s[S_ORDER], s[S_LIMITER] = dm, cfl, order, limiter
-    s[S_DRIVE], s[S_U_P], s[S_T_RAMP], s[S_U_WALL] = drive, u_p, t_ramp, u_wall
-    s[S_MU_C], s[S_MU_TILDE] = mu_c, mu_tilde
-    s[S_EQUILIBRIUM], s[S_COMPACTION] = float(bool(equilibrium)), float(bool(compaction))
-    s[S_P_Y], s[S_NEWTON_MAXIT] = P_Y, newton_maxit
-    return s
+GAMMA = TR_BDF2.gamma
 
 
-class Bulk:
-    """Bulk state of a tube run (``q``, faces ``x_f``), its settings ``s``,
-    the drive table ``tab``, the model (:class:`meso_ddt.model.Model`) and
-    the accounts ``acc``; :meth:`advance` calls :func:`bulk_chunk`.
+@njit(cache=True)
+def _quad_at(x1, y1, x2, y2, x):
+    """Quadratic through (0, 0), (x1, y1), (x2, y2), evaluated at x."""
+    return y1 * x * (x - x2) / (x1 * (x1 - x2)) + y2 * x * (x - x1) / (x2 * (x2 - x1))
 
-    Rows of ``q`` read as attributes (``b.V``, ``b.phi``, ``b.e_diss``, ...,
-    views of the first ``b.n`` entries; the rows are padded,
-    :func:`~meso_ddt.transient.state.row_length`); ``b.t`` (s) and
-    ``b.steps`` count the run."""
 
-    scheme = "explicit"
+@njit(cache=True)
+def stage_values(rec, n_steps, prev, de, sigma):
+    """Dissipation since the chunk start and sigma at the TR-BDF2 stage ends
+    (rows k = 0, 1, 2 of ``de`` and ``sigma``; stage 1 at t + gamma h) of a
+    chunk of ``n_steps`` hydro steps (records ``rec`` of :func:`bulk_chunk`;
+    see the module docstring); the stage values clipped to the chunk's
+    range (both are monotone in time). ``prev``: the last hydro step of the
+    previous chunk (row 0 its dt in column 0, row 1 its dE, row 2 its
+    dsigma), used by one-step chunks."""
+    rec_t = rec[REC_T, :, 0]
+    rec_E = rec[REC_E]
+    rec_S = rec[REC_S]
+    prev_dt = prev[0, 0]
+    n = de.shape[1]
+    h = rec_t[n_steps] - rec_t[0]
+    if n_steps >= 2:
+        j = 1
+        best = 1e300
+        for jj in range(1, n_steps):
+            d = abs((rec_t[jj] - rec_t[0]) / h - GAMMA)
+            if d < best:
+                best = d
+                j = jj
+        th = (rec_t[j] - rec_t[0]) / h
+    else:
+        j = -1
+        th = -prev_dt / h
+    for i in range(n):
+        Ef = rec_E[n_steps, i]
+        Sf = rec_S[n_steps, i]
+        S0 = rec_S[0, i]
+        if j > 0:
+            Ej = rec_E[j, i]
+            Sj = rec_S[j, i] - S0
+        else:
+            Ej = -prev[1, i]
+            Sj = -prev[2, i]
+        if j < 0 and prev_dt <= 0.0:
+            e1 = GAMMA * Ef
+            s1 = GAMMA * (Sf - S0)
+        else:
+            e1 = _quad_at(th, Ej, 1.0, Ef, GAMMA)
+            s1 = _quad_at(th, Sj, 1.0, Sf - S0, GAMMA)
+        de[0, i] = 0.0
+        de[1, i] = min(max(e1, 0.0), Ef)
+        de[2, i] = Ef
+        sigma[0, i] = S0
+        sigma[1, i] = S0 + min(max(s1, 0.0), Sf - S0)
+        sigma[2, i] = Sf
+
+
+class ExplicitBulk(BulkState):
+    """The bulk advanced by the explicit scheme (``[run] scheme =
+    "explicit"``): :func:`bulk_chunk`'s Strang steps at the CFL step, with
+    its step scratch ``w``; ``substeps`` hydro steps make one sphere step
+    (:meth:`step`)."""
+
+    name = "explicit"
     CHUNK = 50      # steps per kernel call of advance()
 
-    def __init__(self, q, x_f, s, model, tab=None):
-        self.x_f = np.ascontiguousarray(x_f, dtype=np.float64)
-        n = self.x_f.size - 1
-        self.q = np.zeros((N_Q, row_length(n)))
-        self.q[:, :n] = q
-        self.s = np.ascontiguousarray(s, dtype=np.float64)
-        self.tab = np.zeros((2, 2)) if tab is None else np.ascontiguousarray(tab, dtype=np.float64)
-        self.model = model
-        self.n = n
+    def __init__(self, q, x_f, s, model, tab=None, substeps=1):
+        super().__init__(q, x_f, s, model, tab)
+        n = self.n
         self.w = np.zeros((N_W, row_length(n + 1)))
-        self.acc = np.zeros(N_ACC)
-        self.acc[ACC_FAIL_CELL] = -1.0
         self.rec = np.zeros((N_REC, self.CHUNK + 1, 1))
-        self.t = 0.0
-        self.steps = 0
+        self.substeps = int(substeps)
+        self.sphere_rec = np.zeros((N_REC, self.substeps + 1, row_length(n)))
+        self.prev = np.zeros((3, n))
 
     @classmethod
-    def of(cls, V, u, E, phi, phi_tilde, x_faces, model, sigma=0.0, tab=None, **settings):
-        """A Bulk from its fields (arrays, SI) and :func:`make_settings` keywords."""
-        n = np.size(V)
-        q = np.zeros((N_Q, n))
-        for row, a in ((st.V, V), (st.U, u), (st.E, E), (st.PHI, phi), (st.PHI_TILDE, phi_tilde),
-                       (st.SIGMA, sigma)):
-            q[row] = a
-        return cls(q, x_faces, make_settings(**settings), model, tab)
-
-    def __getattr__(self, name):
-        row = ROWS.get(name)
-        if row is None or name.startswith("__"):
-            raise AttributeError(name)
-        return self.__dict__["q"][row, : self.__dict__["n"]]
-
-    @property
-    def dm(self):
-        return float(self.s[S_DM])
+    def for_run(cls, q, x_f, s, model, tab, cfg):
+        """The bulk of a run of config ``cfg`` (its sphere substeps)."""
+        return cls(q, x_f, s, model, tab, substeps=cfg.spheres["substeps"])
 
     def advance(self, t_stop, max_steps=10 ** 9):
         """Advance to ``t_stop`` (s) or by ``max_steps``; returns steps taken."""
@@ -201,6 +226,32 @@ class Bulk:
             self.check()
         return n
 
+    def step(self, t_stop):
+        """``substeps`` Strang steps (fewer to land on ``t_stop``), recorded:
+        their :class:`~meso_ddt.transient.bulk.StageRecord` (rho_s at the
+        stage is not produced: NaN), or None if no step was taken."""
+        t0 = self.t
+        rs0 = self.rho_s
+        rec = self.sphere_rec
+        t, m = bulk_chunk(self.q, self.x_f, t0, float(t_stop), self.s, self.tab, self.model.m, self.w,
+                          self.acc, rec)
+        self.t = t
+        self.steps += m
+        self.check()
+        if m == 0:
+            return None
+        n = self.n
+        de = np.empty((3, n))
+        sigma = np.empty((3, n))
+        stage_values(rec, m, self.prev, de, sigma)
+        self.prev[0, 0] = rec[REC_T, m, 0] - rec[REC_T, m - 1, 0]
+        self.prev[1] = rec[REC_E, m, :n] - rec[REC_E, m - 1, :n]
+        self.prev[2] = rec[REC_S, m, :n] - rec[REC_S, m - 1, :n]
+        rho_s = np.full((3, n), np.nan)
+        rho_s[0] = rs0
+        rho_s[2] = self.rho_s
+        return StageRecord(t0, t, de, sigma, rho_s, self.thermal_energy())
+
     def check(self):
         """Raise :class:`SolverFailure` if a source step's Newton failed."""
         if self.acc[ACC_NEWTON_FAIL] > 0:
@@ -209,49 +260,16 @@ class Bulk:
                 f"at t = {self.acc[ACC_FAIL_TIME]:.6e} s, step {self.steps} "
                 f"({int(self.acc[ACC_NEWTON_FAIL])} cell updates failed)")
 
-    # diagnostics -------------------------------------------------------
-    @property
-    def x(self):
-        """Cell-centre positions (m)."""
-        return 0.5 * (self.x_f[:-1] + self.x_f[1:])
-
-    @property
-    def rho(self):
-        return 1.0 / self.V
-
-    @property
-    def rho_s(self):
-        return 1.0 / (self.phi * self.V)
-
-    def P_s(self):
-        """Solid pressure per cell (Pa)."""
-        return self.model.P_s(self.rho_s)
-
-    def e_cold(self):
-        """Cold energy per cell (J/kg)."""
-        return self.model.e_cold(self.rho_s)
-
-    def momentum(self):
-        """Total momentum per unit area (Pa s)."""
-        return float(np.sum(self.u) * self.dm)
-
-    def energy(self):
-        """Total energy per unit area (J m-2)."""
-        return float(np.sum(self.E) * self.dm)
 
 
-ROWS = {"V": st.V, "u": st.U, "E": st.E, "phi": st.PHI, "phi_tilde": st.PHI_TILDE, "sigma": st.SIGMA,
-        "e_diss": st.E_DISS, "e_num": st.E_NUM, "de_step": st.DE_STEP}
-
-
-def warm_bulk(model) -> Bulk:
+def warm_bulk(model, cls=ExplicitBulk) -> BulkState:
     """A tiny bed at rest (8 cells, piston at 10 m/s) to compile kernels on."""
     p = model.params
     n = 8
     rho0 = p.rho_s0 * p.phi0
-    return Bulk.of(np.full(n, 1.0 / rho0), np.zeros(n), np.zeros(n), np.full(n, p.phi0), np.full(n, p.phi0),
-                   np.linspace(0.0, 1e-4, n + 1), model, dm=rho0 * 1e-4 / n, mu_c=p.mu_c,
-                   mu_tilde=p.mu_tilde, u_p=10.0)
+    return cls.of(np.full(n, 1.0 / rho0), np.zeros(n), np.zeros(n), np.full(n, p.phi0), np.full(n, p.phi0),
+                  np.linspace(0.0, 1e-4, n + 1), model, dm=rho0 * 1e-4 / n, mu_c=p.mu_c,
+                  mu_tilde=p.mu_tilde, u_p=10.0)
 
 
 def warm(model) -> None:

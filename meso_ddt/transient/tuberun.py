@@ -1,17 +1,19 @@
 """A transient tube run (DESIGN 3, 6), configured, then run(): the
 Controller of the solver, as PyClaw's. It owns the run loop and the output
-cadence; the kernels (:mod:`.stepper`, :mod:`.spheres`) see arrays and
-floats only.
+cadence; the kernels (the bulk schemes of :mod:`.schemes`, :mod:`.spheres`)
+see arrays and floats only.
 
     run = TubeRun("runs/hmx_piston_85p6.toml", output="run.nc", progress=True)
     ds = run.run()            # frames (if kept) as an xarray Dataset
     run.summary               # wave speed, end state, ignition report, costs
 
 Set-up builds the bed at rest, the drive (and the steady wave's history
-for the ``steady-history`` drive, the file's for ``table``), the spheres and the ignition log
-(:class:`~meso_ddt.transient.zones.IgnitionLog`). Each :meth:`step_chunk`
-advances the bulk (and the spheres) to the next frame time or by one
-chunk, checks the state's health and logs the front and the ignitions;
+for the ``steady-history`` drive, the file's for ``table``), the bulk of
+the scheme ``[run] scheme`` names (:func:`.schemes.scheme_class`), the
+spheres and the ignition log (:class:`~meso_ddt.transient.zones.IgnitionLog`).
+Each :meth:`step_chunk` advances the bulk to the next frame time or by one
+chunk, then the spheres over the bulk's stage record, checks the state's
+health and logs the front and the ignitions (the zones);
 :meth:`write_frame` streams a frame, :meth:`checkpoint` writes a restart
 file. SIGINT/SIGTERM stop the run after the current chunk: a final frame
 is written, the file closed, then KeyboardInterrupt is raised. A
@@ -37,24 +39,20 @@ from . import state as st
 from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
 from .drives import DRIVES, drive_table, full_speed_time
+from .health import BULK_RANGES, HealthError, bad_value, in_range
 from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, frames_dataset, sphere_fields
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
+from .bulk import BulkState
+from .schemes import scheme_class
 from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
-from .implicit import ImplicitBulk
-from .stepper import Bulk, front_position
+from .state import make_settings
+from .steady_compare import end_state_behind, wave_formed, wave_speed
+from .stepper import front_position
 from .writer import FrameWriter
 from .zones import IgnitionLog, foot_level
 
-CHUNK_STEPS = Bulk.CHUNK     # bulk-only explicit: steps between front samples / progress updates
-# the bulk steppers of run.scheme: (explicit Bulk, config) -> the run's bulk
-SCHEMES = {"explicit": lambda b, cfg: b,
-           "implicit": lambda b, cfg: ImplicitBulk.from_bulk(b, cfg.implicit)}
 CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
-
-
-class HealthError(RuntimeError):
-    """The solution left the physical range (NaN, phi outside (0, 1), T <= 0)."""
 
 
 def as_config(config, overrides=()) -> RunConfig:
@@ -66,24 +64,23 @@ def as_config(config, overrides=()) -> RunConfig:
     return load_config(config, overrides)
 
 
-def initial_bulk(cfg: RunConfig, tab=None) -> Bulk:
+def initial_bulk(cfg: RunConfig, tab=None) -> BulkState:
     """Bed at rest (phi0, rho_s0, T0, P = 0) on [0, length], piston at x = 0,
-    advanced by the stepper of ``run.scheme`` (:data:`SCHEMES`: a
-    :class:`~.stepper.Bulk` or an :class:`~.implicit.ImplicitBulk`);
-    ``tab``: the drive's (times, speeds) if already computed."""
+    advanced by the scheme of ``run.scheme``
+    (:func:`~meso_ddt.transient.schemes.scheme_class`); ``tab``: the drive's
+    (times, speeds) if already computed."""
     p = cfg.params
     N = cfg.n_cells
     dx = cfg.length / N
     rho0 = p.rho_s0 * p.phi0
-    sigma0 = (loc.r_c0(p) / loc.r_o(p)) ** 3
-    b = Bulk.of(np.full(N, 1.0 / rho0), np.zeros(N), np.zeros(N), np.full(N, p.phi0), np.full(N, p.phi0),
-                np.linspace(0.0, cfg.length, N + 1), model_for(p), sigma=sigma0,
-                tab=drive_table(cfg) if tab is None else np.vstack(tab),
-                dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
-                limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
-                u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction,
-                P_Y=p.P_Y)
-    return SCHEMES[cfg.scheme](b, cfg)
+    q = np.zeros((st.N_Q, N))
+    q[st.V], q[st.PHI], q[st.PHI_TILDE] = 1.0 / rho0, p.phi0, p.phi0
+    q[st.SIGMA] = (loc.r_c0(p) / loc.r_o(p)) ** 3
+    s = make_settings(dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
+                      limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
+                      u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction, P_Y=p.P_Y)
+    tab = drive_table(cfg) if tab is None else np.vstack(tab)
+    return scheme_class(cfg.scheme).for_run(q, np.linspace(0.0, cfg.length, N + 1), s, model_for(p), tab, cfg)
 
 
 def make_spheres(cfg: RunConfig):
@@ -99,56 +96,7 @@ def make_spheres(cfg: RunConfig):
     grid = make_grid(int(sp["N"]), loc.r_o(p), p.alpha)
     sv = settings(p, inert=bool(sp["inert"]), T_cut=float(sp["T_cut"]), maxit=25, tol=float(sp["newton_tol"]),
                   max_level=50, skip_e=float(sp["skip_energy"]) if sp["skip"] else -1.0)
-    return Spheres(cfg.n_cells, grid, sv, k=int(sp["substeps"]))
-
-
-def wave_speed(t, x_front, x_lo, x_hi):
-    """Wave speed (m/s): least-squares slope of the front position over the
-    samples with x_lo <= x_front <= x_hi; nan with fewer than 3 samples."""
-    t, x = np.asarray(t), np.asarray(x_front)
-    sel = (x >= x_lo) & (x <= x_hi)
-    if sel.sum() < 3:
-        return float("nan")
-    return float(np.polyfit(t[sel], x[sel], 1)[0])
-
-
-def wave_formed(t, x_front, x_now, t_full, phi_f) -> bool:
-    """Whether a compaction wave has formed whose speed can be measured
-    (DESIGN 8: a run that stops before says so and prints no speed): a
-    compacted region behind the front (``phi_f``, :func:`end_state_behind`,
-    finite), and at least 3 front samples ``(t, x_front)`` in the fit window
-    of :func:`wave_speed`, ``[x_now / 2, x_now]`` (m), all taken with the
-    piston at full speed (``t >= t_full``, s,
-    :func:`~meso_ddt.transient.drives.full_speed_time`)."""
-    t, x = np.asarray(t), np.asarray(x_front)
-    sel = (x >= 0.5 * x_now) & (x <= x_now)
-    return bool(np.isfinite(phi_f) and sel.sum() >= 3 and t[sel].min() >= t_full)
-
-
-def end_state_behind(b: Bulk, x_front):
-    """Mean (phi, P_s) of the compacted cells between 1/4 and 1/2 of the way
-    from the piston face to the front (clear of start-up and of the wave)."""
-    x = b.x
-    xp = b.x_f[0]
-    d = x_front - xp
-    sel = (x >= xp + 0.25 * d) & (x <= xp + 0.5 * d)
-    if not sel.any():
-        return float("nan"), float("nan")
-    return float(b.phi[sel].mean()), float(b.P_s()[sel].mean())
-
-
-# the bulk fields a chunk's health check reads, with their allowed open
-# ranges (lo < value < hi; None: no bound, finite only)
-BULK_RANGES = (("phi", 0.0, 1.0), ("phi_tilde", 0.0, 1.0), ("V", 0.0, None), ("u", None, None),
-               ("E", None, None))
-
-
-def in_range(a, lo=None, hi=None) -> bool:
-    """Whether every entry of ``a`` is finite and inside (lo, hi), from its
-    min and max alone (a NaN makes both NaN, and NaN fails every test): the
-    fast test of every chunk; :func:`bad_value` finds the entry."""
-    a_min, a_max = a.min(), a.max()
-    return bool(a_min > (-np.inf if lo is None else lo) and a_max < (np.inf if hi is None else hi))
+    return Spheres(cfg.n_cells, grid, sv, substeps=int(sp["substeps"]))
 
 
 def next_multiple(t, every):
@@ -157,24 +105,6 @@ def next_multiple(t, every):
     of steps land there to rounding): the cadence of frames, profiles and
     restart files."""
     return (np.floor(t / every + 1e-9) + 1.0) * every
-
-
-def bad_value(name, a, t, steps, lo=None, hi=None, cells=None):
-    """Message for the first non-finite or out-of-range entry of ``a``
-    (allowed: lo < a < hi where given), else None."""
-    a = np.asarray(a)
-    ok = np.isfinite(a)
-    if lo is not None:
-        ok &= a > lo
-    if hi is not None:
-        ok &= a < hi
-    if ok.all():
-        return None
-    i = np.unravel_index(int(np.argmin(ok)), a.shape)
-    c = int(i[0]) if cells is None else int(cells[i[0]])
-    allowed = "finite" + (f", > {lo:g}" if lo is not None else "") + (f", < {hi:g}" if hi is not None else "")
-    return (f"{name} = {float(a[i])!r} in cell {c} at t = {t:.6e} s, step {steps} "
-            f"(allowed: {allowed}): the run stopped; the last good frame is kept")
 
 
 class _SignalFlag:
@@ -277,7 +207,7 @@ class TubeRun:
             info["table"] = cfg.table
         if sph is not None:
             lg = self.log
-            info.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.k,
+            info.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.substeps,
                         skip=int(sph.sp[SP_SKIP_E] >= 0), x_face=lg.x_face, T_cut=float(self.cfg.spheres["T_cut"]),
                         steady_tol=lg.tol)
             if lg.x_startup is not None:
@@ -339,16 +269,19 @@ class TubeRun:
         return self._finish(signals.caught)
 
     def step_chunk(self) -> bool:
-        """Advance to the next frame time (or t_end) by one chunk: the bulk's
-        CHUNK_STEPS steps, or the spheres' substeps and one sphere step; check
-        the health of the state and log the front and the ignitions. Returns
-        True if the sphere stop mode says stop."""
+        """Advance to the next frame time (or t_end) by one chunk: the bulk
+        (its CHUNK steps, or with spheres the steps of one sphere step), then
+        the spheres over the bulk's stage record; check the health of the
+        state and log the front and the ignitions. Returns True if the
+        sphere stop mode says stop."""
         b, sph = self.bulk, self.spheres
         t_stop = min(self.next_frame, self.t_end)
         if sph is None:
             b.advance(t_stop, b.CHUNK)
         else:
-            sph.advance_chunk(b, t_stop)
+            rec = b.step(t_stop)
+            if rec is not None:
+                sph.advance(rec)
         bad = self._health(full=b.t >= self.next_frame)
         if bad:
             raise HealthError(bad)
@@ -395,7 +328,7 @@ class TubeRun:
             self.frames.append((b.t, f, sc))
 
     def checkpoint(self):
-        """Write the restart file (every array and scalar of the Bulk and the
+        """Write the restart file (every array and scalar of the bulk and the
         Spheres, and the loop's state)."""
         from .checkpoint import save
         loop = {"next_frame": self.next_frame, "next_ckpt": self.next_ckpt, "next_profile": self.next_profile,
@@ -452,11 +385,10 @@ class TubeRun:
             "piston_impulse": float(b.acc[st.ACC_PISTON_IMPULSE]), "piston_work": float(b.acc[st.ACC_PISTON_WORK]),
             "scheme": cfg.scheme,
         }
-        if cfg.scheme == "implicit":
-            s.update(b.stats())
+        s.update(b.stats())
         if sph is not None:
             s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
-            s.update({"sphere_N": sph.N, "sphere_substeps": sph.k, "sphere_steps": sph.chunks,
+            s.update({"sphere_N": sph.N, "sphere_substeps": sph.substeps, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s": sph.node_updates / work if work > 0 else float("nan"),
                       "inert": int(sph.z == 0.0)})
