@@ -33,13 +33,20 @@ class SolverFailure(RuntimeError):
     """A solver could not go on (Newton failed); the run stops."""
 
 
+@njit(cache=True, inline="always")
+def thermal_energy_of(m, V_i, u_i, E_i, phi_i, phi_tilde_i):
+    """Bulk thermal energy ``e_th = E - u^2/2 - e_cold(rho_s) - B(phi -
+    phi_tilde)`` (J/kg) of one cell (Eq. 6; the one definition, for every
+    scheme, the spheres and the output)."""
+    return E_i - 0.5 * u_i * u_i - e_cold(m, rho_s_of(phi_i, V_i)) - B(m, phi_i, phi_tilde_i)
+
+
 @njit(cache=True)
 def thermal_energy(q, m, out):
-    """Bulk thermal energy e_th = E - u^2/2 - e_cold - B (J/kg) per cell."""
+    """Bulk thermal energy (J/kg) per cell of the state ``q``."""
     Vq, u, Eq, phi, phi_tilde = q[V], q[U], q[E], q[PHI], q[PHI_TILDE]
     for i in range(out.shape[0]):
-        out[i] = (Eq[i] - 0.5 * u[i] * u[i] - e_cold(m, rho_s_of(phi[i], Vq[i]))
-                  - B(m, phi[i], phi_tilde[i]))
+        out[i] = thermal_energy_of(m, Vq[i], u[i], Eq[i], phi[i], phi_tilde[i])
 
 
 @dataclass

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..material import EV_B, EV_BETA, EV_E_COLD, EV_P_S
+from ..material import EV_BETA, EV_P_S
 from ..output import dtype_of, global_attrs, scalar_vars, split_results, var_attrs
 
 CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
@@ -25,7 +25,7 @@ def cell_fields(b, params) -> dict:
     ev = b.model.evaluate(b.phi, b.phi_tilde, rho_s)
     P_s = ev[EV_P_S]
     beta = ev[EV_BETA]
-    e_th = b.E - 0.5 * b.u ** 2 - ev[EV_E_COLD] - ev[EV_B]
+    e_th = b.thermal_energy()
     return {"x": b.x, "phi": b.phi.copy(), "phi_tilde": b.phi_tilde.copy(), "rho": b.rho,
             "u": b.u.copy(), "P": b.phi * P_s, "P_s": P_s, "beta": beta,
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}

@@ -13,7 +13,7 @@ from ..config import Implicit
 from ..state import (ACC_ENERGY_RES_MIN, ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_H_MAX, ACC_H_MIN, ACC_NEWTON_FAIL,
                      ACC_NEWTON_SUM, ACC_REJECT_ENERGY, ACC_REJECT_ERR, ACC_REJECT_NEWTON, ACC_STEPS,
                      N_ACC_IMPLICIT)
-from .layout import N_CTL, N_FS, N_REPORT, N_SREC, OPT_NAMES, SREC_DE, SREC_RS, SREC_SIG, scratch
+from .layout import N_CTL, N_FS, N_REPORT, N_SREC, OPT_NAMES, R_ETH, SREC_DE, SREC_RS, SREC_SIG, scratch
 from .stepping import advance
 
 
@@ -91,7 +91,7 @@ class ImplicitBulk(BulkState):
             return None
         r = self.stages
         return StageRecord(t0, self.t, r[SREC_DE].copy(), r[SREC_SIG].copy(), r[SREC_RS].copy(),
-                           self.thermal_energy())
+                           self.wk[R_ETH, : self.n].copy())
 
     def check(self):
         """Raise :class:`SolverFailure` after a hard failure of the implicit step."""

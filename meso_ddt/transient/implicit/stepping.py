@@ -152,8 +152,8 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     record, the accounts (``ACC_*``: boundary impulse and work, Newton
     statistics, rejections, energy residual), the scratch and the report of
     the last step tried. Per accepted step: ``q[DE_STEP]``, ``q[E_DISS]``,
-    ``q[E_NUM]``, ``q[SIGMA]`` and the stage record. Returns (t, accepted
-    steps, last h)."""
+    ``q[E_NUM]``, ``q[SIGMA]``, the stage record and the thermal energy
+    ``wk[R_ETH]``. Returns (t, accepted steps, last h)."""
     s, tab, m, opt = run
     rates, stages, ctl, acc, wk, report = ws
     N = xf.shape[0] - 1
@@ -166,10 +166,12 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     slopes = opt[OPT_SLOPES] if s[S_ORDER] >= 2.0 else 0.0
     cst = (dm, m, s[S_MU_C], s[S_MU_TILDE], s[S_EQUILIBRIUM] != 0.0, s[S_COMPACTION] != 0.0,
            int(s[S_LIMITER]), slopes, s[S_U_WALL], int(opt[OPT_MAX_IT]), opt[OPT_TOL_U], opt[OPT_TOL_PHI])
+    # e_th of the state, kept from the last accepted step's end (so it is
+    # computed once per step): the state is the scheme's between calls
     eth = wk[R_ETH, :N]
     out = (q[st.DE_STEP, :N], eth, stages)
-    thermal_energy(V, u, E, phi, pt, m, eth)
     if ctl[CTL_VALID] == 0.0:
+        thermal_energy(V, u, E, phi, pt, m, eth)
         init_rates((V, u, phi, pt), rates, t, wk, cst, (s, tab))
         ctl[CTL_H] = cfl * dm / frozen_impedance(V, phi, wk, m)
         ctl[CTL_H_OLD] = ctl[CTL_H]

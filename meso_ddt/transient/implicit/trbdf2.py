@@ -20,7 +20,7 @@ from ..._numba import njit
 from ...material import psi_max
 from ...tableau import N_STAGES, TR_BDF2
 from ..boundaries import piston_velocity
-from ..relaxation import stored_energy
+from ..bulk import thermal_energy_of
 from .cells import eval_cells, frozen_impedance
 from .faces import eval_faces
 from .layout import (FS_G, FS_H, FS_PF, FS_UF, FS_W, OPT_ATOL_PHI, OPT_EPS_E, OPT_RTOL_W, OPT_W_FLOOR,
@@ -38,9 +38,10 @@ LAST = N_STAGES - 1
 
 @njit(cache=True)
 def thermal_energy(V, u, E, phi, pt, m, out):
-    """e_th = E - u^2/2 - e_cold(rho_s) - B(phi - pt) (J/kg) per cell."""
+    """Bulk thermal energy (J/kg) per cell
+    (:func:`~meso_ddt.transient.bulk.thermal_energy_of`)."""
     for i in range(V.shape[0]):
-        out[i] = E[i] - 0.5 * u[i] * u[i] - stored_energy(m, V[i], phi[i], pt[i])
+        out[i] = thermal_energy_of(m, V[i], u[i], E[i], phi[i], pt[i])
 
 
 @njit(cache=True)
