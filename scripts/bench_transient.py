@@ -210,7 +210,7 @@ def reference(a):
     def per_cell(compaction, steps=200):
         best = np.inf
         for _ in range(5):
-            c = type(b)(b.q[:, : b.n].copy(), b.x_f.copy(), b.s.copy(), b.model, b.tab.copy())
+            c = type(b)(b.q[:, : b.n].copy(), b.x_f.copy(), b.s.copy(), b.model, b.piston_table.copy())
             c.t, c.acc[:] = b.t, b.acc
             c.s[st.S_COMPACTION] = 1.0 if compaction else 0.0
             t1 = time.perf_counter()

@@ -53,7 +53,7 @@ def main():
     from meso_ddt.params import Params
     from meso_ddt.steady import solve, threshold as st_threshold
     from meso_ddt.transient import TubeRun
-    from meso_ddt.transient.spheres import D_STATE, D_TPEAK, S_IGNITED
+    from meso_ddt.transient.spheres import CELL_STATE, CELL_TPEAK, SPHERE_IGNITED
     from meso_ddt.transient.threshold import threshold
 
     def simulate(cfg):
@@ -90,7 +90,7 @@ def main():
         cfg["spheres"].update(inert=True, stop="never")
         s, b = simulate(cfg)
         x0 = (np.arange(b.bulk.n) + 0.5) * a.dx
-        pk = b.spheres.cells[:, D_TPEAK]
+        pk = b.spheres.cells[:, CELL_TPEAK]
         done = b.bulk.x < s["x_front"] - 1e-3
         row = {"drive": label, "bins": []}
         for lo, hi in bins:
@@ -103,7 +103,7 @@ def main():
         cfg["piston"]["u_p"] = probe
         cfg["spheres"].update(stop="never")
         s, b = simulate(cfg)
-        ig = b.spheres.cells[:, D_STATE] == S_IGNITED
+        ig = b.spheres.cells[:, CELL_STATE] == SPHERE_IGNITED
         row["probe_face"] = bool(ig[x0 <= x_face].any())
         row["probe_startup"] = bool(ig[(x0 > x_face) & (x0 <= a.x_startup)].any())
         row["probe_steady"] = bool(ig[x0 > a.x_startup].any())

@@ -34,7 +34,7 @@ def main():
     from meso_ddt.output import result
     from meso_ddt.steady import solve
     from meso_ddt.transient import TubeRun, load_config
-    from meso_ddt.transient.spheres import D_TPEAK
+    from meso_ddt.transient.spheres import CELL_TPEAK
 
     ref = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "runs", "hmx_piston_85p6.toml")
     base = [f"piston.u_p={a.up}", "spheres.stop=never", "output.frame_every=1.0"]
@@ -44,7 +44,7 @@ def main():
         base.append("spheres.inert=true")
     cfg0 = load_config(ref, base)
     P = cfg0.params
-    N = int(cfg0.spheres["N"])
+    N = cfg0.spheres.N
     st = solve(a.up, params=P, inert=a.inert, N=N)
     phi_mid = 0.5 * (P.phi0 + result(st, "phi_f"))
     xi, phi = st.xi.values, st.phi.values
@@ -86,7 +86,7 @@ def main():
     for drive, (xt, f, s, b) in runs.items():
         x0 = (np.arange(b.bulk.n) + 0.5) * (cfg0.length / cfg0.n_cells)
         done = (x0 > 1e-3) & (b.bulk.x < s["x_front"] - 1e-3)
-        pk = b.spheres.cells[done, D_TPEAK]
+        pk = b.spheres.cells[done, CELL_TPEAK]
         print(f"{drive}: peak centre T_hat of the cells > 1 mm from the piston behind the peak: "
               f"{pk.min():.2f} .. {pk.max():.2f} K (steady {result(st, 'T_hat_peak'):.2f} K)")
     import matplotlib

@@ -9,7 +9,7 @@ import pytest
 from meso_ddt.output import scalars
 from meso_ddt.transient.config import config_from_dict
 from helpers import simulate
-from meso_ddt.transient.spheres import D_ENUM, S_IGNITED
+from meso_ddt.transient.spheres import CELL_ENUM, SPHERE_IGNITED
 from helpers import CLOSURES, COMPRESSIBLE_SOLIDS, sphere_energy_error
 
 
@@ -41,9 +41,9 @@ def test_sphere_energy_equals_bulk_thermal_energy(closure, solid, k, skip, inert
     assert worst <= 1e-6, worst
     assert np.max(e_th) > 1000.0                    # the wave has heated the bed
     if not inert:
-        assert np.any(s.state == S_IGNITED)          # the impulsive face ignites
+        assert np.any(s.state == SPHERE_IGNITED)          # the impulsive face ignites
     # the uniform deposit is the hydro step's numerical dissipation
-    assert np.max(np.abs(s.cells[:, D_ENUM] - b.e_num)) <= 1e-6
+    assert np.max(np.abs(s.cells[:, CELL_ENUM] - b.e_num)) <= 1e-6
     # e_th = Eq. 5 dissipation + numerical dissipation
     assert np.max(np.abs(e_th - b.e_diss - b.e_num)) <= 1e-6
 

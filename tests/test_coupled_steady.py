@@ -8,7 +8,7 @@ import pytest
 from meso_ddt.params import Params
 from helpers import simulate
 from meso_ddt.transient.drives import steady_history
-from meso_ddt.transient.spheres import D_TPEAK
+from meso_ddt.transient.spheres import CELL_TPEAK
 
 P = Params(solid="murnaghan")
 U_P = 85.6
@@ -48,7 +48,7 @@ def test_steady_history_peak_T_hat_and_r_c(inert_runs, steady_inert):
         # passed (1 mm behind the front)
         peaked = (x0 > 1e-3) & (b.x < s["x_front"] - 1e-3)
         assert peaked.sum() * dx > 4e-3
-        pk = b.spheres.cells[peaked, D_TPEAK]
+        pk = b.spheres.cells[peaked, CELL_TPEAK]
         err[dx] = np.max(np.abs(pk / T_ref - 1))
         # final r_c of the cells past the wave's tail (1-3 mm)
         done = (x0 > 1e-3) & (x0 < 3e-3)
@@ -75,7 +75,7 @@ def test_implicit_scheme_peak_T_hat(steady_inert, dx):
     x0 = (np.arange(b.V.size) + 0.5) * dx
     peaked = (x0 > 1e-3) & (b.x < s["x_front"] - 1e-3)
     assert peaked.sum() * dx > 4e-3
-    pk = b.spheres.cells[peaked, D_TPEAK]
+    pk = b.spheres.cells[peaked, CELL_TPEAK]
     assert np.max(np.abs(pk / T_ref - 1)) <= 2e-4, (pk.min(), pk.max())
     done = (x0 > 1e-3) & (x0 < 3e-3)
     rc = b.spheres.r_c(b)[done]

@@ -9,7 +9,7 @@ import pytest
 from meso_ddt.params import Params
 from helpers import simulate
 from meso_ddt.transient.drives import steady_history
-from meso_ddt.transient.spheres import D_TMAX, D_TPEAK
+from meso_ddt.transient.spheres import CELL_TMAX, CELL_TPEAK
 from meso_ddt.transient.threshold import ignites, threshold
 
 P = Params(solid="murnaghan")
@@ -87,7 +87,7 @@ def test_substeps_and_skipping_keep_the_peak():
         _, s, b = simulate(cfg, keep_frames=False, drive_table=tab)
         # cells whose peak the wave has passed (1 mm behind the front)
         done = b.x < s["x_front"] - 1e-3
-        peaks[(k, skip)] = (b.spheres.cells[:, D_TPEAK].copy(), done)
+        peaks[(k, skip)] = (b.spheres.cells[:, CELL_TPEAK].copy(), done)
     ref, done = peaks[(1, False)]
     assert ref[done].min() > 700.0 and done.sum() > 50
     for key, (pk, _) in peaks.items():
@@ -109,7 +109,7 @@ def test_impulsive_start_overheats_near_piston(steady_threshold):
     x0 = (np.arange(b.V.size) + 0.5) * 20e-6
     near = x0 < 0.5e-3
     d = b.spheres.cells
-    hottest = np.maximum(d[:, D_TPEAK], d[:, D_TMAX])      # an ignited sphere is frozen at > T_cut
+    hottest = np.maximum(d[:, CELL_TPEAK], d[:, CELL_TMAX])      # an ignited sphere is frozen at > T_cut
     assert np.all(hottest[near] > T_steady + 100.0)
     assert s["first_ignition_zone"] == "face"
     # beyond the face the wave that heated them was still forming

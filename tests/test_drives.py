@@ -76,7 +76,7 @@ def test_table_drive_reproduces_the_ramp(tmp_path):
     np.testing.assert_allclose(table.bulk.x_f, ramp.bulk.x_f, rtol=0, atol=1e-12 * ramp.cfg.length)
     assert np.abs(ramp.bulk.q[1, :n]).max() > 0.5 * U_P                # the wave is in the bed
     # full speed from the end of the ramp in both
-    assert full_speed_time("table", 0.0, table.bulk.tab) == T_RAMP == full_speed_time("ramp", T_RAMP)
+    assert full_speed_time("table", 0.0, table.bulk.piston_table) == T_RAMP == full_speed_time("ramp", T_RAMP)
     assert table.summary["wave_formed"] == ramp.summary["wave_formed"]
 
 

@@ -20,7 +20,7 @@ from meso_ddt.transient import TubeRun
 from meso_ddt.transient import state as st
 from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.drives import steady_history
-from meso_ddt.transient.spheres import D_STATE, D_T_IGN, D_TPEAK, D_TPEAK_TIME, S_IGNITED
+from meso_ddt.transient.spheres import CELL_STATE, CELL_T_IGN, CELL_TPEAK, CELL_TPEAK_TIME, SPHERE_IGNITED
 from meso_ddt.transient.zones import FOOT, WINDOW
 from meso_ddt.params import Params
 
@@ -89,7 +89,7 @@ def steady_history_run(request):
 def test_steady_history_ignitions_beyond_start_up_are_the_steady_waves(steady_history_run):
     u, r = steady_history_run
     s = r.summary
-    t_ign = r.spheres.cells[:, D_T_IGN]
+    t_ign = r.spheres.cells[:, CELL_T_IGN]
     x0 = r.log.x0
     far = np.isfinite(t_ign) & (x0 > START_UP)
     assert far.sum() > 50                                   # 1 mm to ~3 mm ignite
@@ -232,16 +232,16 @@ def test_ignited_spheres_are_no_peaks(early_stop):
     r = early_stop
     s = r.summary
     d = r.spheres.cells
-    ignited = d[:, D_STATE] == S_IGNITED
+    ignited = d[:, CELL_STATE] == SPHERE_IGNITED
     assert ignited.sum() == s["n_ignited_cells"] > 0
-    T_cut = float(r.cfg.spheres["T_cut"])
-    assert np.all(d[ignited, D_TPEAK] > T_cut)                    # what used to be reported
-    zones = r.log.cell_zones(np.where(ignited, d[:, D_T_IGN], d[:, D_TPEAK_TIME]))
+    T_cut = r.cfg.spheres.T_cut
+    assert np.all(d[ignited, CELL_TPEAK] > T_cut)                    # what used to be reported
+    zones = r.log.cell_zones(np.where(ignited, d[:, CELL_T_IGN], d[:, CELL_TPEAK_TIME]))
     assert s["n_ignited_face"] + s["n_ignited_startup"] + s["n_ignited_steady"] == ignited.sum()
     for k, name in enumerate(("face", "startup", "steady")):
         sel = (zones == k) & ~ignited
         if sel.any():
-            assert s[f"T_hat_peak_{name}"] == d[sel, D_TPEAK].max() < T_cut
+            assert s[f"T_hat_peak_{name}"] == d[sel, CELL_TPEAK].max() < T_cut
     assert s["T_hat_peak_startup"] < T_cut
     text = transient_summary({k: v for k, v in s.items() if k != "front_history"})
     assert "peak centre T_hat of the spheres that did not ignite" in text

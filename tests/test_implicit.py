@@ -3,6 +3,7 @@ DESIGN 3.1): its kernels against the material plug-ins and a
 finite-difference Jacobian, conservation and energy bookkeeping, restart,
 the steady wave (steady-history drive), the explicit scheme at the piston
 face, exact Riemann problems and the smooth order."""
+import dataclasses
 import os
 import tomllib
 
@@ -282,7 +283,7 @@ def test_config_refuses_bad_scheme_and_options():
     with pytest.raises(ParameterError, match=r"unknown key implicit.slopes"):
         config_from_dict({"piston": {"u_p": 80.0}, "implicit": {"slopes": 0}})
     c = config_from_dict({"piston": {"u_p": 80.0}, "implicit": {"h_max": 5e-7}})
-    assert set(c.implicit) == set(L.OPT_NAMES) - {"slopes"}
+    assert {f.name for f in dataclasses.fields(c.implicit)} == set(L.OPT_NAMES) - {"slopes"}
     assert make_opt(c.implicit)[L.OPT_H_MAX] == 5e-7
 
 

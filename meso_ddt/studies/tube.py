@@ -50,7 +50,7 @@ def default_bracket(cfg, lo=None, hi=None) -> tuple[float, float]:
     if lo is not None and hi is not None:
         return lo, hi
     from ..steady import threshold as steady_threshold
-    u = steady_threshold(cfg.params, N=int(cfg.spheres["N"]), tol=0.05, lo=1.0, hi=1000.0).u_p_threshold
+    u = steady_threshold(cfg.params, N=cfg.spheres.N, tol=0.05, lo=1.0, hi=1000.0).u_p_threshold
     return (round(0.8 * u, 2) if lo is None else lo), (round(1.2 * u, 2) if hi is None else hi)
 
 

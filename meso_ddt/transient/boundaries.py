@@ -9,9 +9,9 @@ velocity prescribed. The acoustic solver's left-running invariant
 * ``ramp`` (code 1): linear from 0 to ``u_p`` over ``t_ramp`` (s);
 * ``steady-history`` (code 2): the particle-velocity history ``u(t)`` of
   the steady wave-frame solution for the same ``u_p``, tabulated
-  (``tab``, built at set-up by :mod:`~meso_ddt.transient.drives`) and
+  (``piston_table``, built at set-up by :mod:`~meso_ddt.transient.drives`) and
   interpolated (cubic Hermite), ``u_p`` after the table;
-* ``table`` (code 3): a measured history ``u(t)`` from a file (``tab``,
+* ``table`` (code 3): a measured history ``u(t)`` from a file (``piston_table``,
   read at set-up by :func:`~meso_ddt.transient.drives.read_table`),
   interpolated linearly; the first speed before the first time, the last
   speed (the run's ``u_p``) after the last.
@@ -25,9 +25,9 @@ from .._numba import njit
 from .state import S_DRIVE, S_T_RAMP, S_U_P
 
 @njit(cache=True)
-def piston_velocity(t, s, tab):
+def piston_velocity(t, s, piston_table):
     """Piston speed u_p(t) (m/s) at time t (s) for the drive of the run's
-    settings ``s`` (``S_DRIVE``, ``S_U_P``, ``S_T_RAMP``); ``tab`` (2, n)
+    settings ``s`` (``S_DRIVE``, ``S_U_P``, ``S_T_RAMP``); ``piston_table`` (2, n)
     holds the table of the ``steady-history`` and ``table`` drives (times
     s, speeds m/s)."""
     drive = int(s[S_DRIVE])
@@ -39,8 +39,8 @@ def piston_velocity(t, s, tab):
         if t >= t_ramp:
             return u_p
         return u_p * max(t, 0.0) / t_ramp
-    t_tab = tab[0]
-    u_tab = tab[1]
+    t_tab = piston_table[0]
+    u_tab = piston_table[1]
     n = t_tab.shape[0]
     if t <= t_tab[0]:
         return u_tab[0]

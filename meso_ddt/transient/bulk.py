@@ -4,7 +4,7 @@ interface every bulk scheme implements (the schemes are registered in
 
 :class:`BulkState` holds the Lagrangian cells' state ``q`` (named rows of
 :mod:`~meso_ddt.transient.state`), the faces ``x_f`` (m), the settings
-``s``, the piston drive's table ``tab``, the model
+``s``, the piston drive's table ``piston_table``, the model
 (:class:`meso_ddt.model.Model`), the accounts ``acc``, the time ``t`` (s)
 and the steps taken. A scheme (a subclass) adds:
 
@@ -92,13 +92,14 @@ class BulkState:
     CHUNK = 1           # steps per advance() call of a bulk-only run loop
     N_ACC = st.N_ACC
 
-    def __init__(self, q, x_f, s, model, tab=None):
+    def __init__(self, q, x_f, s, model, piston_table=None):
         self.x_f = np.ascontiguousarray(x_f, dtype=np.float64)
         n = self.x_f.size - 1
         self.q = np.zeros((N_Q, row_length(n)))
         self.q[:, :n] = q
         self.s = np.ascontiguousarray(s, dtype=np.float64)
-        self.tab = np.zeros((2, 2)) if tab is None else np.ascontiguousarray(tab, dtype=np.float64)
+        self.piston_table = (np.zeros((2, 2)) if piston_table is None
+                             else np.ascontiguousarray(piston_table, dtype=np.float64))
         self.model = model
         self.n = n
         self.acc = np.zeros(self.N_ACC)
@@ -107,7 +108,7 @@ class BulkState:
         self.steps = 0
 
     @classmethod
-    def of(cls, V, u, E, phi, phi_tilde, x_faces, model, sigma=0.0, tab=None, options=None, **settings):
+    def of(cls, V, u, E, phi, phi_tilde, x_faces, model, sigma=0.0, piston_table=None, options=None, **settings):
         """A bulk from its fields (arrays, SI), the settings keywords of
         :func:`~meso_ddt.transient.state.make_settings` and the scheme's
         ``options``."""
@@ -116,7 +117,7 @@ class BulkState:
         for row, a in ((st.V, V), (st.U, u), (st.E, E), (st.PHI, phi), (st.PHI_TILDE, phi_tilde),
                        (st.SIGMA, sigma)):
             q[row] = a
-        return cls(q, x_faces, st.make_settings(**settings), model, tab, **({} if options is None else
+        return cls(q, x_faces, st.make_settings(**settings), model, piston_table, **({} if options is None else
                                                                              {"options": options}))
 
     @classmethod
@@ -124,7 +125,7 @@ class BulkState:
         """A bulk of this scheme with (a copy of) the state, settings, drive
         table and model of the bulk ``b``."""
         kw = {} if options is None else {"options": options}
-        return cls(b.q[:, : b.n], b.x_f, b.s, b.model, b.tab, **kw)
+        return cls(b.q[:, : b.n], b.x_f, b.s, b.model, b.piston_table, **kw)
 
     def __getattr__(self, name):
         row = ROWS.get(name)

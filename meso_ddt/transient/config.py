@@ -188,8 +188,10 @@ MAX_CELLS = 10_000_000
 
 @dataclass(frozen=True)
 class RunConfig:
-    """A validated run configuration (SI units); ``data`` is the resolved
-    TOML-able dict (all sections, defaults filled in)."""
+    """A validated run configuration (SI units); ``spheres`` and
+    ``implicit`` are their sections (:class:`Spheres`, :class:`Implicit`);
+    ``data`` is the resolved TOML-able dict (all sections, defaults filled
+    in)."""
 
     params: Params
     u_p: float
@@ -206,13 +208,13 @@ class RunConfig:
     compaction: bool
     frame_every: float
     cell_stride: int
-    spheres: dict = dc_field(default_factory=dict)
+    spheres: Spheres = dc_field(default_factory=Spheres)
     profiles: bool = True
     profile_every: float = 1e-6
     checkpoint_every: float | None = None
     table: str | None = None
     scheme: str = "implicit"
-    implicit: dict = dc_field(default_factory=dict)
+    implicit: Implicit = dc_field(default_factory=Implicit)
     data: dict = dc_field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -222,7 +224,7 @@ class RunConfig:
     @property
     def x_face(self) -> float:
         """Face-layer thickness (m): ``spheres.x_face``, 4 R if unset (0 means none)."""
-        x = self.spheres.get("x_face")
+        x = self.spheres.x_face
         return 4.0 * self.params.R if x is None else float(x)
 
     def to_toml(self) -> str:
@@ -319,10 +321,10 @@ def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
                      front_fraction=float(r["front_fraction"]), cfl=float(r["cfl"]), order=int(r["order"]),
                      limiter=r["limiter"], equilibrium_phi_tilde=bool(r["equilibrium_phi_tilde"]),
                      compaction=bool(r["compaction"]), frame_every=float(o["frame_every"]),
-                     cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
+                     cell_stride=int(o["cell_stride"]), spheres=Spheres(**resolved["spheres"]),
                      profiles=bool(o["profiles"]), profile_every=float(o["profile_every"]),
                      checkpoint_every=None if o["checkpoint_every"] is None else float(o["checkpoint_every"]),
-                     table=table, scheme=r["scheme"], implicit=dict(resolved["implicit"]), data=resolved)
+                     table=table, scheme=r["scheme"], implicit=Implicit(**resolved["implicit"]), data=resolved)
 
 
 def _check_piston(pi: dict, given, base_dir, errors: list):

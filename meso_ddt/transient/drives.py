@@ -112,19 +112,19 @@ def steady_history(u_p, params, n_max=20000):
     return np.ascontiguousarray(t), np.ascontiguousarray(u)
 
 
-def full_speed_time(drive, t_ramp, tab=None) -> float:
+def full_speed_time(drive, t_ramp, piston_table=None) -> float:
     """Time (s) from which the piston drives the bed at its full speed
     ``u_p``: ``t_ramp`` for the ramp (also when set by ``accel``: t_ramp =
     u_p/accel), 0 for the impulsive start and for the steady-history drive
     (its history is the steady wave's own, so the wave is the steady one
-    from the start, DESIGN 3); for the ``table`` drive (``tab`` (2, n):
+    from the start, DESIGN 3); for the ``table`` drive (``piston_table`` (2, n):
     times s, speeds m/s) the start of the table's final stretch at its
     last speed: the earliest time from which every later row has the last
     speed (the last time if the row before differs)."""
     if drive == "ramp":
         return float(t_ramp)
     if drive == "table":
-        t, u = np.asarray(tab[0]), np.asarray(tab[1])
+        t, u = np.asarray(piston_table[0]), np.asarray(piston_table[1])
         k = t.size - 1
         while k > 0 and u[k - 1] == u[-1]:
             k -= 1

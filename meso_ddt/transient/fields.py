@@ -36,12 +36,12 @@ def sphere_fields(s, b, params) -> dict:
     r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
     T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
     sphere_state, and the profiles T_hat, lam_hat (cell, r)."""
-    from .spheres import D_ENUM, D_LAVG, D_SRATE, D_STATE, D_TAVG, D_TMAX, D_TPEAK
+    from .spheres import CELL_ENUM, CELL_LAVG, CELL_SRATE, CELL_STATE, CELL_TAVG, CELL_TMAX, CELL_TPEAK
     d = s.cells
-    return {"T": d[:, D_TAVG].copy(), "lam": d[:, D_LAVG].copy(), "r_c": s.r_c(b),
-            "S_hat": params.rho_s0 * d[:, D_SRATE], "T_hat_max": d[:, D_TMAX].copy(),
-            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, D_TPEAK].copy(),
-            "e_uniform": d[:, D_ENUM].copy(), "sphere_state": d[:, D_STATE].copy(),
+    return {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
+            "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
+            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
+            "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
             "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
 
 

@@ -77,11 +77,11 @@ def _face_flux(j, P, u, Z, dP, du, lam):
 
 
 @njit(cache=True, error_model="numpy")
-def hydro_step(q, xf, t, dt, s, tab, m, w, acc):
+def hydro_step(q, xf, t, dt, s, piston_table, m, w, acc):
     """One hydro step of length dt (s) from time t (s), phi frozen (Eq. 1),
     of the bulk state ``q`` and faces ``xf`` (rows and settings of
     :mod:`~meso_ddt.transient.state`; ``w`` scratch, ``acc`` the boundary
-    accounts, ``tab`` the drive table of
+    accounts, ``piston_table`` the drive table of
     :func:`~meso_ddt.transient.boundaries.piston_velocity`, drive codes 0-3).
 
     The loops are written so that LLVM vectorizes them (end cells apart,
@@ -96,8 +96,8 @@ def hydro_step(q, xf, t, dt, s, tab, m, w, acc):
     limiter = int(s[S_LIMITER])
     u_wall = s[S_U_WALL]
     cell_state(V, phi, m, P, Z)
-    u_pist_n = piston_velocity(t, s, tab)
-    u_pist_h = piston_velocity(t + 0.5 * dt, s, tab)
+    u_pist_n = piston_velocity(t, s, piston_table)
+    u_pist_h = piston_velocity(t + 0.5 * dt, s, piston_table)
     lam = dt / s[S_DM]
     # slopes (mirror ghosts at the piston and at the wall)
     if order >= 2:

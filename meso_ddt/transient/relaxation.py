@@ -9,8 +9,8 @@
   the equilibrium limit, ``phi_tilde = max(phi_tilde, f(phi))``.
 
 Time integration: SDIRK2 (Alexander; L-stable, stiffly accurate, second
-order, diagonal ``d = 1 - 1/sqrt(2)``, :data:`meso_ddt.tableau.SDIRK2`), a Newton solve per stage (analytic
-Jacobian, damped so that ``0 < phi < 1`` and ``phi - phi_tilde < psi_star``).
+order, diagonal ``d = 1 - 1/sqrt(2)``, :data:`meso_ddt.tableau.SDIRK2`), a
+Newton solve per stage (analytic Jacobian, damped so that ``0 < phi < 1`` and ``phi - phi_tilde < psi_star``).
 A cell at rest has zero residual and is accepted before any iteration.
 
 Energy: at fixed ``V`` and ``e`` the thermal energy gains exactly
@@ -49,8 +49,8 @@ SKIP = 1e-15      # a cell whose change h G is within a few ulps of phi is left 
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def eval_eq(phi, V, pt_n, m, mu_c):
-    """Eq. 2 rate at fixed V with phi_tilde = max(pt_n, f(phi)) and its
+def eval_eq(phi, V, phi_t_n, m, mu_c):
+    """Eq. 2 rate at fixed V with phi_tilde = max(phi_t_n, f(phi)) and its
     phi-derivative: (G (1/s), dG/dphi (1/s)), ``G = phi (1 - phi)/mu_c
     (P_s - beta)`` (:func:`meso_ddt.material.stress_fixed_V`). One
     definition for the cell-by-cell and the block passes (inlined by Numba,
@@ -58,7 +58,7 @@ def eval_eq(phi, V, pt_n, m, mu_c):
     rho = 1.0 / V
     rho_s = rho_s_of(phi, V)
     P_s, c2 = solid_state_of(m, rho_s)
-    beta, dbeta = stress_fixed_V(m, phi, pt_n, rho)
+    beta, dbeta = stress_fixed_V(m, phi, phi_t_n, rho)
     k = phi * (1.0 - phi) / mu_c
     G = k * (P_s - beta)
     dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (-c2 * rho_s / phi - dbeta)
@@ -66,12 +66,12 @@ def eval_eq(phi, V, pt_n, m, mu_c):
 
 
 @njit(cache=True)
-def _newton_eq(a, g, x, V, pt_n, m, mu_c, maxit):
+def _newton_eq(a, g, x, V, phi_t_n, m, mu_c, maxit):
     """Solve x - a - g G(x) = 0 from the guess x; returns (x, dG at the last
     iterate, iterations, ok)."""
     dG = 0.0
     for it in range(maxit):
-        G, dG = eval_eq(x, V, pt_n, m, mu_c)
+        G, dG = eval_eq(x, V, phi_t_n, m, mu_c)
         R = x - a - g * G
         if R == 0.0:
             return x, dG, it + 1, True
@@ -89,26 +89,26 @@ def _newton_eq(a, g, x, V, pt_n, m, mu_c, maxit):
 
 
 @njit(cache=True)
-def _valid(phi, pt, m):
-    return phi > 0.0 and phi < 1.0 and (phi - pt) < psi_max(m)
+def _valid(phi, phi_t, m):
+    return phi > 0.0 and phi < 1.0 and (phi - phi_t) < psi_max(m)
 
 
 @njit(cache=True, error_model="numpy")
-def rates_finite(phi, pt, V, m, mu_c, mu_t):
+def rates_finite(phi, phi_t, V, m, mu_c, mu_t):
     """Eq. 2 and Eq. 3 rates (finite mu_tilde) and their Jacobian at fixed V:
     (G, H, G_phi, G_pt, H_phi, H_pt) (1/s)."""
     rho = 1.0 / V
     rho_s = rho_s_of(phi, V)
     P_s, c2 = solid_state_of(m, rho_s)
-    beta, b_phi, b_pt = stress_partials_V(m, phi, pt, rho)
+    beta, b_phi, b_pt = stress_partials_V(m, phi, phi_t, rho)
     dP = -c2 * rho_s / phi
     k = phi * (1.0 - phi) / mu_c
     G = k * (P_s - beta)
     G_phi = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (dP - b_phi)
     G_pt = -k * b_pt
     fv = f(m, phi)
-    if fv > pt:
-        H = (fv - pt) / mu_t
+    if fv > phi_t:
+        H = (fv - phi_t) / mu_t
         H_phi = fprime(m, phi) / mu_t
         H_pt = -1.0 / mu_t
     else:
@@ -151,14 +151,14 @@ def _stage_finite(a1, a2, g, x0, y0, V, m, mu_c, mu_t, maxit):
 
 
 @njit(cache=True)
-def stored_energy(m, V, phi, pt):
+def stored_energy(m, V, phi, phi_t):
     """e_cold + B (J/kg): the energy a source step at fixed V and e trades
     against the thermal energy (Eq. 5 dissipation = its decrease)."""
-    return e_cold(m, rho_s_of(phi, V)) + B(m, phi, pt)
+    return e_cold(m, rho_s_of(phi, V)) + B(m, phi, phi_t)
 
 
 @njit(cache=True)
-def relax_cell(V, phi, pt, h, m, s):
+def relax_cell(V, phi, phi_t, h, m, s):
     """One SDIRK2 step of length h (s) for one cell at fixed V, with the
     run's settings ``s`` (``S_MU_C``, ``S_MU_TILDE``, ``S_EQUILIBRIUM``,
     ``S_NEWTON_MAXIT``).
@@ -168,37 +168,37 @@ def relax_cell(V, phi, pt, h, m, s):
     maxit = int(s[S_NEWTON_MAXIT])
     g = D_SDIRK * h
     if s[S_EQUILIBRIUM] != 0.0:
-        G0, dG0 = eval_eq(phi, V, pt, m, mu_c)
+        G0, dG0 = eval_eq(phi, V, phi_t, m, mu_c)
         if abs(h * G0) <= SKIP * phi:
-            return phi, pt, 0.0, 0, True
+            return phi, phi_t, 0.0, 0, True
         # stage 1 from the linearly implicit Euler guess
         xg = phi + g * G0 / (1.0 - g * dG0)
         if not (xg > 0.0 and xg < 1.0):
             xg = phi
-        x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, pt, m, mu_c, maxit)
+        x1, dG1, i1, ok1 = _newton_eq(phi, g, xg, V, phi_t, m, mu_c, maxit)
         G1 = (x1 - phi) / g          # G(x1) from the stage equation
         a = phi + (1.0 - D_SDIRK) * h * G1
         # stage 2 from the guess linearized about x1
         xg = (a + g * (G1 - dG1 * x1)) / (1.0 - g * dG1)
         if not (xg > 0.0 and xg < 1.0):
             xg = x1
-        x2, _, i2, ok2 = _newton_eq(a, g, xg, V, pt, m, mu_c, maxit)
-        pt2 = max(pt, f(m, x2))
+        x2, _, i2, ok2 = _newton_eq(a, g, xg, V, phi_t, m, mu_c, maxit)
+        phi_t2 = max(phi_t, f(m, x2))
         it = i1 + i2
         ok = ok1 and ok2
     else:
-        G0, H0, _, _, _, _ = rates_finite(phi, pt, V, m, mu_c, mu_t)
+        G0, H0, _, _, _, _ = rates_finite(phi, phi_t, V, m, mu_c, mu_t)
         if abs(h * G0) <= SKIP * phi and abs(h * H0) <= SKIP * phi:
-            return phi, pt, 0.0, 0, True
-        x1, y1, i1, ok1 = _stage_finite(phi, pt, g, phi + g * G0, pt + g * H0, V, m, mu_c, mu_t, maxit)
+            return phi, phi_t, 0.0, 0, True
+        x1, y1, i1, ok1 = _stage_finite(phi, phi_t, g, phi + g * G0, phi_t + g * H0, V, m, mu_c, mu_t, maxit)
         G1, H1, _, _, _, _ = rates_finite(x1, y1, V, m, mu_c, mu_t)
         a1 = phi + (1.0 - D_SDIRK) * h * G1
-        a2 = pt + (1.0 - D_SDIRK) * h * H1
-        x2, pt2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, m, mu_c, mu_t, maxit)
+        a2 = phi_t + (1.0 - D_SDIRK) * h * H1
+        x2, phi_t2, i2, ok2 = _stage_finite(a1, a2, g, a1 + g * G1, a2 + g * H1, V, m, mu_c, mu_t, maxit)
         it = i1 + i2
         ok = ok1 and ok2
     # Eq. 5 dissipation = -(Delta e_cold + Delta B) at fixed V and e
-    return x2, pt2, stored_energy(m, V, phi, pt) - stored_energy(m, V, x2, pt2), it, ok
+    return x2, phi_t2, stored_energy(m, V, phi, phi_t) - stored_energy(m, V, x2, phi_t2), it, ok
 
 
 # ----------------------------------------------------------------------
@@ -245,14 +245,14 @@ def _newton1(x, a, g, G, dG):
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st):
+def _pass_start(lo, hi, V, phi, phi_t, h, m, mu_c, s_xg, s_st):
     """Pass 1: rate G0 at the old state, skip test (``s_st`` 0 at rest, else
     1) and the stage-1 guess phi + g G0/(1 - g dG0) (linearly implicit Euler)
     to ``s_xg``."""
     g = D_SDIRK * h
     for i in range(lo, hi):
         p = phi[i]
-        G0, dG0 = eval_eq(p, V[i], pt[i], m, mu_c)
+        G0, dG0 = eval_eq(p, V[i], phi_t[i], m, mu_c)
         xg = p + g * G0 / (1.0 - g * dG0)
         if not (xg > 0.0 and xg < 1.0):
             xg = p
@@ -261,7 +261,7 @@ def _pass_start(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_st):
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_stage1(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2):
+def _pass_stage1(lo, hi, V, phi, phi_t, h, m, mu_c, s_xg, s_a, s_g2):
     """Pass 2: stage-1 Newton iteration from the guess ``s_xg``; stage-2
     start ``a = phi + (1 - gamma) h G1`` to ``s_a`` and the stage-2 guess
     linearized about x1 to ``s_g2`` (NaN where stage 1 needs relax_cell).
@@ -272,7 +272,7 @@ def _pass_stage1(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2):
     for i in range(lo, hi):
         p = phi[i]
         xg = s_xg[i]
-        G, dG = eval_eq(xg, V[i], pt[i], m, mu_c)
+        G, dG = eval_eq(xg, V[i], phi_t[i], m, mu_c)
         x1 = _newton1(xg, p, g, G, dG)
         G1 = (x1 - p) / g             # G(x1) from the stage equation
         a = p + c1 * G1
@@ -284,13 +284,13 @@ def _pass_stage1(lo, hi, V, phi, pt, h, m, mu_c, s_xg, s_a, s_g2):
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_stage2(lo, hi, V, pt, h, m, mu_c, s_g2, s_a, s_x):
+def _pass_stage2(lo, hi, V, phi_t, h, m, mu_c, s_g2, s_a, s_x):
     """Pass 3: stage-2 Newton iteration from ``s_g2``; the new phi to ``s_x``
     (NaN where either stage needs relax_cell)."""
     g = D_SDIRK * h
     for i in range(lo, hi):
         xg = s_g2[i]
-        G, dG = eval_eq(xg, V[i], pt[i], m, mu_c)
+        G, dG = eval_eq(xg, V[i], phi_t[i], m, mu_c)
         s_x[i] = _newton1(xg, s_a[i], g, G, dG)
 
 
@@ -313,7 +313,7 @@ def _pass_finish(lo, hi, q, h, m, s, iters, s1, s3, s4):
     from the old state by relax_cell."""
     Vq = q[V]
     phi = q[PHI]
-    pt = q[PHI_TILDE]
+    phi_t = q[PHI_TILDE]
     diss = q[DE_STEP]
     s_st = s1[S1_ST]
     s_eo, s_ec = s4[S4_EO], s4[S4_EC]
@@ -324,18 +324,18 @@ def _pass_finish(lo, hi, q, h, m, s, iters, s1, s3, s4):
             iters[i] = 0.0
         elif x2 == x2:
             p = phi[i]
-            q0 = pt[i]
-            pt2 = max(q0, f(m, x2))
+            q0 = phi_t[i]
+            phi_t2 = max(q0, f(m, x2))
             e_old = s_eo[i] + B(m, p, q0)
-            e_new = s_ec[i] + B(m, x2, pt2)
+            e_new = s_ec[i] + B(m, x2, phi_t2)
             phi[i] = x2
-            pt[i] = pt2
+            phi_t[i] = phi_t2
             diss[i] += e_old - e_new
             iters[i] = 2.0
         else:
-            p2, q2, d, it, ok = relax_cell(Vq[i], phi[i], pt[i], h, m, s)
+            p2, q2, d, it, ok = relax_cell(Vq[i], phi[i], phi_t[i], h, m, s)
             phi[i] = p2
-            pt[i] = q2
+            phi_t[i] = q2
             diss[i] += d
             iters[i] = it if ok else -1.0
 
@@ -350,11 +350,11 @@ def _relax_block_eq(lo, hi, q, h, m, s, iters, s1, s2, s3, s4):
     wave is at rest)."""
     Vq = q[V]
     phi = q[PHI]
-    pt = q[PHI_TILDE]
+    phi_t = q[PHI_TILDE]
     mu_c = s[S_MU_C]
     s_xg, s_st = s1[S1_XG], s1[S1_ST]
     s_a, s_g2 = s2[S2_A], s2[S2_G2]
-    _pass_start(lo, hi, Vq, phi, pt, h, m, mu_c, s_xg, s_st)
+    _pass_start(lo, hi, Vq, phi, phi_t, h, m, mu_c, s_xg, s_st)
     a0 = lo
     while a0 < hi and s_st[a0] == 0.0:
         a0 += 1
@@ -362,8 +362,8 @@ def _relax_block_eq(lo, hi, q, h, m, s, iters, s1, s2, s3, s4):
     while a1 > a0 and s_st[a1 - 1] == 0.0:
         a1 -= 1
     if a1 > a0:
-        _pass_stage1(a0, a1, Vq, phi, pt, h, m, mu_c, s_xg, s_a, s_g2)
-        _pass_stage2(a0, a1, Vq, pt, h, m, mu_c, s_g2, s_a, s3)
+        _pass_stage1(a0, a1, Vq, phi, phi_t, h, m, mu_c, s_xg, s_a, s_g2)
+        _pass_stage2(a0, a1, Vq, phi_t, h, m, mu_c, s_g2, s_a, s3)
         _pass_cold(a0, a1, Vq, phi, m, s3, s4[S4_EO], s4[S4_EC])
     _pass_finish(lo, hi, q, h, m, s, iters, s1, s3, s4)
 
@@ -424,12 +424,12 @@ def relax_all(q, h, m, s, iters):
     else:
         Vq = q[V]
         phi = q[PHI]
-        pt = q[PHI_TILDE]
+        phi_t = q[PHI_TILDE]
         diss = q[DE_STEP]
         for i in prange(N):
-            p2, q2, d, it, ok = relax_cell(Vq[i], phi[i], pt[i], h, (cl, cp, so, ep), s)
+            p2, q2, d, it, ok = relax_cell(Vq[i], phi[i], phi_t[i], h, (cl, cp, so, ep), s)
             phi[i] = p2
-            pt[i] = q2
+            phi_t[i] = q2
             diss[i] += d
             iters[i] = it if ok else -1.0
     it_max = 0

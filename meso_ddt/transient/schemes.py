@@ -2,7 +2,7 @@
 :data:`SCHEMES`, looked up once per run by :func:`scheme_class`.
 
 A scheme is a subclass of :class:`~meso_ddt.transient.bulk.BulkState` in a
-module of its own, with ``name``, ``for_run(q, x_f, s, model, tab, cfg)``,
+module of its own, with ``name``, ``for_run(q, x_f, s, model, piston_table, cfg)``,
 ``advance``, ``step`` (its :class:`~meso_ddt.transient.bulk.StageRecord`
 for the spheres), ``check``, and optionally ``stats`` and ``describe``
 (its summary entries and its part of the one-line summary). A third scheme

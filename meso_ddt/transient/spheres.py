@@ -26,12 +26,12 @@ record's length ``h`` (a *chunk*) with the driver every solver uses
   thermal pressure, so is the mechanics; bulk ``T`` and ``lam`` are the
   sphere's volume averages (Eqs. 17-18).
 
-Cells are skipped (state ``S_SKIP``) until their cumulative dissipation
+Cells are skipped (state ``SPHERE_SKIP``) until their cumulative dissipation
 exceeds ``SP_SKIP_E`` (J/kg): such a sphere is uniform and unforced, so
 the little it receives is added uniformly (it stays uniform). A sphere
-that ignites (DESIGN 1.6) is frozen (``S_IGNITED``): it still receives its
+that ignites (DESIGN 1.6) is frozen (``SPHERE_IGNITED``): it still receives its
 deposits uniformly, so the energy identity holds in every cell throughout
-a run. Per-cell accounts live in the table ``cells`` (columns ``D_*``).
+a run. Per-cell accounts live in the table ``cells`` (columns ``CELL_*``).
 
 Threads take blocks of ``BLOCK`` cells in a strided pattern (thread ``j``
 of ``m`` takes blocks ``j, j + m, ...``): the wave concentrates the work in
@@ -56,23 +56,23 @@ from ..tableau import TR_BDF2
 from .bulk import SolverFailure
 
 # sphere states
-S_SKIP, S_ACTIVE, S_IGNITED = 0, 1, 2
+SPHERE_SKIP, SPHERE_ACTIVE, SPHERE_IGNITED = 0, 1, 2
 # columns of the per-cell table
-(D_TPEAK,       # running peak of the centre T_hat (K)
- D_TPEAK_TIME,  # its time (s)
- D_TMAX,        # max T_hat now (K)
- D_TAVG,        # volume-averaged T_hat (K)
- D_LAVG,        # volume-averaged lam_hat
- D_SRATE,       # heating rate of the centre over the last sphere step / rho_s0 (W/kg)
- D_T_IGN,       # ignition time (s), nan before
- D_NEWTON,      # Newton iterations so far
- D_ENUM,        # energy deposited uniformly so far (J/kg)
- D_ELOC,        # Eq. 5 dissipation deposited localized so far (J/kg)
- D_ETH,         # bulk thermal energy now (J/kg)
- D_STATE,       # S_SKIP, S_ACTIVE or S_IGNITED
- D_FAIL,        # 1 where the last sphere step failed
+(CELL_TPEAK,       # running peak of the centre T_hat (K)
+ CELL_TPEAK_TIME,  # its time (s)
+ CELL_TMAX,        # max T_hat now (K)
+ CELL_TAVG,        # volume-averaged T_hat (K)
+ CELL_LAVG,        # volume-averaged lam_hat
+ CELL_SRATE,       # heating rate of the centre over the last sphere step / rho_s0 (W/kg)
+ CELL_T_IGN,       # ignition time (s), nan before
+ CELL_NEWTON,      # Newton iterations so far
+ CELL_ENUM,        # energy deposited uniformly so far (J/kg)
+ CELL_ELOC,        # Eq. 5 dissipation deposited localized so far (J/kg)
+ CELL_ETH,         # bulk thermal energy now (J/kg)
+ CELL_STATE,       # SPHERE_SKIP, SPHERE_ACTIVE or SPHERE_IGNITED
+ CELL_FAIL,        # 1 where the last sphere step failed
  ) = range(13)
-N_DIAG = 13
+N_CELL_COLS = 13
 # rows of the stage values of a chunk (from its StageRecord)
 (SG_DE1,    # Eq. 5 dissipation over [t, t + gamma h] (J/kg)
  SG_DE,     # ... over the chunk
@@ -101,19 +101,19 @@ def _bookkeeping(c0, c1, T, cells, stage, stp, sp, w_sum, d_num, active):
     m = 0
     for c in range(c0, c1):
         d = cells[c]
-        d[D_FAIL] = 0.0
+        d[CELL_FAIL] = 0.0
         d_loc = stage[SG_DE, c]
         # the sphere's energy now, c_v (T_avg - T0) - q lam_avg, from the
         # averages measured at the end of the last chunk (so that round-off
         # of the sphere steps cannot accumulate)
-        es = c_v * (d[D_TAVG] - qc * d[D_LAVG] - T0)
-        d_num[c] = d[D_ETH] - es - d_loc
-        d[D_ELOC] += d_loc
-        d[D_ENUM] += d_num[c]
-        d[D_SRATE] = d_loc / h / min(stage[SG_SIG2, c], 1.0) if h > 0.0 else 0.0
-        if d[D_STATE] == S_SKIP and d[D_ELOC] > skip_e:
-            d[D_STATE] = S_ACTIVE
-        if d[D_STATE] == S_ACTIVE:
+        es = c_v * (d[CELL_TAVG] - qc * d[CELL_LAVG] - T0)
+        d_num[c] = d[CELL_ETH] - es - d_loc
+        d[CELL_ELOC] += d_loc
+        d[CELL_ENUM] += d_num[c]
+        d[CELL_SRATE] = d_loc / h / min(stage[SG_SIG2, c], 1.0) if h > 0.0 else 0.0
+        if d[CELL_STATE] == SPHERE_SKIP and d[CELL_ELOC] > skip_e:
+            d[CELL_STATE] = SPHERE_ACTIVE
+        if d[CELL_STATE] == SPHERE_ACTIVE:
             active[m] = c
             m += 1
             continue
@@ -121,15 +121,15 @@ def _bookkeeping(c0, c1, T, cells, stage, stp, sp, w_sum, d_num, active):
         Tc = T[c]
         for i in range(N):
             Tc[i] += sh
-        if d[D_STATE] == S_SKIP:
-            d[D_TMAX] = Tc[0]
-            d[D_TAVG] = Tc[0] * w_sum
-            if Tc[0] > d[D_TPEAK]:
-                d[D_TPEAK] = Tc[0]
-                d[D_TPEAK_TIME] = t0 + h
+        if d[CELL_STATE] == SPHERE_SKIP:
+            d[CELL_TMAX] = Tc[0]
+            d[CELL_TAVG] = Tc[0] * w_sum
+            if Tc[0] > d[CELL_TPEAK]:
+                d[CELL_TPEAK] = Tc[0]
+                d[CELL_TPEAK_TIME] = t0 + h
         else:
-            d[D_TMAX] += sh
-            d[D_TAVG] += sh * w_sum
+            d[CELL_TMAX] += sh
+            d[CELL_TAVG] += sh * w_sum
     return m
 
 
@@ -152,27 +152,27 @@ def _active_cell(c, T, lam, cells, stage, d_num, ctx, ws, w_sum):
     stp[STP_SIG0] = stage[SG_SIG0, c]
     stp[STP_SIG1] = stage[SG_SIG1, c]
     stp[STP_SIG2] = stage[SG_SIG2, c]
-    res[RES_PEAK] = d[D_TPEAK]
-    res[RES_PEAK_T] = d[D_TPEAK_TIME]
+    res[RES_PEAK] = d[CELL_TPEAK]
+    res[RES_PEAK_T] = d[CELL_TPEAK_TIME]
     if not sphere_step(Tc, lam[c], stp, grid, F, sp, wk, bufs, res):
-        d[D_FAIL] = 1.0
+        d[CELL_FAIL] = 1.0
         return
-    d[D_NEWTON] += res[RES_ITERS]
-    d[D_TPEAK] = res[RES_PEAK]
-    d[D_TPEAK_TIME] = res[RES_PEAK_T]
-    d[D_TMAX] = res[RES_TMAX]
-    d[D_TAVG] = res[RES_TAVG]
-    d[D_LAVG] = res[RES_LAVG]
+    d[CELL_NEWTON] += res[RES_ITERS]
+    d[CELL_TPEAK] = res[RES_PEAK]
+    d[CELL_TPEAK_TIME] = res[RES_PEAK_T]
+    d[CELL_TMAX] = res[RES_TMAX]
+    d[CELL_TAVG] = res[RES_TAVG]
+    d[CELL_LAVG] = res[RES_LAVG]
     if res[RES_IGNITED] != 0.0:
         # ignited inside the step: frozen from there; the rest of the
         # step's dissipation goes in uniformly (energy identity)
-        d[D_STATE] = S_IGNITED
-        d[D_T_IGN] = t0 + res[RES_DONE] * h
+        d[CELL_STATE] = SPHERE_IGNITED
+        d[CELL_T_IGN] = t0 + res[RES_DONE] * h
         sh = (d_loc - quad_interp(res[RES_DONE], 0.0, stage[SG_DE1, c], d_loc)) / sp[SP_CV]
         for i in range(N):
             Tc[i] += sh
-        d[D_TMAX] += sh
-        d[D_TAVG] += sh * w_sum
+        d[CELL_TMAX] += sh
+        d[CELL_TAVG] += sh * w_sum
 
 
 @njit(cache=True, parallel=True)
@@ -180,13 +180,13 @@ def sphere_chunk(T, lam, cells, stage, grid, sp, h, t0, n_threads):
     """Advance every cell's sphere over one chunk of length ``h`` (s) from
     ``t0`` (s).
 
-    ``cells`` (columns ``D_*``): ``D_ELOC`` the cumulative Eq. 5
-    dissipation (J/kg, updated here by ``stage[SG_DE]``), ``D_ETH`` the
+    ``cells`` (columns ``CELL_*``): ``CELL_ELOC`` the cumulative Eq. 5
+    dissipation (J/kg, updated here by ``stage[SG_DE]``), ``CELL_ETH`` the
     bulk thermal energy now. The localized deposit is ``stage[SG_DE]``; the
-    rest of ``D_ETH`` minus the sphere's energy is deposited uniformly (the
+    rest of ``CELL_ETH`` minus the sphere's energy is deposited uniformly (the
     numerical dissipation of the hydro step, plus the round-off of the
-    previous sphere step; summed in ``D_ENUM``). ``D_STATE``: skipped,
-    active or ignited (frozen). ``D_FAIL`` is 1 where the step failed.
+    previous sphere step; summed in ``CELL_ENUM``). ``CELL_STATE``: skipped,
+    active or ignited (frozen). ``CELL_FAIL`` is 1 where the step failed.
     Threads take blocks of ``BLOCK`` cells round-robin."""
     n, N = T.shape
     F = np.empty((3, N))
@@ -229,12 +229,12 @@ class Spheres:
         T0 = float(self.sp[SP_T0])
         self.T = np.full((n_cells, N), T0)
         self.lam = np.zeros((n_cells, N))
-        self.cells = np.zeros((n_cells, N_DIAG))
-        self.cells[:, D_STATE] = S_SKIP if self.sp[SP_SKIP_E] >= 0 else S_ACTIVE
-        self.cells[:, D_TPEAK] = T0
-        self.cells[:, D_TMAX] = T0
-        self.cells[:, D_TAVG] = T0
-        self.cells[:, D_T_IGN] = np.nan
+        self.cells = np.zeros((n_cells, N_CELL_COLS))
+        self.cells[:, CELL_STATE] = SPHERE_SKIP if self.sp[SP_SKIP_E] >= 0 else SPHERE_ACTIVE
+        self.cells[:, CELL_TPEAK] = T0
+        self.cells[:, CELL_TMAX] = T0
+        self.cells[:, CELL_TAVG] = T0
+        self.cells[:, CELL_T_IGN] = np.nan
         self.substeps = int(substeps)
         self.stage = np.zeros((N_SG, n_cells))
         self.n_threads = get_num_threads()
@@ -244,8 +244,8 @@ class Spheres:
 
     @property
     def state(self):
-        """Per-cell state (S_SKIP, S_ACTIVE, S_IGNITED) as integers."""
-        return self.cells[:, D_STATE].astype(np.int64)
+        """Per-cell state (SPHERE_SKIP, SPHERE_ACTIVE, SPHERE_IGNITED) as integers."""
+        return self.cells[:, CELL_STATE].astype(np.int64)
 
     @property
     def z(self):
@@ -262,13 +262,13 @@ class Spheres:
         sg[SG_SIG0] = rec.sigma[0]
         sg[SG_SIG1] = rec.sigma[1]
         sg[SG_SIG2] = rec.sigma[2]
-        self.cells[:, D_ETH] = rec.e_th
-        self.node_updates += int(np.count_nonzero(self.cells[:, D_STATE] == S_ACTIVE)) * self.N
+        self.cells[:, CELL_ETH] = rec.e_th
+        self.node_updates += int(np.count_nonzero(self.cells[:, CELL_STATE] == SPHERE_ACTIVE)) * self.N
         tk = time.perf_counter()
         sphere_chunk(self.T, self.lam, self.cells, self.stage, self.grid.g, self.sp, h, t0, self.n_threads)
         self.kernel_time += time.perf_counter() - tk
         self.chunks += 1
-        fail = self.cells[:, D_FAIL]
+        fail = self.cells[:, CELL_FAIL]
         if fail.any():
             c = int(np.flatnonzero(fail)[0])
             raise SolverFailure(f"hot-spot sphere step failed (Newton, sub-steps down to h/2^50) in cell {c} "

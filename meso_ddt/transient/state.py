@@ -5,7 +5,7 @@
 and their running accounts; the cell faces ``x_f`` (m, ``n_cells + 1``)
 are separate. ``s`` is the settings vector of a run, ``w`` the scratch of a
 step, ``acc`` the boundary and Newton accounts, ``rec`` what a chunk of
-steps records for the spheres, ``tab`` the piston drive's table.
+steps records for the spheres, ``piston_table`` the piston drive's table.
 """
 import numpy as np
 

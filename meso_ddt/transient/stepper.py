@@ -39,7 +39,7 @@ from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, DE_STEP, E_DI
 
 
 @njit(cache=True, inline="always")
-def strang_step(q, xf, t, dt, s, tab, m, w, acc):
+def strang_step(q, xf, t, dt, s, piston_table, m, w, acc):
     """One Strang step S(dt/2) H(dt) S(dt/2) from t (s); ``q[DE_STEP]``
     receives the Eq. 5 dissipation of both source halves (J/kg)."""
     N = xf.shape[0] - 1
@@ -51,16 +51,16 @@ def strang_step(q, xf, t, dt, s, tab, m, w, acc):
     # IR) with its parallel loops, and each inlined copy is compiled again
     for part in range(3):
         if part == 1:
-            hydro_step(q, xf, t, dt, s, tab, m, w, acc)
+            hydro_step(q, xf, t, dt, s, piston_table, m, w, acc)
         elif s[S_COMPACTION] != 0.0:
             source_step(q, 0.5 * dt, t, m, s, iters, acc)
 
 
 @njit(cache=True, parallel=True)
-def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
+def bulk_chunk(q, xf, t, t_stop, s, piston_table, m, w, acc, rec):
     """Up to ``rec.shape[1] - 1`` Strang steps from ``t`` (s), stopping at
     ``t_stop`` (the last step cut to land on it) or after a Newton failure;
-    ``tab``: the piston drive's table (drive codes 0-3 of
+    ``piston_table``: the piston drive's table (drive codes 0-3 of
     :func:`~meso_ddt.transient.boundaries.piston_velocity`).
 
     When ``rec`` has room for every cell (the spheres' chunks), after step
@@ -92,7 +92,7 @@ def bulk_chunk(q, xf, t, t_stop, s, tab, m, w, acc, rec):
         if record:
             for i in range(N):
                 rs_old[i] = 1.0 / (phi[i] * Vq[i])
-        strang_step(q, xf, t, dt, s, tab, m, w, acc)
+        strang_step(q, xf, t, dt, s, piston_table, m, w, acc)
         t = t_stop if last else t + dt
         steps += 1
         if record:
@@ -199,8 +199,8 @@ class ExplicitBulk(BulkState):
     name = "explicit"
     CHUNK = 50      # steps per kernel call of advance()
 
-    def __init__(self, q, x_f, s, model, tab=None, substeps=1):
-        super().__init__(q, x_f, s, model, tab)
+    def __init__(self, q, x_f, s, model, piston_table=None, substeps=1):
+        super().__init__(q, x_f, s, model, piston_table)
         n = self.n
         self.w = np.zeros((N_W, row_length(n + 1)))
         self.rec = np.zeros((N_REC, self.CHUNK + 1, 1))
@@ -209,16 +209,16 @@ class ExplicitBulk(BulkState):
         self.prev = np.zeros((3, n))
 
     @classmethod
-    def for_run(cls, q, x_f, s, model, tab, cfg):
+    def for_run(cls, q, x_f, s, model, piston_table, cfg):
         """The bulk of a run of config ``cfg`` (its sphere substeps)."""
-        return cls(q, x_f, s, model, tab, substeps=cfg.spheres["substeps"])
+        return cls(q, x_f, s, model, piston_table, substeps=int(cfg.spheres.substeps))
 
     def advance(self, t_stop, max_steps=10 ** 9):
         """Advance to ``t_stop`` (s) or by ``max_steps``; returns steps taken."""
         n = 0
         while self.t < t_stop and n < max_steps:
             rec = self.rec if max_steps - n >= self.CHUNK else np.zeros((N_REC, max_steps - n + 1, 1))
-            t, k = bulk_chunk(self.q, self.x_f, self.t, float(t_stop), self.s, self.tab, self.model.m,
+            t, k = bulk_chunk(self.q, self.x_f, self.t, float(t_stop), self.s, self.piston_table, self.model.m,
                               self.w, self.acc, rec)
             self.t = t
             self.steps += k
@@ -233,7 +233,7 @@ class ExplicitBulk(BulkState):
         t0 = self.t
         rs0 = self.rho_s
         rec = self.sphere_rec
-        t, m = bulk_chunk(self.q, self.x_f, t0, float(t_stop), self.s, self.tab, self.model.m, self.w,
+        t, m = bulk_chunk(self.q, self.x_f, t0, float(t_stop), self.s, self.piston_table, self.model.m, self.w,
                           self.acc, rec)
         self.t = t
         self.steps += m

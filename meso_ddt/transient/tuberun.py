@@ -45,9 +45,9 @@ from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .bulk import BulkState
 from .schemes import scheme_class
-from .spheres import D_STATE, D_T_IGN, D_TAVG, D_TMAX, D_TPEAK, D_TPEAK_TIME, S_IGNITED, Spheres
+from .spheres import CELL_STATE, CELL_T_IGN, CELL_TAVG, CELL_TMAX, CELL_TPEAK, CELL_TPEAK_TIME, SPHERE_IGNITED, Spheres
 from .state import make_settings
-from .steady_compare import end_state_behind, wave_formed, wave_speed
+from .front import end_state_behind, wave_formed, wave_speed
 from .stepper import front_position
 from .writer import FrameWriter
 from .zones import IgnitionLog, foot_level
@@ -64,10 +64,10 @@ def as_config(config, overrides=()) -> RunConfig:
     return load_config(config, overrides)
 
 
-def initial_bulk(cfg: RunConfig, tab=None) -> BulkState:
+def initial_bulk(cfg: RunConfig, piston_table=None) -> BulkState:
     """Bed at rest (phi0, rho_s0, T0, P = 0) on [0, length], piston at x = 0,
     advanced by the scheme of ``run.scheme``
-    (:func:`~meso_ddt.transient.schemes.scheme_class`); ``tab``: the drive's
+    (:func:`~meso_ddt.transient.schemes.scheme_class`); ``piston_table``: the drive's
     (times, speeds) if already computed."""
     p = cfg.params
     N = cfg.n_cells
@@ -79,24 +79,24 @@ def initial_bulk(cfg: RunConfig, tab=None) -> BulkState:
     s = make_settings(dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
                       limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
                       u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction, P_Y=p.P_Y)
-    tab = drive_table(cfg) if tab is None else np.vstack(tab)
-    return scheme_class(cfg.scheme).for_run(q, np.linspace(0.0, cfg.length, N + 1), s, model_for(p), tab, cfg)
+    piston_table = drive_table(cfg) if piston_table is None else np.vstack(piston_table)
+    return scheme_class(cfg.scheme).for_run(q, np.linspace(0.0, cfg.length, N + 1), s, model_for(p), piston_table, cfg)
 
 
 def make_spheres(cfg: RunConfig):
     """The cells' hot-spot spheres for a config (None if [spheres] enabled = false)."""
     sp = cfg.spheres
-    if not sp.get("enabled", False):
+    if not sp.enabled:
         return None
     from ..sphere import make_grid, settings
     p = cfg.params
     errs = loc.check_geometry(p)
     if errs:
         raise ParameterError(errs)
-    grid = make_grid(int(sp["N"]), loc.r_o(p), p.alpha)
-    sv = settings(p, inert=bool(sp["inert"]), T_cut=float(sp["T_cut"]), maxit=25, tol=float(sp["newton_tol"]),
-                  max_level=50, skip_e=float(sp["skip_energy"]) if sp["skip"] else -1.0)
-    return Spheres(cfg.n_cells, grid, sv, substeps=int(sp["substeps"]))
+    grid = make_grid(int(sp.N), loc.r_o(p), p.alpha)
+    sv = settings(p, inert=bool(sp.inert), T_cut=float(sp.T_cut), maxit=25, tol=float(sp.newton_tol),
+                  max_level=50, skip_e=float(sp.skip_energy) if sp.skip else -1.0)
+    return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
 
 
 def next_multiple(t, every):
@@ -168,11 +168,9 @@ class TubeRun:
         dx = cfg.length / cfg.n_cells
         x0 = (np.arange(cfg.n_cells) + 0.5) * dx           # initial distance from the piston
         sp = cfg.spheres
-        x_face = 4.0 * p.R if sp.get("x_face") is None else float(sp["x_face"])   # 0 means none
         self.phi_foot = foot_level(p.phi0, self.es.phi_f)
-        self.log = IgnitionLog(x0, x_face, sp.get("x_startup"), self.es.D, float(sp.get("steady_tol", 1e-3)),
-                               sp.get("stop", "beyond-face"), p.phi0, self.phi_foot, self.phi_mid,
-                               self.u_piston)
+        self.log = IgnitionLog(x0, cfg.x_face, sp.x_startup, self.es.D, float(sp.steady_tol), sp.stop, p.phi0,
+                               self.phi_foot, self.phi_mid, self.u_piston)
         self.fields = CELL_FIELDS + (SPHERE_FIELDS if self.spheres is not None else ())
         self.with_profiles = self.spheres is not None and cfg.profiles
         self.x_stop = cfg.front_fraction * cfg.length
@@ -195,7 +193,7 @@ class TubeRun:
     def u_piston(self, t) -> float:
         """Piston speed (m/s) of the run's drive at time ``t`` (s)."""
         b = self.bulk
-        return float(piston_velocity(float(t), b.s, b.tab))
+        return float(piston_velocity(float(t), b.s, b.piston_table))
 
     def _info_attrs(self) -> dict:
         cfg, es, sph = self.cfg, self.es, self.spheres
@@ -208,7 +206,7 @@ class TubeRun:
         if sph is not None:
             lg = self.log
             info.update(N=sph.N, r_o=sph.grid.r_o, inert=int(sph.z == 0.0), substeps=sph.substeps,
-                        skip=int(sph.sp[SP_SKIP_E] >= 0), x_face=lg.x_face, T_cut=float(self.cfg.spheres["T_cut"]),
+                        skip=int(sph.sp[SP_SKIP_E] >= 0), x_face=lg.x_face, T_cut=float(self.cfg.spheres.T_cut),
                         steady_tol=lg.tol)
             if lg.x_startup is not None:
                 info["x_startup"] = lg.x_startup
@@ -289,8 +287,8 @@ class TubeRun:
         self.log.note_front(b.t, self.x_front, b.phi)
         if sph is None:
             return False
-        ig = np.flatnonzero(sph.cells[:, D_STATE] == S_IGNITED)
-        return self.log.note_spheres(ig, sph.cells[:, D_T_IGN], b.x, b.x_f[0])
+        ig = np.flatnonzero(sph.cells[:, CELL_STATE] == SPHERE_IGNITED)
+        return self.log.note_spheres(ig, sph.cells[:, CELL_T_IGN], b.x, b.x_f[0])
 
     def profile_due(self) -> bool:
         """Whether this frame carries the radial profiles: the first frame
@@ -318,7 +316,7 @@ class TubeRun:
         stride = self.cfg.cell_stride
         f = {k: v[::stride] for k, v in f.items()}
         sc = {"x_front": front_position(b.x_f, b.phi, self.phi_mid), "x_piston": b.x_f[0],
-              "u_piston": piston_velocity(b.t, b.s, b.tab), "P_piston": float(b.phi[0] * b.P_s()[0])}
+              "u_piston": piston_velocity(b.t, b.s, b.piston_table), "P_piston": float(b.phi[0] * b.P_s()[0])}
         bad = bad_value("T", f["T"], b.t, b.steps, lo=0.0, hi=None, cells=self.cells)
         if bad:
             raise HealthError(bad)
@@ -358,7 +356,7 @@ class TubeRun:
                 return bad_value(name, a, b.t, b.steps, lo, hi)
         if sph is not None:
             c = sph.cells
-            if full or not in_range(c[:, D_TAVG]) or not in_range(c[:, D_TMAX]):
+            if full or not in_range(c[:, CELL_TAVG]) or not in_range(c[:, CELL_TMAX]):
                 return bad_value("T_hat", sph.T, b.t, b.steps, lo=0.0)
         return None
 
@@ -368,7 +366,7 @@ class TubeRun:
         hist_t, hist_x = np.array(self.log.hist_t), np.array(self.log.hist_x)
         x_front = self.x_front
         phi_f, P_s_f = end_state_behind(b, x_front)
-        formed = wave_formed(hist_t, hist_x, x_front, full_speed_time(cfg.drive, cfg.t_ramp, b.tab), phi_f)
+        formed = wave_formed(hist_t, hist_x, x_front, full_speed_time(cfg.drive, cfg.t_ramp, b.piston_table), phi_f)
         D = wave_speed(hist_t, hist_x, 0.5 * x_front, x_front) if formed else float("nan")
         wall = self.wall
         work = wall - self.compile_time         # update rates leave the compile out
@@ -387,7 +385,8 @@ class TubeRun:
         }
         s.update(b.stats())
         if sph is not None:
-            s.update(self.log.summary(sph.cells[:, D_TPEAK], sph.cells[:, D_TPEAK_TIME], sph.cells[:, D_T_IGN]))
+            c = sph.cells
+            s.update(self.log.summary(c[:, CELL_TPEAK], c[:, CELL_TPEAK_TIME], c[:, CELL_T_IGN]))
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.substeps, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s": sph.node_updates / work if work > 0 else float("nan"),

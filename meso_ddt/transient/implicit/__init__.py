@@ -15,8 +15,8 @@ Semi-discrete system (Eq. 1 in the mass coordinate, ``P = phi P_s(rho_s)``,
     du_i/dt   = -(P*_{i+1} - P*_i)/dm                               [m s-2]
     dE_i/dt   = -(P*u*_{i+1} - P*u*_i)/dm                           [W/kg]
     dphi_i/dt =  G = phi(1-phi)/mu_c (P_s - beta)                   (Eq. 2) [1/s]
-    dpt_i/dt  =  H = max(f(phi) - pt, 0)/mu_tilde                   (Eq. 3) [1/s]
-                 (equilibrium limit: pt = max(pt^n, f(phi)), H = f' G; pt is phi_tilde)
+    dpt_i/dt  =  H = max(f(phi) - phi_t, 0)/mu_tilde                   (Eq. 3) [1/s]
+                 (equilibrium limit: phi_t = max(phi_t^n, f(phi)), H = f' G; phi_t is phi_tilde)
     dx_j/dt   =  u*_j
 
 Face states ``(P*, u*)``: :mod:`.faces`, with the impedances ``Z = rho
@@ -33,10 +33,10 @@ steady solver), one loop over its stages (:mod:`.trbdf2`)::
 The conservative variables (``V, u, E``, faces ``x``) are updated from the
 weighted stage fluxes, so mass, momentum and energy change only by the
 boundary fluxes, to round-off, whatever the Newton tolerance; ``phi`` and
-``pt`` take the stage values (stiffly accurate).
+``phi_t`` take the stage values (stiffly accurate).
 
 Newton (per stage ``Y = a + g F(Y)``, ``g = d h``; :mod:`.newton`): the
-unknowns are ``(V, u, phi[, pt])`` per cell; ``E`` and ``x`` follow. With
+unknowns are ``(V, u, phi[, phi_t])`` per cell; ``E`` and ``x`` follow. With
 ``Z`` held fixed over the step the face states are functions of the cell
 ``(P, u)`` only; the compaction rows are eliminated per cell
 (:mod:`.cells`), which leaves a 2x2 block system in ``(dP_i, du_i)``,

@@ -19,7 +19,7 @@ Per cell the compaction rows of ``Y = a + g F(Y)`` are eliminated::
 of the equilibrium compaction curve for large ``g``), which leaves one 2x2
 block system in ``(dP_i, du_i)`` (:mod:`.banded`). With finite
 ``mu_tilde`` the 2x2 per-cell system (phi, phi_tilde) is eliminated the
-same way. ``pt`` is phi_tilde throughout.
+same way. ``phi_t`` is phi_tilde throughout.
 """
 from __future__ import annotations
 
@@ -34,14 +34,14 @@ from .layout import (BRANCH_TOL, R_APHI, R_APT, R_AU, R_AV, R_D0, R_D1, R_G, R_G
 
 
 @njit(cache=True, error_model="numpy")
-def eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction):
-    """Per cell at the iterate (V, phi, pt): P = phi P_s (Pa) and its
+def eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction):
+    """Per cell at the iterate (V, phi, phi_t): P = phi P_s (Pa) and its
     partials P_V, P_phi; Eq. 2 rate G (1/s) and partials at fixed V (G_phi,
     G_V, G_pt); Eq. 3 rate H and partials; Eq. 5 rate w (W/kg); and
-    (equilibrium) the no-load value pt = max(pt^n, f(phi)) in R_PTV (pt^n in
+    (equilibrium) the no-load value phi_t = max(phi_t^n, f(phi)) in R_PTV (phi_t^n in
     R_PT0). The branch test is inclusive, with a few hundred ulps to spare:
-    pt^n = f(phi) is the equilibrium branch (else beta f' drops out of
-    dB/dphi and of Eq. 5, -13 % dissipation), also when pt^n came from a
+    phi_t^n = f(phi) is the equilibrium branch (else beta f' drops out of
+    dB/dphi and of Eq. 5, -13 % dissipation), also when phi_t^n came from a
     differently rounded f (a restart). Model ``m`` (:mod:`meso_ddt.material`).
     Returns False if a state is outside the valid range."""
     N = V.shape[0]
@@ -68,7 +68,7 @@ def eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction):
             wk[R_HPHI, i] = 0.0
             wk[R_HPT, i] = 0.0
             wk[R_W, i] = 0.0
-            wk[R_PTV, i] = pt[i]
+            wk[R_PTV, i] = phi_t[i]
             if not (ph > 0.0 and ph < 1.0 and Vi > 0.0):
                 ok = False
             continue
@@ -76,14 +76,14 @@ def eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction):
         f = ph - pe
         fp = 1.0 - dpe
         if equilibrium:
-            ptn = wk[R_PT0, i]
-            on = f >= ptn - BRANCH_TOL
-            ptv = max(f, ptn)
-            psi = pe if f >= ptn else ph - ptn
+            phi_t_n = wk[R_PT0, i]
+            on = f >= phi_t_n - BRANCH_TOL
+            phi_t_v = max(f, phi_t_n)
+            psi = pe if f >= phi_t_n else ph - phi_t_n
         else:
-            on = f > pt[i]
-            ptv = pt[i]
-            psi = ph - ptv
+            on = f > phi_t[i]
+            phi_t_v = phi_t[i]
+            psi = ph - phi_t_v
         # beta = rho B'(psi) at fixed V (Eq. 6) and its partials
         if psi > 0.0:
             b1, b2 = dB(m, psi)
@@ -106,7 +106,7 @@ def eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction):
             b_tot = b_phi
             Gpt = -k * b_pt
             if on:
-                H = (f - ptv) * imt
+                H = (f - phi_t_v) * imt
                 Hphi = fp * imt
                 Hpt = -imt
             else:
@@ -121,7 +121,7 @@ def eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction):
         wk[R_HPHI, i] = Hphi
         wk[R_HPT, i] = Hpt
         wk[R_W, i] = Vi * ((P_s - beta) * G + beta * H)
-        wk[R_PTV, i] = ptv
+        wk[R_PTV, i] = phi_t_v
         if not (ph > 0.0 and ph < 1.0 and Vi > 0.0 and beta < math.inf and G == G):
             ok = False
     return ok
@@ -136,7 +136,7 @@ def frozen_impedance(V, phi, wk, m):
 
 
 @njit(cache=True, error_model="numpy")
-def eliminate_cells(V, u, phi, pt, g, dm, wk, equilibrium, compaction, tol_u, tol_phi):
+def eliminate_cells(V, u, phi, phi_t, g, dm, wk, equilibrium, compaction, tol_u, tol_phi):
     """Residuals of the stage ``Y = a + g F(Y)`` (a in R_AV, R_AU, R_APHI,
     R_APT) at the iterate in ``wk``, and the per-cell elimination of the
     compaction rows: ``dphi = q + m dV``, ``dpt = qt + mt dV``, so that
@@ -175,7 +175,7 @@ def eliminate_cells(V, u, phi, pt, g, dm, wk, equilibrium, compaction, tol_u, to
                 m = g * wk[R_GV, i] / j11
                 q = -rphi / j11
             else:
-                rpt = pt[i] - wk[R_APT, i] - g * wk[R_H, i]
+                rpt = phi_t[i] - wk[R_APT, i] - g * wk[R_H, i]
                 if not (abs(rpt) <= npt):
                     npt = abs(rpt)
                 j12 = -g * wk[R_GPT, i]

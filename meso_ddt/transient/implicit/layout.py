@@ -49,7 +49,7 @@ OPT_NAMES = ("rtol_w", "atol_phi", "h_max", "t_grow", "grow_multiple", "cfl_max"
 N_REPORT = REP_ITERS + N_STAGES - 1
 # outcomes of a step tried
 STEP_OK, STEP_NEWTON, STEP_ERR, STEP_ENERGY = range(4)
-BRANCH_TOL = 1e-13  # phi: f(phi) >= pt^n - BRANCH_TOL is the equilibrium branch (cells.eval_cells)
+BRANCH_TOL = 1e-13  # phi: f(phi) >= phi_t^n - BRANCH_TOL is the equilibrium branch (cells.eval_cells)
 
 # scratch rows of ``wk``
 (R_P, R_PV, R_PPHI, R_G, R_GPHI, R_GV, R_GPT, R_H, R_HPHI, R_HPT, R_W, R_PTV,   # cell rates, partials

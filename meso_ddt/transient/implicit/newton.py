@@ -5,7 +5,7 @@ fluxes, :mod:`.trbdf2`); each increment is one banded solve
 (:mod:`.banded`), damped so that the state stays valid. About 2 increments
 per stage: Newton converges quadratically.
 
-``y = (V, u, phi, pt)`` are the state's rows (``pt``: phi_tilde), updated
+``y = (V, u, phi, phi_t)`` are the state's rows (``phi_t``: phi_tilde), updated
 in place; ``cst`` the step's constants, :data:`CONSTANTS`.
 """
 from __future__ import annotations
@@ -28,9 +28,9 @@ CONSTANTS = ("dm", "m", "mu_c", "mu_t", "equilibrium", "compaction", "limiter", 
 
 
 @njit(cache=True)
-def _apply(V, u, phi, pt, wk, m, equilibrium):
+def _apply(V, u, phi, phi_t, wk, m, equilibrium):
     """Add the Newton increment, halving it (up to 30 times) until V > 0,
-    0 < phi < 1 and (finite mu_tilde) 0 < pt, phi - pt < psi_max.
+    0 < phi < 1 and (finite mu_tilde) 0 < phi_t, phi - phi_t < psi_max.
     Returns (ok, max |du| (m/s), max |dphi|, max |dpt|)."""
     N = V.shape[0]
     pmax = psi_max(m)
@@ -45,7 +45,7 @@ def _apply(V, u, phi, pt, wk, m, equilibrium):
                 good = False
                 break
             if not equilibrium:
-                qn = pt[i] + s * wk[R_INC_PT, i]
+                qn = phi_t[i] + s * wk[R_INC_PT, i]
                 if not (qn > 0.0 and pn - qn < pmax):
                     good = False
                     break
@@ -68,7 +68,7 @@ def _apply(V, u, phi, pt, wk, m, equilibrium):
         mp = max(mp, abs(c))
         if not equilibrium:
             d = s * wk[R_INC_PT, i]
-            pt[i] += d
+            phi_t[i] += d
             mq = max(mq, abs(d))
     if s < 1.0:
         mu = math.inf      # a damped step is never the last one
@@ -87,27 +87,27 @@ def solve_stage(y, g, u_pist, wk, cst):
     R_W, R_PTV) are then those of the solution (its F). Returns (increments
     taken, or -1: no convergence in max_it increments or an invalid state;
     the cell with the largest residual, -1 if unknown)."""
-    V, u, phi, pt = y
+    V, u, phi, phi_t = y
     dm, m, mu_c, mu_t, equilibrium, compaction, limiter, slopes, u_wall, max_it, tol_u, tol_phi = cst
     N = V.shape[0]
     g_dm = g / dm
     worst = -1
     for it in range(max_it + 1):
-        if not eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction):
+        if not eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction):
             return -1, worst
         eval_faces(u, wk, u_pist, u_wall, limiter, slopes)
-        nu, nphi, npt, worst = eliminate_cells(V, u, phi, pt, g, dm, wk, equilibrium, compaction, tol_u,
+        nu, nphi, npt, worst = eliminate_cells(V, u, phi, phi_t, g, dm, wk, equilibrium, compaction, tol_u,
                                                tol_phi)
         if nu <= tol_u and nphi <= tol_phi and npt <= tol_phi:
             if equilibrium:
                 for i in range(N):
-                    pt[i] = wk[R_PTV, i]
+                    phi_t[i] = wk[R_PTV, i]
             return it, -1
         if it == max_it:
             return -1, worst
         if not newton_increment(N, g_dm, wk, slopes != 0.0):
             return -1, worst
-        ok, _, _, _ = _apply(V, u, phi, pt, wk, m, equilibrium)
+        ok, _, _, _ = _apply(V, u, phi, phi_t, wk, m, equilibrium)
         if not ok:
             return -1, worst
     return -1, worst

@@ -49,8 +49,8 @@ class ImplicitBulk(BulkState):
     CHUNK = 1      # accepted steps per advance() call of a run loop (front samples)
     N_ACC = N_ACC_IMPLICIT
 
-    def __init__(self, q, x_f, s, model, tab=None, options=None, slopes=True):
-        super().__init__(q, x_f, s, model, tab)
+    def __init__(self, q, x_f, s, model, piston_table=None, options=None, slopes=True):
+        super().__init__(q, x_f, s, model, piston_table)
         n = self.n
         self.opt = make_opt(options, slopes)
         self.rates = np.zeros((N_STAGES, N_FS, n + 1))
@@ -60,9 +60,9 @@ class ImplicitBulk(BulkState):
         self.report = np.zeros(N_REPORT)
 
     @classmethod
-    def for_run(cls, q, x_f, s, model, tab, cfg):
+    def for_run(cls, q, x_f, s, model, piston_table, cfg):
         """The bulk of a run of config ``cfg`` (its [implicit] section)."""
-        return cls(q, x_f, s, model, tab, options=cfg.implicit)
+        return cls(q, x_f, s, model, piston_table, options=cfg.implicit)
 
     @property
     def fs(self):
@@ -75,7 +75,7 @@ class ImplicitBulk(BulkState):
         size collapses (Newton or the error test failing far below the CFL
         step)."""
         t, n, _ = advance(self.q, self.x_f, self.t, float(t_stop), int(max_steps),
-                          (self.s, self.tab, self.model.m, self.opt),
+                          (self.s, self.piston_table, self.model.m, self.opt),
                           (self.rates, self.stages, self.ctl, self.acc, self.wk, self.report))
         self.t = t
         self.steps += n

@@ -146,7 +146,7 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     (rows and settings of :mod:`~meso_ddt.transient.state`) from t (s)
     toward t_stop, at most max_steps accepted steps, or until a hard
     failure (the call returns with the last accepted state). ``run = (s,
-    tab, m, opt)``: settings, drive table, model, options; ``ws = (rates,
+    piston_table, m, opt)``: settings, drive table, model, options; ``ws = (rates,
     stages, ctl, acc, wk, report)`` (:mod:`.layout`): the stage rates and
     the controller carry over between calls (restart state); the stage
     record, the accounts (``ACC_*``: boundary impulse and work, Newton
@@ -154,12 +154,12 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     the last step tried. Per accepted step: ``q[DE_STEP]``, ``q[E_DISS]``,
     ``q[E_NUM]``, ``q[SIGMA]``, the stage record and the thermal energy
     ``wk[R_ETH]``. Returns (t, accepted steps, last h)."""
-    s, tab, m, opt = run
+    s, piston_table, m, opt = run
     rates, stages, ctl, acc, wk, report = ws
     N = xf.shape[0] - 1
     V, u, E = q[st.V, :N], q[st.U, :N], q[st.E, :N]
-    phi, pt = q[st.PHI, :N], q[st.PHI_TILDE, :N]
-    y = (V, u, E, phi, pt, xf)
+    phi, phi_t = q[st.PHI, :N], q[st.PHI_TILDE, :N]
+    y = (V, u, E, phi, phi_t, xf)
     dm = s[S_DM]
     cfl = s[S_CFL]
     drive = int(s[S_DRIVE])
@@ -171,8 +171,8 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     eth = wk[R_ETH, :N]
     out = (q[st.DE_STEP, :N], eth, stages)
     if ctl[CTL_VALID] == 0.0:
-        thermal_energy(V, u, E, phi, pt, m, eth)
-        init_rates((V, u, phi, pt), rates, t, wk, cst, (s, tab))
+        thermal_energy(V, u, E, phi, phi_t, m, eth)
+        init_rates((V, u, phi, phi_t), rates, t, wk, cst, (s, piston_table))
         ctl[CTL_H] = cfl * dm / frozen_impedance(V, phi, wk, m)
         ctl[CTL_H_OLD] = ctl[CTL_H]
         ctl[CTL_ERR_OLD] = 1.0
@@ -189,7 +189,7 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
         h_prop = ctl[CTL_H]
         h, last, cut = _cap(h_prop, t, h_cfl, drive, s[S_T_RAMP], t_stop, opt)
         report[REP_CELL] = -1.0
-        outcome = try_step(y, rates, out, t, h, wk, cst, (s, tab), opt, ctl[CTL_WMAX], report)
+        outcome = try_step(y, rates, out, t, h, wk, cst, (s, piston_table), opt, ctl[CTL_WMAX], report)
         acc[ACC_STAGES] += N_STAGES - 1
         if outcome != STEP_OK:
             if _rejected(outcome, h, h_cfl, t, ctl, acc, report):

@@ -5,12 +5,12 @@ a Newton solve (:func:`.newton.solve_stage`), then the conservative update
 from the weighted stage fluxes, the Eq. 5 quadrature, the error estimate
 and the energy check.
 
-``y = (V, u, E, phi, pt, x_f)`` are the state's rows and faces, updated in
+``y = (V, u, E, phi, phi_t, x_f)`` are the state's rows and faces, updated in
 place (restored if the step fails); ``rates`` the stages' rates
 (:mod:`.layout`, ``rates[0] = F(y^n)``); ``out = (de_step, eth, stages)``
 receive the step's Eq. 5 dissipation (J/kg), the thermal energy (J/kg) and
 the stage record; ``cst`` the step's constants (:data:`.newton.CONSTANTS`);
-``drive = (s, tab)`` the settings vector and the drive table.
+``drive = (s, piston_table)`` the settings vector and the drive table.
 """
 from __future__ import annotations
 
@@ -37,11 +37,11 @@ LAST = N_STAGES - 1
 
 
 @njit(cache=True)
-def thermal_energy(V, u, E, phi, pt, m, out):
+def thermal_energy(V, u, E, phi, phi_t, m, out):
     """Bulk thermal energy (J/kg) per cell
     (:func:`~meso_ddt.transient.bulk.thermal_energy_of`)."""
     for i in range(V.shape[0]):
-        out[i] = thermal_energy_of(m, V[i], u[i], E[i], phi[i], pt[i])
+        out[i] = thermal_energy_of(m, V[i], u[i], E[i], phi[i], phi_t[i])
 
 
 @njit(cache=True)
@@ -75,29 +75,29 @@ def fsal(rates):
 def init_rates(y, rates, t, wk, cst, drive):
     """F(y) at the state ``y`` at time t into ``rates[0]`` (faces P*, u*;
     cells G, H, w), for the first step (or a restart without them).
-    Equilibrium: the branch test at pt = f(phi) is inclusive."""
-    V, u, phi, pt = y
+    Equilibrium: the branch test at phi_t = f(phi) is inclusive."""
+    V, u, phi, phi_t = y
     dm, m, mu_c, mu_t, equilibrium, compaction, limiter, slopes, u_wall, max_it, tol_u, tol_phi = cst
-    s, tab = drive
+    s, piston_table = drive
     N = V.shape[0]
     frozen_impedance(V, phi, wk, m)
     for i in range(N):
-        wk[R_PT0, i] = pt[i]
-    eval_cells(V, phi, pt, wk, m, mu_c, mu_t, equilibrium, compaction)
-    eval_faces(u, wk, piston_velocity(t, s, tab), u_wall, limiter, slopes)
+        wk[R_PT0, i] = phi_t[i]
+    eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction)
+    eval_faces(u, wk, piston_velocity(t, s, piston_table), u_wall, limiter, slopes)
     keep_rates(rates[0], wk, R_G, R_H)
 
 
 @njit(cache=True)
 def _restore(y, wk):
-    V, u, E, phi, pt, xf = y
+    V, u, E, phi, phi_t, xf = y
     N = V.shape[0]
     for i in range(N):
         V[i] = wk[R_V0, i]
         u[i] = wk[R_U0, i]
         E[i] = wk[R_E0, i]
         phi[i] = wk[R_PHI0, i]
-        pt[i] = wk[R_PT0, i]
+        phi_t[i] = wk[R_PT0, i]
     for j in range(N + 1):
         xf[j] = wk[R_XF0, j]
 
@@ -110,7 +110,7 @@ def _stage_start(k, y, rates, h, wk, cst):
     explicit Euler over it (``y^n + 2 (a - y^n)``, as ``c_1 = 2 d``),
     later the previous stage's rates held (``a + g F_{k-1}``); a guess
     outside the valid range keeps the current value."""
-    V, u, E, phi, pt, xf = y
+    V, u, E, phi, phi_t, xf = y
     dm, m, mu_c, mu_t, equilibrium, compaction, limiter, slopes, u_wall, max_it, tol_u, tol_phi = cst
     N = V.shape[0]
     pmax = psi_max(m)
@@ -153,7 +153,7 @@ def _stage_start(k, y, rates, h, wk, cst):
             phi[i] = pg
         if not equilibrium:
             if qg > 0.0 and phi[i] - qg < pmax:
-                pt[i] = qg
+                phi_t[i] = qg
         if not (V[i] > 0.0):
             V[i] = wk[R_V0, i]
 
@@ -164,7 +164,7 @@ def _stage_end(k, y, rates, h, wk, equilibrium, stages):
     the solution, the Eq. 2 and Eq. 3 rates from the stage relation
     ``F = (Y - a)/g`` (no amplification of Newton errors); rho_s at the
     stage into the stage record."""
-    V, u, E, phi, pt, xf = y
+    V, u, E, phi, phi_t, xf = y
     N = V.shape[0]
     g = D * h
     F = rates[k]
@@ -173,7 +173,7 @@ def _stage_end(k, y, rates, h, wk, equilibrium, stages):
         F[FS_UF, j] = wk[R_UF, j]
     for i in range(N):
         F[FS_G, i] = (phi[i] - wk[R_APHI, i]) / g
-        F[FS_H, i] = (pt[i] - wk[R_APT, i]) / g if not equilibrium else wk[R_H, i]
+        F[FS_H, i] = (phi_t[i] - wk[R_APT, i]) / g if not equilibrium else wk[R_H, i]
         F[FS_W, i] = wk[R_W, i]
         stages[SREC_RS, k, i] = 1.0 / (phi[i] * V[i])
 
@@ -218,7 +218,7 @@ def _update(y, rates, h, wk, dm):
     stage fluxes (``a_exp`` of the last stage times the sum of the earlier
     stages', plus ``d`` times the last), so that mass, momentum and energy
     change only by the boundary fluxes, to round-off."""
-    V, u, E, phi, pt, xf = y
+    V, u, E, phi, phi_t, xf = y
     N = V.shape[0]
     a = A_EXP[LAST]
     Uw, Pw, PUw = wk[R_UW], wk[R_PW], wk[R_PUW]
@@ -250,10 +250,10 @@ def _quadrature(y, rates, h, wk, m, out, dm, report):
     dm (Delta e_th - de_step)`` and the energy exchanged between kinetic and
     stored forms, into ``report``. Returns (R, dissipated, exchanged) per
     unit mass sums."""
-    V, u, E, phi, pt, xf = y
+    V, u, E, phi, phi_t, xf = y
     de_step, eth, stages = out
     N = V.shape[0]
-    thermal_energy(V, u, E, phi, pt, m, eth)
+    thermal_energy(V, u, E, phi, phi_t, m, eth)
     R = 0.0
     Dsum = 0.0
     Xsum = 0.0
@@ -294,9 +294,9 @@ def try_step(y, rates, out, t, h, wk, cst, drive, opt, w_run, report):
     (dissipated + exchanged): a standing acoustic wave exchanges energy
     with no dissipation, and its time-integration error is not an Eq. 5
     error. Returns STEP_OK, STEP_NEWTON, STEP_ERR or STEP_ENERGY."""
-    V, u, E, phi, pt, xf = y
+    V, u, E, phi, phi_t, xf = y
     de_step, eth, stages = out
-    s, tab = drive
+    s, piston_table = drive
     dm, m, equilibrium = cst[0], cst[1], cst[4]
     N = V.shape[0]
     for i in range(N):
@@ -304,15 +304,15 @@ def try_step(y, rates, out, t, h, wk, cst, drive, opt, w_run, report):
         wk[R_U0, i] = u[i]
         wk[R_E0, i] = E[i]
         wk[R_PHI0, i] = phi[i]
-        wk[R_PT0, i] = pt[i]       # pt^n of the equilibrium branch test, in every stage
+        wk[R_PT0, i] = phi_t[i]       # phi_t^n of the equilibrium branch test, in every stage
         wk[R_ETH0, i] = eth[i]
         stages[SREC_RS, 0, i] = 1.0 / (phi[i] * V[i])
     for j in range(N + 1):
         wk[R_XF0, j] = xf[j]
-    yn = (V, u, phi, pt)
+    yn = (V, u, phi, phi_t)
     for k in range(1, N_STAGES):
         _stage_start(k, y, rates, h, wk, cst)
-        it, bad = solve_stage(yn, D * h, piston_velocity(t + C[k] * h, s, tab), wk, cst)
+        it, bad = solve_stage(yn, D * h, piston_velocity(t + C[k] * h, s, piston_table), wk, cst)
         report[REP_ITERS + k - 1] = it
         if it < 0:
             report[REP_CELL] = bad
