@@ -166,12 +166,12 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     slopes = opt[OPT_SLOPES] if s[S_ORDER] >= 2.0 else 0.0
     cst = (dm, m, s[S_MU_C], s[S_MU_TILDE], s[S_EQUILIBRIUM] != 0.0, s[S_COMPACTION] != 0.0,
            int(s[S_LIMITER]), slopes, s[S_U_WALL], int(opt[OPT_MAX_IT]), opt[OPT_TOL_U], opt[OPT_TOL_PHI])
-    # e_th of the state, kept from the last accepted step's end (so it is
-    # computed once per step): the state is the scheme's between calls
+    # e_th of the state as the call finds it (a caller may have changed the
+    # state: a restart, a test); each accepted step then updates it once
     eth = wk[R_ETH, :N]
     out = (q[st.DE_STEP, :N], eth, stages)
+    thermal_energy(V, u, E, phi, phi_t, m, eth)
     if ctl[CTL_VALID] == 0.0:
-        thermal_energy(V, u, E, phi, phi_t, m, eth)
         init_rates((V, u, phi, phi_t), rates, t, wk, cst, (s, piston_table))
         ctl[CTL_H] = cfl * dm / frozen_impedance(V, phi, wk, m)
         ctl[CTL_H_OLD] = ctl[CTL_H]
