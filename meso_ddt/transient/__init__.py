@@ -1,5 +1,5 @@
 """Transient Lagrangian Godunov solver of the bulk equations (Eqs. 1-3) in a
-piston-driven tube, a hot-spot sphere in every cell (DESIGN 3).
+piston-driven tube, a hot-spot sphere in every cell (docs/numerics.md).
 
 * :class:`TubeRun` - one run: configure, then ``run()``
 * :func:`run` - ``run(config) -> xarray.Dataset`` (config: RunConfig, dict or TOML path)

@@ -1,4 +1,4 @@
-"""Boundary conditions of the piston-driven tube (DESIGN 3).
+"""Boundary conditions of the piston-driven tube.
 
 Left: a piston driven into the bed, a half Riemann problem with the face
 velocity prescribed. The acoustic solver's left-running invariant

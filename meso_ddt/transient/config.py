@@ -38,7 +38,7 @@ Sections (SI units)::
                (1e-3: a step is rejected if it creates more energy than this
                fraction of what it dissipates and exchanges), w_floor (1e3
                W/kg: floor of the Eq. 5 rate scale)
-    [spheres]  every cell's hot-spot sphere (issue 4): enabled (true), N (100
+    [spheres]  every cell's hot-spot sphere: enabled (true), N (100
                radial cells), inert (false), substeps (hydro steps per sphere
                step, 20), skip (true: skip cells until their dissipation
                exceeds skip_energy, 1e-3 J/kg), T_cut (1500 K), stop ("any" |

@@ -117,7 +117,7 @@ def full_speed_time(drive, t_ramp, piston_table=None) -> float:
     ``u_p``: ``t_ramp`` for the ramp (also when set by ``accel``: t_ramp =
     u_p/accel), 0 for the impulsive start and for the steady-history drive
     (its history is the steady wave's own, so the wave is the steady one
-    from the start, DESIGN 3); for the ``table`` drive (``piston_table`` (2, n):
+    from the start); for the ``table`` drive (``piston_table`` (2, n):
     times s, speeds m/s) the start of the table's final stretch at its
     last speed: the earliest time from which every later row has the last
     speed (the last time if the row before differs)."""

@@ -18,7 +18,7 @@ def wave_speed(t, x_front, x_lo, x_hi):
 
 def wave_formed(t, x_front, x_now, t_full, phi_f) -> bool:
     """Whether a compaction wave has formed whose speed can be measured
-    (DESIGN 8: a run that stops before says so and prints no speed): a
+    (a run that stops before says so and prints no speed): a
     compacted region behind the front (``phi_f``, :func:`end_state_behind`,
     finite), and at least 3 front samples ``(t, x_front)`` in the fit window
     of :func:`wave_speed`, ``[x_now / 2, x_now]`` (m), all taken with the

@@ -1,5 +1,5 @@
 """The hydro step of the bulk equations (Eq. 1) in the Lagrangian mass
-coordinate, phi frozen (DESIGN 3).
+coordinate, phi frozen.
 
 Cell ``i`` (mass ``dm`` per unit area, kg m-2) carries the specific volume
 ``V`` (m3/kg), velocity ``u`` (m/s), total energy ``E = e + u^2/2`` (J/kg)

@@ -1,4 +1,4 @@
-"""Slope limiters for the MUSCL-Hancock reconstruction (DESIGN 3).
+"""Slope limiters for the MUSCL-Hancock reconstruction.
 
 A limiter maps the backward and forward differences ``a = w_i - w_{i-1}``,
 ``b = w_{i+1} - w_i`` of a cell quantity to a limited slope (change across

@@ -1,5 +1,5 @@
 """Compaction source step (Eqs. 2, 3, 5) per cell at fixed specific volume
-``V`` (m3/kg) and internal energy ``e`` (DESIGN 3).
+``V`` (m3/kg) and internal energy ``e``.
 
 * Eq. 2: ``dphi/dt = phi (1 - phi)/mu_c (P_s - beta)`` with
   ``rho_s = 1/(phi V)``, ``P_s = P_s(rho_s)`` of the solid and ``beta`` of

@@ -1,4 +1,4 @@
-"""Riemann solvers for the frozen bulk system (DESIGN 3).
+"""Riemann solvers for the frozen bulk system.
 
 At fixed ``phi`` the granular solid is barotropic: ``P = phi P_s(rho/phi)``
 with sound speed ``c = c_s(rho_s)`` (``dP/drho`` at fixed ``phi`` equals

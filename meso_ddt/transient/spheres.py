@@ -1,5 +1,5 @@
-"""Hot-spot spheres carried by every Lagrangian cell of the tube (DESIGN
-1.4-1.6, 3).
+"""Hot-spot spheres carried by every Lagrangian cell of the tube (paper
+Eqs. 12-21; docs/numerics.md).
 
 Each cell ``i`` carries a sphere of ``N`` radial cells (``T_hat``,
 ``lam_hat``) and its own ``sigma = (r_c/r_o)^3`` (a row of the bulk state).
@@ -10,7 +10,7 @@ record's length ``h`` (a *chunk*) with the driver every solver uses
 (:func:`meso_ddt.sphere.driver.sphere_step`):
 
 * the Eq. 5 dissipation of the chunk (both Strang half steps of every hydro
-  step, DESIGN 3) is deposited localized inside ``r <= r_c`` (Eq. 21),
+  step) is deposited localized inside ``r <= r_c`` (Eq. 21),
   integrated exactly while ``r_c`` grows;
 * the cumulative dissipation and ``sigma`` at the intermediate stage
   ``t + gamma h`` are the record's (the explicit scheme's ``substeps``
@@ -19,7 +19,7 @@ record's length ``h`` (a *chunk*) with the driver every solver uses
 * whatever else the bulk thermal energy ``e_th = e - e_cold - B`` gained
   (the hydro step's numerical dissipation, ``e_num``) is deposited
   uniformly, so that ``c_v (T_avg - T0) - q lam_avg = e_th`` to round-off;
-* the energy convention (DESIGN 5): the sphere heats with ``rho_s0 c_v``
+* the energy convention: the sphere heats with ``rho_s0 c_v``
   and receives the deposit per unit mass; reaction converts chemical to
   thermal energy inside the sphere (``c_v T - q lam`` is unchanged by it),
   so the bulk ``e`` (which includes ``-q lam``) is unchanged and, with no
@@ -29,7 +29,7 @@ record's length ``h`` (a *chunk*) with the driver every solver uses
 Cells are skipped (state ``SPHERE_SKIP``) until their cumulative dissipation
 exceeds ``SP_SKIP_E`` (J/kg): such a sphere is uniform and unforced, so
 the little it receives is added uniformly (it stays uniform). A sphere
-that ignites (DESIGN 1.6) is frozen (``SPHERE_IGNITED``): it still receives its
+that ignites is frozen (``SPHERE_IGNITED``): it still receives its
 deposits uniformly, so the energy identity holds in every cell throughout
 a run. Per-cell accounts live in the table ``cells`` (columns ``CELL_*``).
 

@@ -1,5 +1,5 @@
 """Named rows and entries of the transient kernels' arrays (as clawpack's
-``*_constants.py`` name the components of ``q``), DESIGN 3.
+``*_constants.py`` name the components of ``q``).
 
 ``q`` (shape ``(N_Q, n_cells)``) is the bulk state of the Lagrangian cells
 and their running accounts; the cell faces ``x_f`` (m, ``n_cells + 1``)

@@ -1,5 +1,5 @@
 """Time stepping of the bulk equations (Eqs. 1-3) in the Lagrangian mass
-coordinate (DESIGN 3): the Strang step and the chunk kernel.
+coordinate: the Strang step and the chunk kernel (docs/numerics.md).
 
 A step is ``S(dt/2) H(dt) S(dt/2)``: the compaction source step of
 :mod:`~meso_ddt.transient.relaxation` (SDIRK2, Eqs. 2-3, 5) around the

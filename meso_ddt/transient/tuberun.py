@@ -1,4 +1,4 @@
-"""A transient tube run (DESIGN 3, 6), configured, then run(): the
+"""A transient tube run, configured, then run(): the
 Controller of the solver, as PyClaw's. It owns the run loop and the output
 cadence; the kernels (the bulk schemes of :mod:`.schemes`, :mod:`.spheres`)
 see arrays and floats only.
