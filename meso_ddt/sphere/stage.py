@@ -22,20 +22,20 @@ import math
 import numpy as np
 
 from .._numba import njit
+from ..tableau import TR_BDF2
 from .layout import (B_DEP1, B_DEPT, B_LN, B_TN, F_CF, G_L, G_U, SP_MAXIT, SP_MELT, SP_MRATE, SP_QC, SP_TA,
                      SP_TM, SP_TOL, SP_Z, WK_CF, WK_CFH, WK_JAC, WK_LS, WK_QF, WK_RES, WK_RL, WK_RT, WK_TS)
 from .linalg import FAST, factor_conduction, hot_sweep, solve_partial, value_range
 from .melt import clip_lam as _clip_lam
 from .melt import melt_step
 
-GAMMA = 2.0 - math.sqrt(2.0)               # TR-BDF2 stage fraction
-C_STAGE = 1.0 - 1.0 / math.sqrt(2.0)       # = GAMMA/2 = (1-GAMMA)/(2-GAMMA)
-W_STAR = 1.0 / (GAMMA * (2.0 - GAMMA))     # BDF2 weight of the stage value
-W_N = (1.0 - GAMMA) ** 2 / (GAMMA * (2.0 - GAMMA))  # BDF2 weight of U_n (subtracted)
+# the coefficients (meso_ddt.tableau.TR_BDF2)
+GAMMA = TR_BDF2.gamma          # stage fraction
+C_STAGE = TR_BDF2.d            # diagonal coefficient of both stages, GAMMA/2
+W_STAR = TR_BDF2.w_star        # BDF2 weight of the stage value
+W_N = TR_BDF2.w_n              # BDF2 weight of U_n (subtracted)
 # embedded error estimate (Hosea & Shampine 1996): h (E1 f_n + E2 f_g + E3 f_n+1)
-E1 = (math.sqrt(2.0) - 1.0) / 3.0
-E2 = -1.0 / 3.0
-E3 = (2.0 - math.sqrt(2.0)) / 3.0
+E1, E2, E3 = TR_BDF2.e
 # reaction heating (K per stage) below which a node is treated as inert:
 # 30x below the Newton tolerance at 300 K (1e-10 (1 + T)), so that over a
 # run of ~1e4 stages the neglected heating stays below 1e-5 K

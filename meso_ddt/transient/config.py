@@ -38,7 +38,7 @@ Sections (SI units)::
                (1e-3: a step is rejected if it creates more energy than this
                fraction of what it dissipates and exchanges), w_floor (1e3
                W/kg: floor of the Eq. 5 rate scale)
-    [spheres]  every cell's hot-spot sphere (issue 4): enabled (true), N (100
+    [spheres]  every cell's hot-spot sphere: enabled (true), N (100
                radial cells), inert (false), substeps (hydro steps per sphere
                step, 20), skip (true: skip cells until their dissipation
                exceeds skip_energy, 1e-3 J/kg), T_cut (1500 K), stop ("any" |
@@ -79,11 +79,12 @@ from ..spec import ParameterError, Spec, check_table, field, specs_of
 from .drives import DRIVES as DRIVE_CODES
 from .drives import read_table, table_path
 from .muscl import LIMITERS as LIMITER_CODES
+from .schemes import SCHEMES as SCHEME_CLASSES
 
 DRIVES = tuple(DRIVE_CODES)
 LIMITERS = tuple(LIMITER_CODES)
 STOPS = ("any", "beyond-face", "never")
-SCHEMES = ("explicit", "implicit")
+SCHEMES = tuple(SCHEME_CLASSES)
 
 
 def _flag(long_name, default):
@@ -127,7 +128,8 @@ class RunOptions:
 
 @dataclass(frozen=True)
 class Implicit:
-    """[implicit]: step control of the implicit scheme (meso_ddt.transient.implicit.DEFAULTS)."""
+    """[implicit]: step control of the implicit scheme (meso_ddt.transient.implicit); the
+    defaults here are the scheme's."""
     rtol_w: float = field(Spec("1", "Eq. 5 integral error per step, relative to h w_ref", 0.0,
                                default=3e-3))
     atol_phi: float = field(Spec("1", "phi error per step", 0.0, 0.1, default=3e-7))
@@ -186,8 +188,10 @@ MAX_CELLS = 10_000_000
 
 @dataclass(frozen=True)
 class RunConfig:
-    """A validated run configuration (SI units); ``data`` is the resolved
-    TOML-able dict (all sections, defaults filled in)."""
+    """A validated run configuration (SI units); ``spheres`` and
+    ``implicit`` are their sections (:class:`Spheres`, :class:`Implicit`);
+    ``data`` is the resolved TOML-able dict (all sections, defaults filled
+    in)."""
 
     params: Params
     u_p: float
@@ -204,13 +208,13 @@ class RunConfig:
     compaction: bool
     frame_every: float
     cell_stride: int
-    spheres: dict = dc_field(default_factory=dict)
+    spheres: Spheres = dc_field(default_factory=Spheres)
     profiles: bool = True
     profile_every: float = 1e-6
     checkpoint_every: float | None = None
     table: str | None = None
     scheme: str = "implicit"
-    implicit: dict = dc_field(default_factory=dict)
+    implicit: Implicit = dc_field(default_factory=Implicit)
     data: dict = dc_field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -220,7 +224,7 @@ class RunConfig:
     @property
     def x_face(self) -> float:
         """Face-layer thickness (m): ``spheres.x_face``, 4 R if unset (0 means none)."""
-        x = self.spheres.get("x_face")
+        x = self.spheres.x_face
         return 4.0 * self.params.R if x is None else float(x)
 
     def to_toml(self) -> str:
@@ -315,10 +319,10 @@ def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
                      front_fraction=float(r["front_fraction"]), cfl=float(r["cfl"]), order=int(r["order"]),
                      limiter=r["limiter"], equilibrium_phi_tilde=bool(r["equilibrium_phi_tilde"]),
                      compaction=bool(r["compaction"]), frame_every=float(o["frame_every"]),
-                     cell_stride=int(o["cell_stride"]), spheres=dict(resolved["spheres"]),
+                     cell_stride=int(o["cell_stride"]), spheres=Spheres(**resolved["spheres"]),
                      profiles=bool(o["profiles"]), profile_every=float(o["profile_every"]),
                      checkpoint_every=None if o["checkpoint_every"] is None else float(o["checkpoint_every"]),
-                     table=table, scheme=r["scheme"], implicit=dict(resolved["implicit"]), data=resolved)
+                     table=table, scheme=r["scheme"], implicit=Implicit(**resolved["implicit"]), data=resolved)
 
 
 def _check_piston(pi: dict, given, base_dir, errors: list):

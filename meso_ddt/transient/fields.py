@@ -4,7 +4,7 @@ output schema's (:mod:`meso_ddt.output`); how a file lays them out is
 :mod:`meso_ddt.transient.layout`'s."""
 from __future__ import annotations
 
-from ..material import EV_B, EV_BETA, EV_E_COLD, EV_P_S
+from ..material import EV_BETA, EV_P_S
 
 CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_diss", "e_num")
 SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
@@ -21,7 +21,7 @@ def cell_fields(b, params) -> dict:
     ev = b.model.evaluate(b.phi, b.phi_tilde, rho_s)
     P_s = ev[EV_P_S]
     beta = ev[EV_BETA]
-    e_th = b.E - 0.5 * b.u ** 2 - ev[EV_E_COLD] - ev[EV_B]
+    e_th = b.thermal_energy()
     return {"x": b.x, "phi": b.phi.copy(), "phi_tilde": b.phi_tilde.copy(), "rho": b.rho,
             "u": b.u.copy(), "P": b.phi * P_s, "P_s": P_s, "beta": beta,
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}
@@ -32,10 +32,10 @@ def sphere_fields(s, b, params) -> dict:
     r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
     T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
     sphere_state, and the profiles T_hat, lam_hat (cell, r)."""
-    from .spheres import D_ENUM, D_LAVG, D_SRATE, D_STATE, D_TAVG, D_TMAX, D_TPEAK
+    from .spheres import CELL_ENUM, CELL_LAVG, CELL_SRATE, CELL_STATE, CELL_TAVG, CELL_TMAX, CELL_TPEAK
     d = s.cells
-    return {"T": d[:, D_TAVG].copy(), "lam": d[:, D_LAVG].copy(), "r_c": s.r_c(b),
-            "S_hat": params.rho_s0 * d[:, D_SRATE], "T_hat_max": d[:, D_TMAX].copy(),
-            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, D_TPEAK].copy(),
-            "e_uniform": d[:, D_ENUM].copy(), "sphere_state": d[:, D_STATE].copy(),
+    return {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
+            "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
+            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
+            "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
             "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
