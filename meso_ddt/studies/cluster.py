@@ -123,6 +123,10 @@ def workers_deaf_to_sigint():
             mp_spawn.set_executable(exe)
         try:
             yield
+        except Exception:
+            if caught:      # the Ctrl-C also reached a worker still starting (a Nanny failed): it is the cause
+                raise KeyboardInterrupt("while the cluster started") from None
+            raise
         finally:
             mp_spawn.set_executable(old_exe)
             signal.signal(signal.SIGINT, old_handler)

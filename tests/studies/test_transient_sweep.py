@@ -67,7 +67,7 @@ def test_local_cluster_and_scheduler_address_agree(files, address, tmp_path):
     for name in ("pop", "grid"):
         da, db = a[name].to_dataset(), b[name].to_dataset()
         for v in da.data_vars:
-            if v == "wall_time":
+            if v in ("wall_time", "compile_time"):      # clocks: the first run compiles, the second loads
                 continue
             x, y = da[v].values, db[v].values
             if x.dtype.kind == "f":
