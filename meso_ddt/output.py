@@ -50,7 +50,7 @@ from .records import result_names
 
 CONVENTIONS = "CF-1.11"
 REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for "
-              "granular energetic solids; meso_ddt DESIGN.md")
+              "granular energetic solids; meso_ddt docs/model.md")
 
 # the one output schema table: name -> (units, long name), for every file kind
 VAR_ATTRS = {

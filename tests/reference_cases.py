@@ -31,6 +31,12 @@ VOLATILE = ("history", "wall_time", "cell_updates_per_s", "sphere_node_updates_p
 # file without them stands for (issue 13: the bulk scheme; these cases pin
 # the explicit one)
 ADDED = {"scheme": "explicit"}
+# attributes whose text changed after the reference files were written
+# (a citation, not a result): the old text, exactly, stands for the new
+REWORDED = {"references": ("K. A. Gonthier, Modeling and analysis of reactive compaction for granular energetic "
+                           "solids; meso_ddt DESIGN.md",
+                           "K. A. Gonthier, Modeling and analysis of reactive compaction for granular energetic "
+                           "solids; meso_ddt docs/model.md")}
 
 BULK = {
     "params": {"phi0": 0.655},

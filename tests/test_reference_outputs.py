@@ -38,6 +38,8 @@ def _same_attrs(a: dict, b: dict, where: str):
             a = dict(a, **{k: rc.ADDED[k]})      # a reference file older than the attribute
         assert k in a and k in b, f"{where}: attribute {k!r} only in one file"
         va, vb = a[k], b[k]
+        if k in rc.REWORDED and va == rc.REWORDED[k][0]:
+            va = rc.REWORDED[k][1]                  # a reference file older than the wording
         if isinstance(va, (float, np.floating)) and np.isnan(va):
             assert isinstance(vb, (float, np.floating)) and np.isnan(vb), f"{where}: {k}"
         else:

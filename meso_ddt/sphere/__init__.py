@@ -1,5 +1,5 @@
 """Hot-spot sphere: radial finite volumes and an implicit TR-BDF2 step
-(paper Eqs. 13-14 and 21; DESIGN 1.4-1.5).
+(paper Eqs. 13-14 and 21; docs/model.md).
 
 Modules, one job each: :mod:`.layout` (named rows of the kernels' arrays),
 :mod:`.grid` (the radial grid), :mod:`.linalg` (tridiagonal solves),

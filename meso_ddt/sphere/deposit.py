@@ -1,5 +1,5 @@
 """Deposition of the bulk dissipation in the localization centre (Eqs. 12,
-21; DESIGN 1.4).
+21; docs/model.md).
 
 All dissipation goes into ``r <= r_c`` uniformly; ``sigma = (r_c/r_o)^3``
 grows linearly with the cumulative dissipation (Eq. 12 integrated exactly),

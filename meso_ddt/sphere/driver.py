@@ -1,5 +1,5 @@
 """The one sub-stepping driver of a sphere step, for every solver
-(DESIGN 1.5-1.6): the steady path (one attempt, its own step control),
+(docs/model.md): the steady path (one attempt, its own step control),
 the transient chunk and the batched kernel.
 
 :func:`sphere_step` advances one sphere over ``[t0, t0 + h]`` in place:
@@ -9,7 +9,7 @@ breaks the maximum principle (:func:`~meso_ddt.sphere.stage.within_bounds`),
 the rest of the step halved (down to ``h / 2^SP_MAXLEVEL``) and grown
 again after successes, with the cumulative dissipation and ``sigma``
 interpolated quadratically through the step's three given points. It
-stops early once the sphere ignites (DESIGN 1.6), and tracks the peak
+stops early once the sphere ignites (docs/model.md), and tracks the peak
 centre temperature from the quadratic through each (sub-)step's centre
 values at t, t + GAMMA h', t + h'.
 """

@@ -1,5 +1,5 @@
 """Embedded error estimate of the sphere's TR-BDF2 step and the full
-right-hand side it needs (paper Eqs. 13-14; DESIGN 1.5), for the steady
+right-hand side it needs (paper Eqs. 13-14; docs/model.md), for the steady
 path's step-size control.
 """
 from __future__ import annotations

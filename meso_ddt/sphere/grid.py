@@ -1,4 +1,4 @@
-"""Radial finite-volume grid of one localization sphere (DESIGN 1.5).
+"""Radial finite-volume grid of one localization sphere (docs/model.md).
 
 ``N`` equal radial cells on ``[0, r_o]``; cell ``i`` spans
 ``[i, i+1] * r_o/N``. Radii enter the kernels normalized,

@@ -23,7 +23,7 @@ N_F = 3
  SP_QC,        # q / c_v (K)
  SP_Z,         # Arrhenius prefactor z (1/s); 0 for an inert sphere
  SP_TA,        # activation temperature T_a (K)
- SP_TCUT,      # ignition: T_hat above this (K) (DESIGN 1.6)
+ SP_TCUT,      # ignition: T_hat above this (K) (docs/model.md)
  SP_MAXIT,     # Newton iterations per stage
  SP_TOL,       # Newton tolerance (relative to 1 + max |T|)
  SP_MAXLEVEL,  # sub-step halvings allowed (0: none, the caller controls the step)

@@ -1,4 +1,4 @@
-"""Tridiagonal solves of the sphere's implicit stages (DESIGN 1.5).
+"""Tridiagonal solves of the sphere's implicit stages (docs/model.md).
 
 A stage solves ``(I - ch A - ch diag(jac)) x = r`` with ``A`` the
 conduction operator (coefficients ``L``, ``U`` of the grid) and ``jac`` the

@@ -1,4 +1,4 @@
-"""The TR-BDF2 step of one hot-spot sphere (paper Eqs. 13-14; DESIGN 1.5).
+"""The TR-BDF2 step of one hot-spot sphere (paper Eqs. 13-14; docs/model.md).
 
 Equations (Eq. 13 with the missing ``rho_s`` restored, Eq. 14)::
 
@@ -61,7 +61,7 @@ def linear_limit(ch, qc, z, T_a):
 
 @njit(cache=True)
 def ignited(T_max, lam_avg, T_cut, z):
-    """DESIGN 1.6: a reactive sphere has ignited once its volume-averaged
+    """(docs/model.md) A reactive sphere has ignited once its volume-averaged
     ``lam`` reaches 0.5 or ``T_hat`` passes ``T_cut`` (K)."""
     return z != 0.0 and (T_max > T_cut or lam_avg >= 0.5)
 

@@ -17,6 +17,7 @@ A restart file is an internal state dump, read only by ``meso-ddt run
 from __future__ import annotations
 
 import json
+import os
 
 import netCDF4
 import numpy as np
@@ -175,3 +176,43 @@ def load(path: str) -> tuple[dict, dict, str]:
                 key = name[: -len("__kind")]
                 loop[key] = json.loads(lg.getncattr(key))
         return groups, loop, str(nc.getncattr("config"))
+
+
+# the keys a restart may change: how far the resumed run goes
+CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
+
+
+def read_restart(path, cfg, output):
+    """Checkpoint state for ``cfg``; refuses a file of another config."""
+    import tomllib
+    from ..spec import ParameterError
+    from .config import config_from_dict
+    from .zones import IgnitionLog
+    if not os.path.isfile(path):
+        raise ParameterError([f"restart = {str(path)!r}: file not found"])
+    try:
+        groups, loop, toml_text = load(path)
+    except (OSError, ValueError) as e:
+        raise ParameterError([f"restart = {str(path)!r}: {e}"]) from None
+    msg = IgnitionLog.restart_problem(loop)
+    if msg is None and not {"next_profile", "profiles_written"} <= set(loop):
+        msg = "it has no profile cadence (next_profile, profiles_written): written by an older meso_ddt"
+    if msg:
+        raise ParameterError([f"restart = {str(path)!r}: {msg}"])
+    try:        # the old file's config with today's defaults filled in (a section added since)
+        old = tomllib.loads(config_from_dict(tomllib.loads(toml_text)).to_toml())
+    except (ParameterError, tomllib.TOMLDecodeError):
+        old = tomllib.loads(toml_text)
+    new = tomllib.loads(cfg.to_toml())
+    for s_, k in CONTINUATION_KEYS:
+        for d in (old, new):
+            d.get(s_, {}).pop(k, None)
+    if old != new:
+        raise ParameterError([f"restart = {str(path)!r} was written by another configuration "
+                              f"(only run.t_end and run.front_fraction may change on restart); "
+                              f"differing keys (restart file -> now): "
+                              + "; ".join(config_differences(old, new))])
+    if output is None or not os.path.isfile(output):
+        raise ParameterError([f"output = {output!r}: a restart appends to the output file of the "
+                              f"interrupted run, which must exist"])
+    return groups, loop

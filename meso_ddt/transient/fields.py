@@ -1,5 +1,5 @@
 """What a transient frame holds: the per-cell output fields of the bulk
-and of the spheres (SI units, DESIGN 6). The names and their units are the
+and of the spheres (SI units, docs/output.md). The names and their units are the
 output schema's (:mod:`meso_ddt.output`); how a file lays them out is
 :mod:`meso_ddt.transient.layout`'s."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Measurements of a bulk tube run against the steady wave (DESIGN 3.1, 4.5),
+"""Measurements of a bulk tube run against the steady wave (docs/model.md),
 shared by the tests and the benchmarks of the implicit scheme.
 
 In a steady wave every material element goes through the same history, so

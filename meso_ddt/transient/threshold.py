@@ -1,4 +1,4 @@
-"""Ignition threshold of the tube (DESIGN 1.6, 8): the lowest piston speed
+"""Ignition threshold of the tube (docs/model.md): the lowest piston speed
 at which a sphere of a cell initially more than ``x_face`` from the piston
 ignites before the run ends (the front at ``run.front_fraction`` of the
 bed, or ``run.t_end``), by bisection or k-section on the piston speed of

@@ -51,10 +51,11 @@ from .state import make_settings
 from .front import end_state_behind, wave_formed, wave_speed
 from .stepper import front_position
 from .layout import TITLE, frames_dataset
+from .checkpoint import read_restart
+from .signals import SignalFlag
 from .writer import FrameWriter
 from .zones import IgnitionLog, foot_level
 
-CONTINUATION_KEYS = (("run", "t_end"), ("run", "front_fraction"))
 
 
 def as_config(config, overrides=()) -> RunConfig:
@@ -109,33 +110,6 @@ def next_multiple(t, every):
     return (np.floor(t / every + 1e-9) + 1.0) * every
 
 
-class _SignalFlag:
-    """Turn SIGINT/SIGTERM into a flag the time loop checks after each chunk
-    (the kernels cannot be interrupted mid-step); a second signal stops at once."""
-
-    def __init__(self):
-        import signal
-        import threading
-        self.caught = None
-        self.old = {}
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            self.old[sig] = signal.signal(sig, self._handler)
-
-    def _handler(self, signum, _frame):
-        import signal
-        if self.caught is not None:
-            raise KeyboardInterrupt(signal.Signals(signum).name)
-        self.caught = signal.Signals(signum).name
-
-    def restore(self):
-        import signal
-        for sig, h in self.old.items():
-            signal.signal(sig, h)
-        self.old = {}
-
-
 class TubeRun:
     """One piston-driven tube run (see the module docstring).
 
@@ -156,7 +130,7 @@ class TubeRun:
         cfg = self.cfg = as_config(config)
         self.output = output
         self.keep_frames = keep_frames
-        self._restart = _read_restart(restart, cfg, output) if restart is not None else None
+        self._restart = read_restart(restart, cfg, output) if restart is not None else None
         if output is not None:
             msg = check_writable(output)
             if msg:
@@ -234,7 +208,7 @@ class TubeRun:
         the sphere stop mode); returns the frames as an ``xarray.Dataset``
         if they were kept, else None. The summary is in :attr:`summary`."""
         wall0 = _time.perf_counter()
-        signals = _SignalFlag()
+        signals = SignalFlag()
         timer = CompileTimer().__enter__()
         try:
             if self._restart is None:
@@ -463,41 +437,6 @@ class TubeRun:
             return None
         return frames_dataset(self.frames, self.cells, self.info, self.toml_text, s, self.fields,
                               self.spheres.grid.r if self.with_profiles else None)
-
-
-def _read_restart(path, cfg, output):
-    """Checkpoint state for ``cfg``; refuses a file of another config."""
-    import tomllib
-    from .checkpoint import load
-    if not os.path.isfile(path):
-        raise ParameterError([f"restart = {str(path)!r}: file not found"])
-    try:
-        groups, loop, toml_text = load(path)
-    except (OSError, ValueError) as e:
-        raise ParameterError([f"restart = {str(path)!r}: {e}"]) from None
-    msg = IgnitionLog.restart_problem(loop)
-    if msg is None and not {"next_profile", "profiles_written"} <= set(loop):
-        msg = "it has no profile cadence (next_profile, profiles_written): written by an older meso_ddt"
-    if msg:
-        raise ParameterError([f"restart = {str(path)!r}: {msg}"])
-    try:        # the old file's config with today's defaults filled in (a section added since)
-        old = tomllib.loads(config_from_dict(tomllib.loads(toml_text)).to_toml())
-    except (ParameterError, tomllib.TOMLDecodeError):
-        old = tomllib.loads(toml_text)
-    new = tomllib.loads(cfg.to_toml())
-    for s_, k in CONTINUATION_KEYS:
-        for d in (old, new):
-            d.get(s_, {}).pop(k, None)
-    if old != new:
-        from .checkpoint import config_differences
-        raise ParameterError([f"restart = {str(path)!r} was written by another configuration "
-                              f"(only run.t_end and run.front_fraction may change on restart); "
-                              f"differing keys (restart file -> now): "
-                              + "; ".join(config_differences(old, new))])
-    if output is None or not os.path.isfile(output):
-        raise ParameterError([f"output = {output!r}: a restart appends to the output file of the "
-                              f"interrupted run, which must exist"])
-    return groups, loop
 
 
 def run(config, output=None, progress=False):

@@ -1,4 +1,4 @@
-"""Streaming netCDF4 writer for transient frames (DESIGN 6), in the file
+"""Streaming netCDF4 writer for transient frames (docs/output.md), in the file
 layout of :mod:`meso_ddt.transient.layout` (dimensions, variables, storage
 types, chunking and attributes are defined there, once for this file and
 the in-memory Dataset).

@@ -1,5 +1,5 @@
 """Where a hot spot ignited: at the piston face, in the start-up transient,
-or in the steady compaction wave (issue 4, DESIGN 1.6, 3 and 8).
+or in the steady compaction wave (docs/model.md).
 
 The piston start overheats hot spots near the piston, and how far that
 reaches depends on the drive (a 20 us ramp still leaves the wave
@@ -15,7 +15,7 @@ whether an ignition is the steady wave's; the wave's own history can:
   the same piston speed (:func:`meso_ddt.steady.end_state`);
 * ``start-up``: anything else beyond the face.
 
-**Arrival.** The front arrives at a cell (DESIGN 8) when its ``phi`` first
+**Arrival.** The front arrives at a cell (docs/model.md) when its ``phi`` first
 exceeds the foot level ``phi0 + FOOT (phi_f - phi0)``, ``FOOT = 0.01``:
 above ~92 m/s the steady wave ignites hot spots before ``phi`` reaches the
 mid-level, so the mid-level cannot serve as arrival. ``t_arr`` is
@@ -66,7 +66,7 @@ FOOT = 0.01            # the front's foot: this fraction of the way from phi0 to
 
 
 def foot_level(phi0, phi_f):
-    """phi at the front's foot, phi0 + FOOT (phi_f - phi0) (DESIGN 8)."""
+    """phi at the front's foot, phi0 + FOOT (phi_f - phi0) (docs/model.md)."""
     return phi0 + FOOT * (phi_f - phi0)
 
 

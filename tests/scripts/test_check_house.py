@@ -92,3 +92,12 @@ def test_exit_status_and_json(tmp_path, broken):
     if broken:
         assert "k_call" in t.stdout and "pkg/long.py" in t.stdout
         assert "pkg.sub.a -> pkg.sub.b -> pkg.sub.a" in t.stdout
+
+
+def test_the_package_keeps_the_house_limits(ch):
+    """meso_ddt itself: no kernel over 12 parameters, no module over 500
+    lines, no module-level import cycle."""
+    r = ch.check(SCRIPT.parents[1] / "meso_ddt")
+    assert r["long_kernels"] == [], r["long_kernels"]
+    assert r["long_modules"] == [], r["long_modules"]
+    assert [c for c in r["cycles"] if c["kind"] == "module-level"] == []

@@ -14,7 +14,7 @@ from meso_ddt.transient.bulk import BulkState, StageRecord
 from meso_ddt.transient.config import config_from_dict
 from meso_ddt.transient.tuberun import initial_bulk
 
-ROOT = os.path.join(os.path.dirname(__file__), "..", "meso_ddt", "transient")
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..", "meso_ddt", "transient")
 
 
 def test_the_registry_is_the_configs_choice():
