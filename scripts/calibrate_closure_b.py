@@ -3,7 +3,7 @@
 compare the constants with b.py's defaults, and print the paper's targets
 reached by closures A and B side by side.
 
-Anchors (paper Section 4; DESIGN 1.2 and 5; u_p = 85.6 m/s, R = 25 um,
+Anchors (paper Section 4; docs/closures.md; u_p = 85.6 m/s, R = 25 um,
 incompressible solid, N = 100 radial cells):
 
 1. ``K_beta``: the compacted end state ``beta_eq(phi_f) = P_s`` with
@@ -37,10 +37,10 @@ from meso_ddt.params import Params
 from meso_ddt.steady import end_state, ignites, solve, threshold
 
 U_P = 85.6                 # m/s, the paper's reference piston speed
-PHI_F = 0.9196             # compacted solid volume fraction (paper 0.92; DESIGN 5)
-P_S_F = 34.52e6            # Pa, compacted solid pressure (paper 34.5 MPa; DESIGN 5)
+PHI_F = 0.9196             # compacted solid volume fraction (paper 0.92; docs/verification.md)
+P_S_F = 34.52e6            # Pa, compacted solid pressure (paper 34.5 MPa; docs/verification.md)
 S_HAT = 0.52e15            # W m-3, paper's peak centre heating rate 0.52 GW/cm3
-N = 100                    # radial cells (DESIGN 5)
+N = 100                    # radial cells (docs/verification.md)
 GW_CM3 = 1e-15             # W m-3 -> GW cm-3
 BASE = dict(R=25e-6, solid="incompressible")
 
@@ -84,7 +84,7 @@ def targets(p: Params) -> dict:
     """The paper's Section 4 numbers reached with Params ``p``."""
     es = end_state(U_P, p)
     ds = solve(U_P, p, inert=True, N=N, record=False)
-    r = threshold(p, N=N)                      # bracket 1..1000 m/s, tol 0.01 m/s (DESIGN 1.6)
+    r = threshold(p, N=N)                      # bracket 1..1000 m/s, tol 0.01 m/s (docs/model.md)
     return {
         "D": es.D, "phi_f": es.phi_f, "P_s": es.P_s_f,
         "B_f": recoverable_energy(Model(p), es.phi_f),

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Start-up study (issue 4, DESIGN 3): how the piston drive overheats the
+"""Start-up study (docs/verification.md): how the piston drive overheats the
 hot spots near the piston, and where ignition starts.
 
 For each drive (impulsive; ramps of 2, 5, 10, 20 us; steady-history) it runs

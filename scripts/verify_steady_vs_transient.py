@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Transient vs steady (issue 4, DESIGN 4.5): the reference case
+"""Transient vs steady (docs/verification.md): the reference case
 (runs/hmx_piston_85p6.toml: 85.6 m/s, 20 mm, dx = 10 um, N = 100, reactive,
 front to 15 mm) with the steady-history drive and with the default ramp,
 against the steady solver (Murnaghan EOS, same parameters and N).
