@@ -128,6 +128,44 @@ def compressible(m):
     return solid_compressible(m[M_SO])
 
 
+# The Eq. 2 and Eq. 3 rates and their partials: one definition for the
+# explicit source step (:mod:`meso_ddt.transient.relaxation`), the implicit
+# Newton assembly (:mod:`meso_ddt.transient.implicit.cells`) and the
+# steady particle path (:mod:`meso_ddt.steady.path`). The operation order
+# is part of the definition (the pinned reference outputs are bit for bit).
+
+@njit(cache=True, error_model="numpy", inline="always")
+def compaction_rate(phi, P_s, beta, mu_c):
+    """Eq. 2: Dphi/Dt = phi (1 - phi)/mu_c (P_s - beta) (1/s); P_s, beta in
+    Pa, mu_c in Pa s."""
+    return phi * (1.0 - phi) / mu_c * (P_s - beta)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def compaction_partial(phi, dP_s, dbeta, mu_c):
+    """A partial of Eq. 2 with phi held fixed: phi (1 - phi)/mu_c (dP_s -
+    dbeta), for the partials (dP_s, dbeta) of P_s and beta in one variable
+    (V or phi_tilde)."""
+    return phi * (1.0 - phi) / mu_c * (dP_s - dbeta)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def compaction_rate_dphi(phi, P_s, beta, dP_s, dbeta, mu_c):
+    """dG/dphi of Eq. 2 (1/s), with dP_s = dP_s/dphi and dbeta = dbeta/dphi
+    (Pa) along the same path (fixed V in the tube)."""
+    return (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + compaction_partial(phi, dP_s, dbeta, mu_c)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def relaxation_rate(f_phi, fp_phi, phi_tilde, mu_t):
+    """Eq. 3 with a finite relaxation time mu_t = mu_tilde (s): (H, dH/dphi,
+    dH/dphi_tilde) (1/s) with H = (f(phi) - phi_tilde)/mu_t while f(phi) >
+    phi_tilde (loading), 0 otherwise (no unloading); ``fp_phi`` = f'(phi)."""
+    if f_phi > phi_tilde:
+        return (f_phi - phi_tilde) / mu_t, fp_phi / mu_t, -1.0 / mu_t
+    return 0.0, 0.0, 0.0
+
+
 # rows of :func:`evaluate` (the Python face of the model)
 (EV_F, EV_FPRIME, EV_B, EV_BETA, EV_BETA_EQ, EV_P_S, EV_C2, EV_E_COLD, EV_DB, EV_D2B) = range(10)
 N_EV = 10

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from .._numba import njit
 
-from ..material import beta_eq, compressible, fprime, solid_state_of
+from ..material import beta_eq, compaction_rate, compressible, fprime, solid_state_of
 from ..sphere.deposit import point_weights
 from ..sphere.driver import sphere_step, sphere_step_melt
 from ..sphere.layout import (B_LN, B_TN, G_A, G_B, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_HELD, RES_ITERS, SP_CV,
@@ -93,7 +93,7 @@ def bulk_rates(y, bc, m, rho_s_guess, out):
     rho_s = rayleigh_rho_s(m, phi, D, rho0, bc[BC_RHO_S0], rho_s_guess)
     P_s = rho0 * D * D * (1.0 - rho0 / (rho_s * phi)) / phi
     beta = beta_eq(m, phi, rho_s)
-    dphi = phi * (1.0 - phi) / bc[BC_MU_C] * (P_s - beta)
+    dphi = compaction_rate(phi, P_s, beta, bc[BC_MU_C])
     dE = ((P_s - beta) + beta * fprime(m, phi)) / (rho_s * phi) * dphi
     out[0] = dphi
     out[1] = dE

@@ -37,7 +37,8 @@ import numpy as np
 
 from .._numba import njit, prange
 from ..tableau import SDIRK2
-from ..material import B, e_cold, f, fprime, psi_max, rho_s_of, solid_state_of, stress_fixed_V, stress_partials_V
+from ..material import (B, compaction_partial, compaction_rate, compaction_rate_dphi, e_cold, f, psi_eq, psi_max,
+                        relaxation_rate, rho_s_of, solid_state_of, stress_fixed_V, stress_partials_V)
 from .state import row_length
 from .state import (ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_NEWTON_FAIL, ACC_NEWTON_MAX, ACC_NEWTON_SUM, DE_STEP, PHI,
                     PHI_TILDE, S_EQUILIBRIUM, S_MU_C, S_MU_TILDE, S_NEWTON_MAXIT, V)
@@ -59,9 +60,8 @@ def eval_eq(phi, V, phi_t_n, m, mu_c):
     rho_s = rho_s_of(phi, V)
     P_s, c2 = solid_state_of(m, rho_s)
     beta, dbeta = stress_fixed_V(m, phi, phi_t_n, rho)
-    k = phi * (1.0 - phi) / mu_c
-    G = k * (P_s - beta)
-    dG = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (-c2 * rho_s / phi - dbeta)
+    G = compaction_rate(phi, P_s, beta, mu_c)
+    dG = compaction_rate_dphi(phi, P_s, beta, -c2 * rho_s / phi, dbeta, mu_c)
     return G, dG
 
 
@@ -101,20 +101,11 @@ def rates_finite(phi, phi_t, V, m, mu_c, mu_t):
     rho_s = rho_s_of(phi, V)
     P_s, c2 = solid_state_of(m, rho_s)
     beta, b_phi, b_pt = stress_partials_V(m, phi, phi_t, rho)
-    dP = -c2 * rho_s / phi
-    k = phi * (1.0 - phi) / mu_c
-    G = k * (P_s - beta)
-    G_phi = (1.0 - 2.0 * phi) / mu_c * (P_s - beta) + k * (dP - b_phi)
-    G_pt = -k * b_pt
-    fv = f(m, phi)
-    if fv > phi_t:
-        H = (fv - phi_t) / mu_t
-        H_phi = fprime(m, phi) / mu_t
-        H_pt = -1.0 / mu_t
-    else:
-        H = 0.0
-        H_phi = 0.0
-        H_pt = 0.0
+    G = compaction_rate(phi, P_s, beta, mu_c)
+    G_phi = compaction_rate_dphi(phi, P_s, beta, -c2 * rho_s / phi, b_phi, mu_c)
+    G_pt = compaction_partial(phi, 0.0, b_pt, mu_c)
+    pe, dpe = psi_eq(m, phi)
+    H, H_phi, H_pt = relaxation_rate(phi - pe, 1.0 - dpe, phi_t, mu_t)
     return G, H, G_phi, G_pt, H_phi, H_pt
 
 

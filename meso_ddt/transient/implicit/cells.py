@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 from ..._numba import njit
-from ...material import dB, psi_eq, solid_state_of
+from ...material import compaction_partial, compaction_rate, compaction_rate_dphi, dB, psi_eq, relaxation_rate, solid_state_of
 from ..hydro import cell_state
 from .layout import (BRANCH_TOL, R_APHI, R_APT, R_AU, R_AV, R_D0, R_D1, R_G, R_GPHI, R_GPT, R_GV, R_H, R_HPHI,
                      R_HPT, R_M, R_MT, R_P, R_PC, R_PF, R_PPHI, R_PT0, R_PTV, R_PV, R_Q, R_QT, R_S, R_UF, R_W,
@@ -45,8 +45,6 @@ def eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction):
     differently rounded f (a restart). Model ``m`` (:mod:`meso_ddt.material`).
     Returns False if a state is outside the valid range."""
     N = V.shape[0]
-    imu = 1.0 / mu_c
-    imt = 1.0 / mu_t
     ok = True
     for i in range(N):
         Vi = V[i]
@@ -81,7 +79,7 @@ def eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction):
             phi_t_v = max(f, phi_t_n)
             psi = pe if f >= phi_t_n else ph - phi_t_n
         else:
-            on = f > phi_t[i]
+            on = False   # finite mu_tilde: Eq. 3's own loading test (relaxation_rate)
             phi_t_v = phi_t[i]
             psi = ph - phi_t_v
         # beta = rho B'(psi) at fixed V (Eq. 6) and its partials
@@ -94,8 +92,7 @@ def eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction):
         b_phi = rho * b2
         b_pt = -rho * b2
         b_V = -rho * beta
-        k = ph * (1.0 - ph) * imu
-        G = k * (P_s - beta)
+        G = compaction_rate(ph, P_s, beta, mu_c)
         if equilibrium:
             b_tot = b_phi + b_pt * fp if on else b_phi
             Gpt = 0.0
@@ -104,18 +101,11 @@ def eval_cells(V, phi, phi_t, wk, m, mu_c, mu_t, equilibrium, compaction):
             Hpt = 0.0
         else:
             b_tot = b_phi
-            Gpt = -k * b_pt
-            if on:
-                H = (f - phi_t_v) * imt
-                Hphi = fp * imt
-                Hpt = -imt
-            else:
-                H = 0.0
-                Hphi = 0.0
-                Hpt = 0.0
+            Gpt = compaction_partial(ph, 0.0, b_pt, mu_c)
+            H, Hphi, Hpt = relaxation_rate(f, fp, phi_t_v, mu_t)
         wk[R_G, i] = G
-        wk[R_GPHI, i] = (1.0 - 2.0 * ph) * imu * (P_s - beta) + k * (-c2r * iph - b_tot)
-        wk[R_GV, i] = k * (-c2r * rho - b_V)
+        wk[R_GPHI, i] = compaction_rate_dphi(ph, P_s, beta, -c2 * rho_s / ph, b_tot, mu_c)
+        wk[R_GV, i] = compaction_partial(ph, -c2r * rho, b_V, mu_c)
         wk[R_GPT, i] = Gpt
         wk[R_H, i] = H
         wk[R_HPHI, i] = Hphi
