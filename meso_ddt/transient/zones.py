@@ -179,18 +179,18 @@ class IgnitionLog:
     (module docstring).
 
     ``x0`` (m): the cells' initial distances from the piston; ``x_face``,
-    ``x_startup`` (m, or None), ``D_s`` the steady wave speed (m/s),
+    ``x_startup`` (m, or None), ``D_steady`` the steady wave speed (m/s),
     ``tol`` the steadiness tolerance, ``stop`` the run's stop mode ("any",
     "beyond-face", "never"), ``phi0`` the bed's initial solid fraction,
     ``phi_foot`` and ``phi_mid`` the foot and mid levels of the front,
     ``u_piston`` the drive, a function of time (s) giving the piston speed
     (m/s)."""
 
-    def __init__(self, x0, x_face, x_startup, D_s, tol, stop, phi0, phi_foot, phi_mid, u_piston):
+    def __init__(self, x0, x_face, x_startup, D_steady, tol, stop, phi0, phi_foot, phi_mid, u_piston):
         self.x0 = np.asarray(x0, dtype=float)
         self.x_face = float(x_face)
         self.x_startup = None if x_startup is None else float(x_startup)
-        self.D_s = float(D_s)
+        self.D_steady = float(D_steady)
         self.tol = float(tol)
         self.stop = stop
         self.phi_foot = float(phi_foot)
@@ -264,7 +264,7 @@ class IgnitionLog:
         if formed and t.size:
             known = t >= t[0] + 0.5 * WINDOW
             t, x, D = t[known], x[known], D[known]
-        return t, deviation(D, self.D_s), x, D
+        return t, deviation(D, self.D_steady), x, D
 
     def local_speed_at(self, c, t_ev):
         """(D_local m/s, level) of an ignition of cell ``c`` at ``t_ev`` (s):
@@ -315,7 +315,7 @@ class IgnitionLog:
             return None
         D_loc, level = self.local_speed_at(g["cell"], g["time"])
         return Ignition(g["cell"], g["time"], g["x0"], g["distance"], g["zone"], float(self.u_piston(g["time"])),
-                        D_loc, level, D_loc / self.D_s)
+                        D_loc, level, D_loc / self.D_steady)
 
     def record(self, T_peak, t_peak, t_ign) -> IgnitionRecord:
         """The ignition record (:class:`~meso_ddt.records.IgnitionRecord`):
