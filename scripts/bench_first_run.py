@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the first run on a fresh install (issue 12 section 5): the
+"""Benchmark of the first run on a fresh install (README, "Numba cache"): the
 wall time of ``meso-ddt threshold --lo 80 --hi 95`` and of the reference
 run ``meso-ddt run runs/hmx_piston_85p6.toml``, each in a new process with
 a fresh, empty Numba cache directory (cold), then again with that

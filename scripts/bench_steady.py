@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the steady wave-frame solver (issue 2).
+"""Benchmark of the steady wave-frame solver.
 
 Prints, from one run: the time of one inert steady solve by the Numba path
 (kernel call and full ``solve()`` with the Dataset) and by the SciPy

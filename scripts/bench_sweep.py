@@ -8,7 +8,7 @@ For 1 and 2 worker processes it reports
   * the breakdown on a cluster started here: cluster start, worker warm-up,
     and the sweep itself on warm workers,
 then the speed-up of 2 workers over 1 and a table of the thresholds.
-Target (issue 5): the full sweep <= 10 s end to end on a 2-core machine.
+Target: the full sweep <= 10 s end to end on a 2-core machine.
 
     python scripts/bench_sweep.py [--config runs/fig7.toml] [--workers 1 2]
 """

@@ -7,7 +7,7 @@ MUSCL-Hancock + SDIRK2 source step), showing cost linear in cells x steps.
     python scripts/bench_transient.py --coupled [--inert] [--substeps 20] [--no-skip] [--clear-cache]
     python scripts/bench_transient.py --reference [--repeat 3] [--clear-cache]
 
-``--coupled`` (issue 4): wall time of the reference run with every cell's
+``--coupled``: wall time of the reference run with every cell's
 hot-spot sphere (runs/hmx_piston_85p6.toml: 20 mm, dx = 10 um, N = 100,
 until the front reaches 15 mm; ignited spheres are frozen and the run goes
 on), compile excluded, and sphere node-updates per second against a plain
@@ -17,7 +17,7 @@ inside ``sphere_chunk`` (Spheres.kernel_time), on all threads and, run
 again, on one core like the C loop. Targets: reactive reference run
 <= 20 s on 2 cores; kernel >= 50 % of the C loop.
 
-``--schemes`` (issue 13): the reactive reference run (runs/hmx_piston_85p6.toml,
+``--schemes``: the reactive reference run (runs/hmx_piston_85p6.toml,
 spheres on, ``spheres.stop = "never"``, until the front reaches 15 mm) with
 the explicit and the implicit scheme in one process, compile excluded, and
 the bulk alone (spheres off) with both; targets: implicit <= 1.5 s on 2

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the transient studies (issue 10): the tube threshold of
+"""Benchmark of the transient studies: the tube threshold of
 runs/tube_threshold.toml to 0.05 m/s from the bracket [80, 95] m/s
 (target <= 60 s end to end with 2 workers) and the run-to-ignition sweep
 runs/pop_plot.toml (target <= 90 s), each with 1 and 2 workers of a
@@ -8,7 +8,7 @@ the speed-ups are measured on the same machine state.
 
     python scripts/bench_tube.py [--only threshold,pop] [--workers 1,2] [--schemes explicit,implicit]
 
-``--schemes``: the bulk scheme(s) of the runs (``run.scheme``, issue 13);
+``--schemes``: the bulk scheme(s) of the runs (``run.scheme``);
 each study is timed with each.
 
 Wall times are end to end (cluster start, Numba cache loading on the

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""The house limits of issue 25, measured from the source by its AST.
+"""The house limits (docs/numerics.md, README "Numerics"), measured from the source by its AST.
 
     python scripts/check_house.py            # the package meso_ddt/ of this checkout
     python scripts/check_house.py --json     # the same as JSON

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Where Numba's compile time goes (issue 12 section 5): runs a ``meso-ddt``
+"""Where Numba's compile time goes: runs a ``meso-ddt``
 command in this process with Numba's compile and compiler-pass events
 recorded, and prints per function (all its specializations) the exclusive
 time (callees' compiles subtracted) in type inference, in lowering (which
