@@ -143,3 +143,15 @@ def deaf_python(directory: str, python: str) -> str | None:
         f.write(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(python)} \"$@\"\n")
     os.chmod(exe, 0o700)
     return exe if os.access(exe, os.X_OK) else None
+
+
+def close_quietly(client, cluster):
+    """Close a client and the cluster we started (either may be None),
+    whatever state an interrupt left them in."""
+    for obj in (client, cluster):
+        if obj is None:
+            continue
+        try:
+            obj.close()
+        except Exception:  # noqa: BLE001 - shutting down after an error or Ctrl-C
+            pass

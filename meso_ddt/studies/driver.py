@@ -19,7 +19,7 @@ from ..ioerrors import Interrupted
 from ..output import check_writable, global_attrs
 from ..progress import Progress
 from ..spec import ParameterError
-from .cluster import connect
+from .cluster import close_quietly, connect
 from .config import load_config
 from .store import (KIND, PeriodicWriter, empty_dataset, is_sweep_file, merge_old, open_sweeps, point_done,
                     result_vars, write_sweeps)
@@ -167,15 +167,3 @@ def run_sweeps(config, output: str, scheduler: str | None = None, client=None,
     tree = xr.DataTree.from_dict({"/": xr.Dataset(attrs=root_attrs()),
                                   **{f"/{k}": v for k, v in sweeps.items()}})
     return tree
-
-
-def close_quietly(client, cluster):
-    """Close a client and the cluster we started (either may be None),
-    whatever state an interrupt left them in."""
-    for obj in (client, cluster):
-        if obj is None:
-            continue
-        try:
-            obj.close()
-        except Exception:  # noqa: BLE001 - shutting down after an error or Ctrl-C
-            pass

@@ -37,8 +37,7 @@ from ..progress import Progress
 from ..spec import ParameterError
 from ..records import RunRecord
 from ..transient.threshold import run_record, threshold
-from .cluster import connect, single_thread
-from .driver import close_quietly
+from .cluster import close_quietly, connect, single_thread
 from .store import PeriodicWriter
 
 KIND = "tube_threshold"
