@@ -95,6 +95,23 @@ VAR_ATTRS = {
     "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
                             "dissipation of the hydro step)"),
     "sphere_state": ("", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
+    # grain-size classes (docs/size_classes.md)
+    "size_class": ("1", "grain-size class index"),
+    "R": ("m", "grain radius of the size class"),
+    "w": ("1", "mass fraction of the size class"),
+    "share": ("1", "share a_k of the cell's specific dissipation taken by the size class (partition)"),
+    ("steady", "r_o"): ("m", "localization sphere radius of the size class"),
+    ("steady", "r_c0"): ("m", "initial localization centre radius of the size class (Eq. 10)"),
+    "class_ignited": ("1", "the size class's hot spot ignited"),
+    "class_T_hat_peak": ("K", "peak centre hot-spot temperature of the size class"),
+    "class_xi_peak": ("m", "position of the size class's peak centre hot-spot temperature"),
+    "class_S_hat_peak": ("W m-3", "peak heating rate in the size class's localization centre"),
+    "class_t_ignition": ("s", "particle time of the size class's ignition (NaN: no ignition)"),
+    "class_xi_ignition": ("m", "position of the size class's ignition (NaN: no ignition)"),
+    "ignited_class": ("1", "size class that ignited the bed (-1: none)"),
+    "class_n_ignited": ("1", "cells whose sphere of the size class ignited"),
+    ("transient", "class_T_hat_peak"): ("K", "peak centre hot-spot temperature of the size class over the cells"),
+    ("transient", "r_o"): ("m", "localization sphere radius of the size class"),
     # per-cell results of a tube run
     "t_arr": ("s", "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
                    "the wave's foot (NaN: not arrived)"),
@@ -194,10 +211,12 @@ FLAGS = {
     "ignited": ((0, 1), "not_ignited ignited"),
     "wave_formed": ((0, 1), "not_formed formed"),
     "face_ignited": ((0, 1), "not_face_ignition face_ignition"),
+    "class_ignited": ((0, 1), "not_ignited ignited"),
 }
 # counts and cell indices: int32 variables (-1 where there is none, the fill value of a sweep)
 COUNTS = ("n_solves", "n_runs", "n_ignited_cells", "ignition_cell", "first_ignition_cell",
-          "n_ignited_face", "n_ignited_startup", "n_ignited_steady", "round", "run", "cell")
+          "n_ignited_face", "n_ignited_startup", "n_ignited_steady", "round", "run", "cell",
+          "ignited_class", "size_class", "class_n_ignited")
 FILL_INT = -1
 # CF axes of the coordinates (cf_xarray's ds.cf.axes finds them)
 AXES = {"xi": "X", "cell": "X"}

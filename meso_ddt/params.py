@@ -35,6 +35,11 @@ class Params:
     Melting (beyond the paper, docs/melting.md): ``melt`` (``"off"``,
     ``"latent"`` or ``"cap"``), ``T_melt``, ``L_melt``, ``melt_rate`` (factor
     on ``z`` in molten material), ``dTm_dP`` (at the contact stress ``P_Y``).
+    Grain-size classes (beyond the paper, docs/size_classes.md):
+    ``size_classes`` (``[[R, w], ...]``), or a lognormal of median ``R``
+    and ``R_sigma`` in ln R by ``n_classes`` Gauss-Hermite points;
+    ``fine_fraction`` (the finer of two classes' w); ``partition``
+    (``"mass"`` or ``"surface"``).
     Plug-ins: ``closure`` (docs/closures.md, default ``"A"``) and ``solid``
     (docs/solids.md, default ``"incompressible"``), and the parameters each
     declares (``plugin_values``; read them as attributes).
@@ -71,6 +76,18 @@ class Params:
                                   False, default=1.0))
     dTm_dP: float = field(Spec("K Pa-1", "pressure shift of T_melt, taken at the contact stress P_Y",
                                -1.0e-6, 1.0e-6, False, False, default=0.0))
+    # grain-size classes in every bulk cell (beyond the paper; docs/size_classes.md)
+    size_classes: tuple = field(Spec("", "grain-size classes [[R (m), mass fraction w], ...] (empty: the "
+                                     "monodisperse R)", kind="classes", default=()))
+    R_sigma: float = field(Spec("1", "standard deviation in ln R of a lognormal grain-size distribution of "
+                                "median R (0: monodisperse)", 0.0, 2.0, False, False, default=0.0))
+    n_classes: int = field(Spec("1", "Gauss-Hermite classes of the lognormal (R_sigma > 0)", 3, 7, False, False,
+                                kind="int", default=5))
+    fine_fraction: float = field(Spec("1", "mass fraction of the finer of two size_classes (replaces their w)",
+                                      0.0, 1.0, False, False, optional=True, default=None))
+    partition: str = field(Spec("", "how a cell's compaction work is shared among size classes: mass (same "
+                                "specific dissipation) or surface (in proportion to R32 / R_k)",
+                                kind="choice", choices=("mass", "surface"), default="mass"))
     # plug-ins
     closure: str = field(Spec("", "bulk closure (registered plug-in)", kind="str", default="A"))
     solid: str = field(Spec("", "solid equation of state (registered plug-in)", kind="str",
@@ -122,6 +139,8 @@ class Params:
         if not errors:
             for plugin in pl.values():
                 errors.extend(plugin.check(self))
+            from .classes import class_errors
+            errors.extend(class_errors(self))
         if errors:
             raise ParameterError(errors)
 
@@ -250,6 +269,9 @@ def parse_assignment(text: str) -> tuple[str, object]:
         raise ParameterError([unknown_message(name)])
     if sp.kind in ("choice", "str"):
         return name, raw
+    if sp.kind == "classes":
+        from .classes import parse_classes
+        return name, parse_classes(name, raw)
     try:
         return name, float(raw)
     except ValueError:

@@ -34,7 +34,8 @@ class Spec:
     """What a value may be.
 
     ``kind``: ``"float"``, ``"int"``, ``"bool"``, ``"choice"`` (one of
-    ``choices``) or ``"str"``. Numbers must be finite and lie in the range
+    ``choices``), ``"str"`` or ``"classes"`` (grain-size classes: a list of
+    ``[R, w]`` pairs, :mod:`meso_ddt.classes`). Numbers must be finite and lie in the range
     given by ``lo``/``hi`` (open ends unless ``lo_open``/``hi_open`` is
     False). ``optional`` allows ``None`` (meaning "not set").
     """
@@ -59,6 +60,9 @@ class Spec:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.kind == "str":
             return "a string"
+        if self.kind == "classes":
+            return ("a list of 1 to 16 [R, w] pairs, R in (0, 0.01) m, w in [0, 1], "
+                    "the w summing to 1 (empty: the monodisperse R)")
         lo, hi = self.lo, self.hi
         if lo is not None and hi is not None:
             return ("(" if self.lo_open else "[") + f"{lo:g}, {hi:g}" + (")" if self.hi_open else "]") + u
@@ -79,6 +83,8 @@ class Spec:
             return None if isinstance(value, bool) else f"{name} = {value!r} is not allowed: must be {rng}"
         if self.kind == "str":
             return None if isinstance(value, str) else f"{name} = {value!r} is not allowed: must be {rng}"
+        if self.kind == "classes":
+            return _classes_message(name, value, rng)
         if not is_number(value):
             return f"{name} = {value!r} is not a finite number: must be {rng}"
         if self.kind == "int" and int(value) != value:
@@ -96,7 +102,29 @@ class Spec:
             return float(value)
         if self.kind == "int":
             return int(value)
+        if self.kind == "classes":
+            return tuple((float(R), float(w)) for R, w in value)
         return value
+
+
+CLASS_SUM_TOL = 1e-9        # |sum w - 1| allowed for grain-size classes (round-off of typed fractions)
+
+
+def _classes_message(name: str, value, rng: str) -> str | None:
+    """None if ``value`` is a valid list of grain-size classes ``[[R, w], ...]``."""
+    if not isinstance(value, (list, tuple)) or len(value) > 16:
+        return f"{name} = {value!r} is not allowed: must be {rng}"
+    for c in value:
+        if not (isinstance(c, (list, tuple)) and len(c) == 2 and all(is_number(x) for x in c)):
+            return f"{name} = {value!r} is not allowed: class {c!r} is not an [R, w] pair of numbers"
+        if not 0.0 < c[0] < 1e-2:
+            return f"{name} = {value!r} is out of range: class radius R = {c[0]!r} m must be in (0, 0.01) m"
+        if not 0.0 <= c[1] <= 1.0:
+            return f"{name} = {value!r} is out of range: mass fraction w = {c[1]!r} must be in [0, 1]"
+    if value and abs(sum(c[1] for c in value) - 1.0) > CLASS_SUM_TOL:
+        return (f"{name} = {value!r} is not allowed: the mass fractions sum to "
+                f"{sum(c[1] for c in value)!r}, must sum to 1")
+    return None
 
 
 def is_number(v) -> bool:

@@ -14,7 +14,7 @@ from .ignition_map import ignition_map, is_map
 from .steady import fig_steady
 from .studies import fig_tube_threshold, pop_plot
 from .style import _check_output, save
-from .sweeps import fig7
+from .sweeps import fig7, fig_bimodal, is_bimodal
 from .transient import fig_transient
 
 
@@ -45,7 +45,8 @@ def file_kind(path: str) -> str:
 def figure_for_file(path: str) -> Figure:
     """The figure ``meso-ddt plot`` draws for a file: a steady file's
     overview, a transient file's x-t diagrams and hot-spot history, a
-    sweep file's Fig. 7 (steady sweeps), run-to-ignition map (transient
+    sweep file's Fig. 7 (steady sweeps; a bimodal bed's threshold against its fine
+    fraction when every sweep varies ``fine_fraction``), run-to-ignition map (transient
     sweeps) or ignition map (transient sweeps over two settings each), a tube-threshold file's runs. Raises ParameterError for
     anything else."""
     kind = file_kind(path)
@@ -62,6 +63,8 @@ def figure_for_file(path: str) -> Figure:
             if all(is_map(ds) for k, ds in sweeps.items() if k != "/"):    # every sweep over two settings
                 return ignition_map(sweeps)
             return pop_plot(sweeps)
+        if is_bimodal(sweeps):
+            return fig_bimodal(sweeps)
         return fig7(sweeps)
     with xr.open_dataset(path, engine="netcdf4") as ds:
         if kind == "steady":

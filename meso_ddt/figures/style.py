@@ -30,6 +30,7 @@ PARAM_LABELS = {
     "mu_c": (r"compaction viscosity, $\mu_c$ (kg/(m s))", 1.0),
     "k": (r"thermal conductivity, $k$ (W/(m K))", 1.0),
     "T0": (r"initial temperature, $T_0$ (K)", 1.0),
+    "fine_fraction": ("mass fraction of the fine grains (%)", 100.0),
 }
 # a swept run setting of a transient study: (axis label, scale from SI)
 RUN_AXES = {"u_p": (r"piston speed, $u_p$ (m/s)", 1.0), "dx": (r"cell size, $dx$ ($\mu$m)", 1e6),

@@ -1,6 +1,8 @@
 """The sweep figures: the paper's Fig. 7 (ignition threshold over each
-sweep of a steady sweep file) and :func:`fig7_closures` (several sweep
-files, e.g. closures A and B, overlaid)."""
+sweep of a steady sweep file), :func:`fig7_closures` (several sweep
+files, e.g. closures A and B, overlaid) and :func:`fig_bimodal` (the
+threshold of a two-class bed against its fine fraction, one curve per
+partition rule; docs/size_classes.md)."""
 from __future__ import annotations
 
 import numpy as np
@@ -166,3 +168,35 @@ def _threshold_curves(a, ds, curve, colour, style, many):
         bad = err.any(axis=tuple(range(1, err.ndim))) if err.ndim > 1 else err
         a.plot(x[bad], np.zeros(bad.sum()), "x", color=colour if many else "r", ms=7, clip_on=False,
                label=f"{curve}: failed" if curve else "failed")
+
+
+def is_bimodal(sweeps: dict) -> bool:
+    """True if every sweep of a steady sweep file varies ``fine_fraction`` alone."""
+    names = [k for k in sweeps if k != "/"]
+    return bool(names) and all(list(sweeps[k]["u_p_threshold"].dims) == ["fine_fraction"] for k in names)
+
+
+def fig_bimodal(sweeps: dict) -> Figure:
+    """Threshold piston speed (m/s) of a two-class bed against the mass
+    fraction of its finer class (%), one curve per sweep (a partition
+    rule), the experimental 80-90 m/s band shaded; the end points are the
+    monodisperse beds of the coarse (0 %) and the fine (100 %) grains.
+    Failed points are crosses on the axis."""
+    root = sweeps.get("/")
+    title = (root.attrs.get("title") if root is not None else "") or "Bimodal bed"
+    fig, ax = _fig(1, 1, w=6.0, h=4.0)
+    a = ax[0]
+    a.axhspan(*EXPERIMENT, color="tab:green", alpha=0.15, lw=0,
+              label=f"experiment, {EXPERIMENT[0]:g}-{EXPERIMENT[1]:g} m/s")
+    for i, name in enumerate(k for k in sweeps if k != "/"):
+        ds = sweeps[name]
+        _threshold_curves(a, ds, ds.attrs.get("label", "") or name, _COLOURS[i % len(_COLOURS)],
+                          _STYLES[i % len(_STYLES)], many=True)
+    a.set_xlabel(_param_label("fine_fraction")[0])
+    a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
+    a.set_ylim(0, None)
+    _plain(a)
+    _plain(a, "x")
+    a.legend(fontsize="x-small")
+    fig.suptitle(title, fontsize="medium")
+    return fig

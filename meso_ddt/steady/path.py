@@ -46,8 +46,10 @@ ST_NO_FRONT = -3    # the particle never reached the mid-level of phi
 
 # bulk-state layout
 Y_PHI, Y_E, Y_SIG, Y_XI = range(4)
-# bulk constants vector layout
-BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_RHO_S0, BC_SIG0, BC_PHI_F, BC_PHI0 = range(8)
+# bulk constants vector layout; BC_SHARE: the size class's share a_k of the
+# cell's specific dissipation (meso_ddt.classes; 1: monodisperse, partition = mass)
+BC_D, BC_RHO0, BC_MU_C, BC_P_Y, BC_RHO_S0, BC_SIG0, BC_PHI_F, BC_PHI0, BC_SHARE = range(9)
+N_BC = 9
 # control vector of march()
 (CT_T_INIT,     # initial sphere temperature (K)
  CT_PHI_START,  # phi where the path starts
@@ -84,7 +86,9 @@ def rayleigh_rho_s(m, phi, D, rho0, rho_s0, guess):
 def bulk_rates(y, bc, m, rho_s_guess, out):
     """Right-hand side of the particle-path bulk ODE; returns rho_s.
 
-    ``out`` = (dphi/dt, dE/dt, dsigma/dt, dxi/dt). Also returns through the
+    ``out`` = (dphi/dt, dE/dt, dsigma/dt, dxi/dt); ``E`` and ``sigma`` are
+    the size class's: its dissipation ``a_k dE`` (J/kg, ``a_k =
+    bc[BC_SHARE]``, docs/size_classes.md) grows its own centre (Eq. 12). Also returns through the
     tuple: rho_s, P_s, beta (Pa).
     """
     phi = y[Y_PHI]
@@ -94,7 +98,8 @@ def bulk_rates(y, bc, m, rho_s_guess, out):
     P_s = rho0 * D * D * (1.0 - rho0 / (rho_s * phi)) / phi
     beta = beta_eq(m, phi, rho_s)
     dphi = phi * (1.0 - phi) / bc[BC_MU_C] * (P_s - beta)
-    dE = ((P_s - beta) + beta * fprime(m, phi)) / (rho_s * phi) * dphi
+    # a_k = 1 multiplies exactly: the monodisperse path bit for bit
+    dE = bc[BC_SHARE] * (((P_s - beta) + beta * fprime(m, phi)) / (rho_s * phi) * dphi)
     out[0] = dphi
     out[1] = dE
     out[2] = rho_s / bc[BC_P_Y] * dE

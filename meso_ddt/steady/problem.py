@@ -122,7 +122,9 @@ def max_speed(params: Params) -> float:
     return float(brentq(excess, lo, hi, xtol=1e-9, rtol=1e-12))
 
 
-def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProblem:
+def setup(u_p: float, params: Params, N: int, start_offset: float, share: float = 1.0) -> PathProblem:
+    """The path problem at ``u_p`` (m/s) for monodisperse ``params``; ``share``
+    is a size class's share a_k of the specific dissipation (:mod:`meso_ddt.classes`)."""
     errs = loc.check_geometry(params)
     if errs:
         raise ParameterError(errs)
@@ -139,9 +141,29 @@ def setup(u_p: float, params: Params, N: int, start_offset: float) -> PathProble
     grid = make_grid(N, r_o, params.alpha)
     sig0 = (loc.r_c0(params) / r_o) ** 3
     bc = np.array([es.D, params.rho_s0 * params.phi0, params.mu_c, params.P_Y, params.rho_s0, sig0,
-                   es.phi_f, params.phi0])
+                   es.phi_f, params.phi0, share])
     return PathProblem(params, es, grid, bc, model, params.phi0 * (1.0 + start_offset),
                        0.5 * (params.phi0 + es.phi_f))
+
+
+def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
+    """Call the Numba kernel; returns (status, scalars, rec_b, rec_T, rec_L)."""
+    from ..sphere import settings
+    from ..sphere.layout import SP_MELT
+    p = prob.params
+    sp = settings(p, inert=inert, T_cut=o.T_cut, maxit=25, tol=o.newton_tol, max_level=0, rtol=o.rtol,
+                  atol=o.atol, melt_ok=True)
+    ct = np.zeros(path.N_CT)
+    ct[path.CT_T_INIT] = p.T0
+    ct[path.CT_PHI_START] = prob.phi_start
+    ct[path.CT_PHI_MID] = prob.phi_mid
+    ct[path.CT_T_OBS] = o.t_obs
+    ct[path.CT_H0], ct[path.CT_H_MIN], ct[path.CT_H_MAX] = o.h0, o.h_min, o.h_max
+    ct[path.CT_MAX_STEPS] = o.max_steps
+    ct[path.CT_RECORD] = 1.0 if record else 0.0
+    ct[path.CT_JH] = o.jh
+    march = path.march_melt if sp[SP_MELT] != 0.0 else path.march
+    return march(prob.grid.g, sp, prob.bc, prob.model.m, ct)
 
 
 def accepted_rows(t: np.ndarray) -> np.ndarray:

@@ -4,33 +4,13 @@
 """
 from __future__ import annotations
 
-import numpy as np
 import xarray as xr
 
+from ..classes import is_polydisperse
 from ..params import DEFAULT, Params, ParameterError
-from . import path
+from . import classes, path
 from .problem import (STATUS_MESSAGES, PathProblem, SteadyOptions, SteadySolverError, _options,  # noqa: F401
-                      build_dataset, setup)
-
-
-def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):
-    """Call the Numba kernel; returns (status, scalars, rec_b, rec_T, rec_L)."""
-    from ..sphere import settings
-    from ..sphere.layout import SP_MELT
-    p = prob.params
-    sp = settings(p, inert=inert, T_cut=o.T_cut, maxit=25, tol=o.newton_tol, max_level=0, rtol=o.rtol,
-                  atol=o.atol, melt_ok=True)
-    ct = np.zeros(path.N_CT)
-    ct[path.CT_T_INIT] = p.T0
-    ct[path.CT_PHI_START] = prob.phi_start
-    ct[path.CT_PHI_MID] = prob.phi_mid
-    ct[path.CT_T_OBS] = o.t_obs
-    ct[path.CT_H0], ct[path.CT_H_MIN], ct[path.CT_H_MAX] = o.h0, o.h_min, o.h_max
-    ct[path.CT_MAX_STEPS] = o.max_steps
-    ct[path.CT_RECORD] = 1.0 if record else 0.0
-    ct[path.CT_JH] = o.jh
-    march = path.march_melt if sp[SP_MELT] != 0.0 else path.march
-    return march(prob.grid.g, sp, prob.bc, prob.model.m, ct)
+                      build_dataset, run_path, setup)
 
 
 def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int = 100,
@@ -45,9 +25,15 @@ def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int 
     ``S_hat_peak``...). ``method`` is ``"numba"`` (adaptive TR-BDF2, exact
     deposition) or ``"scipy"`` (method of lines with ``solve_ivp``).
     A step that cannot converge raises :class:`SteadySolverError`.
+    With size classes (``params.size_classes`` or ``R_sigma > 0``) one
+    sphere per class follows the path (:mod:`meso_ddt.steady.classes`,
+    docs/size_classes.md).
     """
     params = DEFAULT if params is None else params
     o = _options(N, opts)
+    classes.check_method(params, method)
+    if is_polydisperse(params):
+        return classes.solve(u_p, params, inert, o, record)
     if method == "scipy":
         from .mol import solve_mol      # SciPy is imported only when asked for
         return solve_mol(u_p, params, inert, o, record)
@@ -68,12 +54,16 @@ def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int 
 
 
 def ignites(u_p: float, params: Params, N: int = 100, method: str = "numba", **opts) -> bool:
-    """True if the steady wave at ``u_p`` ignites its hot spot (docs/model.md, section 6)."""
+    """True if the steady wave at ``u_p`` ignites its hot spot (docs/model.md,
+    section 6); with size classes, a class of mass fraction >= 0.01."""
+    classes.check_method(params, method)
     if method == "scipy":
         ds = solve(u_p, params, inert=False, N=N, method="scipy", record=False, **opts)
         from ..output import result
         return bool(result(ds, "ignited"))
     o = _options(N, opts)
+    if is_polydisperse(params):
+        return classes.ignites(u_p, params, o)
     prob = setup(u_p, params, o.N, o.start_offset)
     status, scal, *_ = run_path(prob, False, o, False)
     if status < 0:

@@ -179,6 +179,12 @@ def frames_dataset(frames, cells, info, toml_text, summary, fields=CELL_FIELDS, 
         (coords if v.coord or v.name == "x" else data)[v.name] = var
     results, settings = split_scalars(info, summary)
     data.update(scalar_vars(results, KIND))
+    if (summary or {}).get("size_classes"):
+        from ..classes import class_variables
+        cv = class_variables(summary["size_classes"], KIND)
+        for k in ("size_class", "R", "w"):
+            coords[k] = cv.pop(k)
+        data.update(cv)
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(global_attrs(TITLE, toml_text))
     ds.attrs.update(settings)

@@ -29,6 +29,7 @@ import time as _time
 import numpy as np
 
 from .. import localization as loc
+from ..classes import is_polydisperse
 from .._numba import CompileTimer
 from ..model import model_for
 from ..ioerrors import WRITE_ERRORS, Interrupted, failure
@@ -99,6 +100,9 @@ def make_spheres(cfg: RunConfig):
     grid = make_grid(int(sp.N), loc.r_o(p), p.alpha)
     sv = settings(p, inert=bool(sp.inert), T_cut=float(sp.T_cut), maxit=25, tol=float(sp.newton_tol),
                   max_level=50, skip_e=float(sp.skip_energy) if sp.skip else -1.0)
+    if is_polydisperse(p):          # K spheres per cell (docs/size_classes.md)
+        from .classes import make_class_spheres
+        return make_class_spheres(cfg, int(sp.N), sv, int(sp.substeps))
     return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
 
 
@@ -413,6 +417,8 @@ class TubeRun:
             c = sph.cells
             self.record = self.log.record(c[:, CELL_TPEAK], c[:, CELL_TPEAK_TIME], c[:, CELL_T_IGN])
             s.update(self.record.encode())
+            if hasattr(sph, "summary"):         # size classes: per class (docs/size_classes.md)
+                s["size_classes"] = sph.summary()
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.substeps, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s":

@@ -100,6 +100,17 @@ class FrameWriter:
             return
         results, rest = split_scalars({}, attrs)
         self._results(results)
+        classes = (attrs or {}).get("size_classes")
+        if classes:
+            from ..classes import class_variables
+            for name, (dims, value, va) in class_variables(classes, KIND).items():
+                if dims and "size_class" not in self.nc.dimensions:
+                    self.nc.createDimension("size_class", len(value))
+                if dims and name not in ("size_class", "R", "w"):
+                    va = {**va, "coordinates": "R w"}       # CF auxiliary coordinates of size_class
+                if name not in self.nc.variables:
+                    self.nc.createVariable(name, value.dtype, dims).setncatts(va)
+                self.nc[name][...] = value
         for k, v in rest.items():
             self.nc.setncattr(k, nc_attr(v))
         self.nc.close()
