@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from .spec import ParameterError
+from .spec import parse_classes  # noqa: F401  (the command line's R:w form)
 
 IGNITION_MIN_W = 0.01       # classes lighter than this take no part in the ignition test
 
@@ -91,19 +91,6 @@ def class_errors(params) -> list[str]:
             params.size_classes[0][0] == params.size_classes[1][0]:
         errors.append(f"fine_fraction = {params.fine_fraction!r} needs two size_classes of different R")
     return errors
-
-
-def parse_classes(name: str, text: str) -> tuple:
-    """``--set size_classes=60e-6:0.75,5e-6:0.25`` into ((R, w), ...)."""
-    out = []
-    for part in (s.strip() for s in text.split(",") if s.strip()):
-        try:
-            R, w = (float(x) for x in part.split(":"))
-        except ValueError:
-            raise ParameterError([f"{name} = {text!r} is not allowed: class {part!r} is not R:w "
-                                  f"(e.g. {name}=60e-6:0.75,5e-6:0.25)"]) from None
-        out.append((R, w))
-    return tuple(out)
 
 
 def class_variables(summary: dict, kind: str) -> dict:

@@ -170,6 +170,14 @@ def steady_summary(ds, p, inert, wall, compile_s, output) -> str:
                          + f", xi = {at['xi_ignition'] * 1e3:.3f} mm")
         else:
             lines.append(f"  not ignited           ({at['message']})")
+    if "size_class" in ds.dims:          # docs/size_classes.md
+        lines.append(f"  size classes ({ds.attrs.get('partition', 'mass')}), profiles above of class "
+                     f"{int(ds['ignited_class']) if int(ds['ignited_class']) >= 0 else '(hottest)'}:")
+        for k in range(ds.sizes["size_class"]):
+            c = ds.isel(size_class=k)
+            lines.append(f"    class {k}: R = {float(c.R) * 1e6:g} um, w = {float(c.w):.4g}, share "
+                         f"{float(c.share):.4f}: peak centre T_hat {float(c.class_T_hat_peak):.2f} K"
+                         + (", IGNITED" if int(c.class_ignited) else ""))
     lines.append(f"  wall time             {wall:.3f} s (compile {compile_s:.3f} s of it)")
     if output:
         lines.append(f"  written               {output}")
@@ -248,6 +256,14 @@ def transient_summary(s: dict) -> str:
     rec = IgnitionRecord.decode(s) if "sphere_N" in s else None
     if rec is not None:
         lines += _ignition_lines(s, rec)
+    if s.get("size_classes"):           # docs/size_classes.md
+        sc = s["size_classes"]
+        lines.append(f"size classes: first ignition by class {sc['ignited_class']}" if sc["ignited_class"] >= 0
+                     else "size classes: no class ignited")
+        for k in range(len(sc["R"])):
+            lines.append(f"  class {k}: R = {sc['R'][k] * 1e6:g} um, w = {sc['w'][k]:.4g}, share "
+                         f"{sc['share'][k]:.4f}: peak centre T_hat {sc['class_T_hat_peak'][k]:.2f} K, "
+                         f"{sc['class_n_ignited'][k]} cells ignited")
     if s.get("wave_formed", 1):
         lines.append(f"wave speed D = {s['D_measured']:.4f} m/s (steady {s['D_steady']:.4f}, "
                      f"rel. diff {s['D_rel_error']:+.2e})")

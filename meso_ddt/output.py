@@ -100,8 +100,8 @@ VAR_ATTRS = {
     "R": ("m", "grain radius of the size class"),
     "w": ("1", "mass fraction of the size class"),
     "share": ("1", "share a_k of the cell's specific dissipation taken by the size class (partition)"),
-    ("steady", "r_o"): ("m", "localization sphere radius of the size class"),
-    ("steady", "r_c0"): ("m", "initial localization centre radius of the size class (Eq. 10)"),
+    "class_r_o": ("m", "localization sphere radius of the size class"),
+    "class_r_c0": ("m", "initial localization centre radius of the size class (Eq. 10)"),
     "class_ignited": ("1", "the size class's hot spot ignited"),
     "class_T_hat_peak": ("K", "peak centre hot-spot temperature of the size class"),
     "class_xi_peak": ("m", "position of the size class's peak centre hot-spot temperature"),
@@ -111,7 +111,6 @@ VAR_ATTRS = {
     "ignited_class": ("1", "size class that ignited the bed (-1: none)"),
     "class_n_ignited": ("1", "cells whose sphere of the size class ignited"),
     ("transient", "class_T_hat_peak"): ("K", "peak centre hot-spot temperature of the size class over the cells"),
-    ("transient", "r_o"): ("m", "localization sphere radius of the size class"),
     # per-cell results of a tube run
     "t_arr": ("s", "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
                    "the wave's foot (NaN: not arrived)"),

@@ -270,7 +270,7 @@ def parse_assignment(text: str) -> tuple[str, object]:
     if sp.kind in ("choice", "str"):
         return name, raw
     if sp.kind == "classes":
-        from .classes import parse_classes
+        from .spec import parse_classes
         return name, parse_classes(name, raw)
     try:
         return name, float(raw)

@@ -84,6 +84,11 @@ class Spec:
         if self.kind == "str":
             return None if isinstance(value, str) else f"{name} = {value!r} is not allowed: must be {rng}"
         if self.kind == "classes":
+            if isinstance(value, str):          # the command line's R:w,R:w
+                try:
+                    value = parse_classes(name, value)
+                except ParameterError as e:
+                    return e.errors[0]
             return _classes_message(name, value, rng)
         if not is_number(value):
             return f"{name} = {value!r} is not a finite number: must be {rng}"
@@ -103,11 +108,33 @@ class Spec:
         if self.kind == "int":
             return int(value)
         if self.kind == "classes":
+            value = parse_classes("", value) if isinstance(value, str) else value
             return tuple((float(R), float(w)) for R, w in value)
         return value
 
 
 CLASS_SUM_TOL = 1e-9        # |sum w - 1| allowed for grain-size classes (round-off of typed fractions)
+
+
+def parse_classes(name: str, text: str) -> tuple:
+    """``size_classes=60e-6:0.75,5e-6:0.25`` (the command line's form) into
+    ((R, w), ...); ``[[R, w], ...]`` (TOML) is read as TOML."""
+    text = text.strip()
+    if text.startswith("["):
+        import tomllib
+        try:
+            return tuple(tuple(c) for c in tomllib.loads(f"v = {text}")["v"])
+        except (tomllib.TOMLDecodeError, TypeError):
+            raise ParameterError([f"{name} = {text!r} is not allowed: not a TOML array of [R, w] pairs"]) from None
+    out = []
+    for part in (s.strip() for s in text.split(",") if s.strip()):
+        try:
+            R, w = (float(x) for x in part.split(":"))
+        except ValueError:
+            raise ParameterError([f"{name} = {text!r} is not allowed: class {part!r} is not R:w "
+                                  f"(e.g. {name}=60e-6:0.75,5e-6:0.25)"]) from None
+        out.append((R, w))
+    return tuple(out)
 
 
 def _classes_message(name: str, value, rng: str) -> str | None:

@@ -118,8 +118,7 @@ def solve(u_p: float, params, inert: bool, o, record: bool) -> xr.Dataset:
     m = _main_class(status, scal, w)
     ds = _dataset(out[m], inert, o)
     ds.attrs["config"] = params_toml(params)
-    for k in ("r_o", "r_c0", "share"):
-        ds.attrs.pop(k, None)          # per class below
+    ds.attrs.pop("share", None)        # per class below
     t = ds["t_particle"].values
     lam = np.zeros(t.size)
     n = np.zeros(t.size)
@@ -135,8 +134,8 @@ def solve(u_p: float, params, inert: bool, o, record: bool) -> xr.Dataset:
     ign = [k for k in range(w.size) if cl.tested(w)[k] and status[k] in IGNITED]
     per = {
         "share": a,
-        "r_o": np.array([loc.r_o(pk) for pk, _ in runs]),
-        "r_c0": np.array([loc.r_c0(pk) for pk, _ in runs]),
+        "class_r_o": np.array([loc.r_o(pk) for pk, _ in runs]),
+        "class_r_c0": np.array([loc.r_c0(pk) for pk, _ in runs]),
         "class_ignited": np.array([int(s in IGNITED) for s in status], dtype=np.int8),
         "class_T_hat_peak": np.array([s[2] for s in scal]),
         "class_xi_peak": np.array([s[4] for s in scal]),
@@ -157,6 +156,8 @@ def _class_lam(rb, t) -> np.ndarray:
     """A class's volume-averaged lam (record column 10) at particle times
     ``t`` (s), linear in its accepted steps (held at its last value after
     its end, as a burnt or inert sphere stays)."""
+    if rb.shape[0] == 0:            # an unrecorded solve (record=False): no profiles
+        return np.full(t.size, np.nan)
     keep = accepted_rows(rb[:, 0])
     return np.interp(t, rb[keep, 0], rb[keep, 10])
 

@@ -120,7 +120,7 @@ class ClassSpheres:
         t = self.cells[:, CELL_T_IGN]
         first = int(np.nanargmin(t)) if np.isfinite(t).any() else -1
         return {"R": self.R, "w": self.w, "share": self.a,
-                "r_o": np.array([s.grid.r_o for s in self.layers]),
+                "class_r_o": np.array([s.grid.r_o for s in self.layers]),
                 "class_T_hat_peak": np.array([s.cells[:, CELL_TPEAK].max() for s in self.layers]),
                 "class_n_ignited": np.array([int(np.count_nonzero(s.cells[:, CELL_STATE] == SPHERE_IGNITED))
                                              for s in self.layers]),

@@ -34,6 +34,9 @@ def test_one_and_duplicated_classes_are_the_monodisperse_run(inert):
         _same(mono, ds)
         assert list(ds["class_ignited"].values) == [int(not inert)] * len(classes)
         assert int(ds["ignited_class"]) == (-1 if inert else 0)
+    # unrecorded (as a sweep point's reference solve): the same peaks
+    ds = solve(85.6, p.replace(size_classes=[[60e-6, 0.5], [5e-6, 0.5]]), inert=inert, record=False, **FAST)
+    assert ds.sizes["xi"] == 0 and np.isfinite(ds["class_T_hat_peak"].values).all()
 
 
 def test_bimodal_mass_threshold_is_the_lowest_class_threshold():
