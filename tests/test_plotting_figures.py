@@ -374,3 +374,26 @@ def test_figures_read_results_as_variables_or_attributes(files, tmp_path):
             assert (a.get_xlabel(), a.get_ylabel(), a.get_title(loc="right")) == \
                 (b.get_xlabel(), b.get_ylabel(), b.get_title(loc="right"))
             assert legend_texts(a) == legend_texts(b)
+
+
+def test_bimodal_figure(tmp_path):
+    """A sweep file over fine_fraction alone draws fig_bimodal: one panel,
+    a curve per partition rule in percent, the experiment band, failures
+    marked (docs/size_classes.md)."""
+    import xarray as xr
+    from meso_ddt.figures.sweeps import fig_bimodal, is_bimodal
+    f = np.array([0.0, 0.5, 1.0])
+    sweeps = {"/": xr.Dataset(attrs={"title": "bimodal"})}
+    for name, thr, err in (("mass", [48.9, 48.9, 247.1], ["", "", ""]),
+                           ("surface", [48.9, np.nan, 247.1], ["", "SteadySolverError: x", ""])):
+        sweeps[name] = xr.Dataset({"u_p_threshold": ("fine_fraction", np.array(thr)),
+                                   "error": ("fine_fraction", np.array(err, dtype=object))},
+                                  coords={"fine_fraction": f}, attrs={"label": f"partition = {name}"})
+    assert is_bimodal(sweeps)
+    fig = fig_bimodal(sweeps)
+    (a,) = check_figure(fig, 1)
+    texts = legend_texts(a)
+    assert "partition = mass" in texts and "partition = surface: failed" in texts
+    assert any(t.startswith("experiment, 80-90 m/s") for t in texts)
+    assert np.array_equal(a.get_lines()[0].get_xdata(), [0.0, 50.0, 100.0])        # percent
+    P.save(fig, str(tmp_path / "bimodal.png"))

@@ -194,6 +194,10 @@ def fig_bimodal(sweeps: dict) -> Figure:
                           _STYLES[i % len(_STYLES)], many=True)
     a.set_xlabel(_param_label("fine_fraction")[0])
     a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
+    a.set_title("(a) 0 %: the coarse grains alone, 100 %: the fine grains alone", loc="left",
+                fontsize="medium")
+    a.text(0.02, 0.02, "a class under 1 % of the mass takes no part in the ignition test",
+           transform=a.transAxes, fontsize="x-small", color="0.3")
     a.set_ylim(0, None)
     _plain(a)
     _plain(a, "x")
