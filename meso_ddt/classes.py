@@ -95,14 +95,14 @@ def class_errors(params) -> list[str]:
 
 def class_variables(summary: dict, kind: str) -> dict:
     """``{name: (dims, values, attrs)}`` of a run's per-class results
-    (``summary``: arrays over the classes, and the scalar
-    ``ignited_class``): variables on the dimension ``size_class``, with
+    (``summary``: arrays over the classes, and the scalars
+    ``ignited_class``, ``ignition_class``): variables on the dimension ``size_class``, with
     ``R`` and ``w`` as its coordinates (docs/output.md)."""
     from .output import dtype_of, var_attrs
     out = {"size_class": (("size_class",), np.arange(len(summary["R"]), dtype=np.int32),
                           var_attrs("size_class"))}
     for k, v in summary.items():
-        if k == "ignited_class":
+        if k in ("ignited_class", "ignition_class"):
             out[k] = ((), np.int32(v), var_attrs(k, kind))
         else:
             out[k] = (("size_class",), np.asarray(v, dtype=dtype_of(k)), var_attrs(k, kind))

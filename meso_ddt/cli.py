@@ -258,8 +258,8 @@ def transient_summary(s: dict) -> str:
         lines += _ignition_lines(s, rec)
     if s.get("size_classes"):           # docs/size_classes.md
         sc = s["size_classes"]
-        lines.append(f"size classes: first ignition by class {sc['ignited_class']}" if sc["ignited_class"] >= 0
-                     else "size classes: no class ignited")
+        lines.append(f"size classes: first ignition by class {sc['ignited_class']}, beyond the face by class "
+                     f"{sc['ignition_class']}" if sc["ignited_class"] >= 0 else "size classes: no class ignited")
         for k in range(len(sc["R"])):
             lines.append(f"  class {k}: R = {sc['R'][k] * 1e6:g} um, w = {sc['w'][k]:.4g}, share "
                          f"{sc['share'][k]:.4f}: peak centre T_hat {sc['class_T_hat_peak'][k]:.2f} K, "

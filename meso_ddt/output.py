@@ -110,6 +110,8 @@ VAR_ATTRS = {
     "class_xi_ignition": ("m", "position of the size class's ignition (NaN: no ignition)"),
     "ignited_class": ("1", "size class that ignited the bed (-1: none)"),
     "class_n_ignited": ("1", "cells whose sphere of the size class ignited"),
+    "ignition_class": ("1", "size class of the first ignition beyond the face layer (-1: none)"),
+    ("transient", "ignited_class"): ("1", "size class of the first ignition anywhere (-1: none)"),
     ("transient", "class_T_hat_peak"): ("K", "peak centre hot-spot temperature of the size class over the cells"),
     # per-cell results of a tube run
     "t_arr": ("s", "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
@@ -215,7 +217,7 @@ FLAGS = {
 # counts and cell indices: int32 variables (-1 where there is none, the fill value of a sweep)
 COUNTS = ("n_solves", "n_runs", "n_ignited_cells", "ignition_cell", "first_ignition_cell",
           "n_ignited_face", "n_ignited_startup", "n_ignited_steady", "round", "run", "cell",
-          "ignited_class", "size_class", "class_n_ignited")
+          "ignited_class", "size_class", "class_n_ignited", "ignition_class")
 FILL_INT = -1
 # CF axes of the coordinates (cf_xarray's ds.cf.axes finds them)
 AXES = {"xi": "X", "cell": "X"}

@@ -227,3 +227,21 @@ def test_transient_sweep_table_without_a_threshold_column():
     text = summary_table(xr.DataTree.from_dict({"/": xr.Dataset(),
                                                 "/pop": ds.assign(u_p_threshold=("u_p", [85.5]))}))
     assert "u_p_thr" in text.splitlines()[0] and "85.500" in text
+
+
+def test_size_classes_on_the_command_line(tmp_path, capsys):
+    """--set size_classes=R:w,R:w (docs/size_classes.md): the summary
+    lists the classes, the file holds them on size_class with R and w
+    as coordinates; a bad class is one line naming it."""
+    out = tmp_path / "classes.nc"
+    assert main(["steady", "--inert", "-N", "8", "--set", "size_classes=60e-6:0.75,5e-6:0.25",
+                 "--set", "partition=surface", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "size classes (surface)" in text and "class 1: R = 5 um, w = 0.25, share 3.2000" in text
+    ds = xr.open_dataset(out)
+    assert ds["class_T_hat_peak"].dims == ("size_class",) and ds["class_T_hat_peak"].attrs["units"] == "K"
+    assert list(ds["R"].values) == [60e-6, 5e-6] and "R" in ds.coords and "w" in ds.coords
+    assert int(ds["ignited_class"]) == -1
+    assert main(["steady", "--inert", "-N", "8", "--set", "size_classes=60e-6:0.75,5e-6"]) == 2
+    err = capsys.readouterr().err
+    assert "class '5e-6' is not R:w" in err and len(err.strip().splitlines()) == 1

@@ -113,18 +113,21 @@ class ClassSpheres:
         return self.layers[0].r_c(b) if self.a[0] == 1.0 else \
             self.grid.r_o * np.cbrt(np.minimum(self._sigma0 + self.a[0] * (b.sigma - self._sigma0), 1.0))
 
-    def summary(self) -> dict:
+    def summary(self, record=None) -> dict:
         """Per class (dimension ``size_class``): R, w, share, r_o, the peak
-        centre T_hat over the cells, the cells ignited, and the class of
-        the first ignition (its cell and time are the record's)."""
-        t = self.cells[:, CELL_T_IGN]
-        first = int(np.nanargmin(t)) if np.isfinite(t).any() else -1
+        centre T_hat over the cells, the cells ignited; and the class of
+        the first ignition anywhere (``ignited_class``) and beyond the face
+        (``ignition_class``) of the ignition ``record``
+        (:class:`~meso_ddt.records.IgnitionRecord`; -1: none)."""
+        def of(event):
+            return int(self.ignition_class[event.cell]) if event is not None else -1
         return {"R": self.R, "w": self.w, "share": self.a,
                 "class_r_o": np.array([s.grid.r_o for s in self.layers]),
                 "class_T_hat_peak": np.array([s.cells[:, CELL_TPEAK].max() for s in self.layers]),
                 "class_n_ignited": np.array([int(np.count_nonzero(s.cells[:, CELL_STATE] == SPHERE_IGNITED))
                                              for s in self.layers]),
-                "ignited_class": int(self.ignition_class[first]) if first >= 0 else -1}
+                "ignited_class": of(getattr(record, "anywhere", None)),
+                "ignition_class": of(getattr(record, "beyond_face", None))}
 
 
 def make_class_spheres(cfg, N, sv, substeps):

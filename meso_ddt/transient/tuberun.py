@@ -418,7 +418,7 @@ class TubeRun:
             self.record = self.log.record(c[:, CELL_TPEAK], c[:, CELL_TPEAK_TIME], c[:, CELL_T_IGN])
             s.update(self.record.encode())
             if hasattr(sph, "summary"):         # size classes: per class (docs/size_classes.md)
-                s["size_classes"] = sph.summary()
+                s["size_classes"] = sph.summary(self.record)
             s.update({"sphere_N": sph.N, "sphere_substeps": sph.substeps, "sphere_steps": sph.chunks,
                       "sphere_node_updates": sph.node_updates,
                       "sphere_node_updates_per_s":

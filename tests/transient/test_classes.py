@@ -30,7 +30,7 @@ def test_one_and_duplicated_classes_are_the_monodisperse_run():
         for v in mono.variables:
             np.testing.assert_array_equal(mono[v].values, ds[v].values, err_msg=v)
         assert list(ds["w"].values) == [c[1] for c in classes]
-        assert int(ds["ignited_class"]) == 0
+        assert int(ds["ignited_class"]) == 0 and int(ds["ignition_class"]) == (0 if s0["ignited"] else -1)
         assert list(ds["class_n_ignited"].values) == [s0["n_ignited_cells"]] * len(classes)
 
 
@@ -59,6 +59,7 @@ def test_a_class_under_one_percent_does_not_ignite_the_cell():
     assert coarse.sum() > fine.sum() > 0
     assert np.array_equal(b.spheres.state == SPHERE_IGNITED, fine)
     assert s["n_ignited_cells"] == fine.sum() and int(ds["ignited_class"]) == 1
+    assert int(ds["ignition_class"]) == (1 if s["ignited"] else -1)         # the record's event beyond the face
     assert list(ds["class_n_ignited"].values) == [coarse.sum(), fine.sum()]
 
 
