@@ -34,6 +34,17 @@ def test_one_and_duplicated_classes_are_the_monodisperse_run():
         assert list(ds["class_n_ignited"].values) == [s0["n_ignited_cells"]] * len(classes)
 
 
+def test_with_mass_every_class_is_its_monodisperse_run():
+    """The bulk does not depend on the spheres: with ``mass`` the sphere of
+    class k in every cell is, bit for bit, the sphere of the monodisperse
+    run of radius R_k (the (cell, class) indexing and the shared record)."""
+    _, _, b = simulate(_cfg({"size_classes": BED}))
+    for layer, (R_k, _) in zip(b.spheres.layers, BED):
+        _, _, bk = simulate(_cfg({"R": R_k}))
+        np.testing.assert_array_equal(layer.T, bk.spheres.T)
+        np.testing.assert_array_equal(layer.cells, bk.spheres.cells)
+
+
 @pytest.mark.parametrize("part", ["mass", "surface"])
 def test_every_class_holds_its_share_of_the_energy(part):
     """After every sphere step: sum_k w_k (sphere energy of class k) = the
