@@ -74,6 +74,7 @@ from dataclasses import dataclass
 from dataclasses import field as dc_field
 
 from .. import plugins, tomlio
+from ..classes import is_polydisperse
 from ..params import Params, check_value, param_spec, unknown_message
 from ..spec import ParameterError, Spec, check_table, field, specs_of
 from .drives import DRIVES as DRIVE_CODES
@@ -308,6 +309,10 @@ def config_from_dict(d: dict, overrides=(), base_dir=None) -> RunConfig:
             errors.append(f"output.cell_stride = {resolved['output']['cell_stride']!r} is out of range: "
                           f"must be <= the number of cells, {round(n)}")
     table = _check_piston(resolved["piston"], data.get("piston", {}), base_dir, errors)
+    ck = resolved["output"]["checkpoint_every"]
+    if params is not None and is_polydisperse(params) and ck is not None and resolved["spheres"]["enabled"]:
+        errors.append(f"output.checkpoint_every = {ck!r} is not available with size classes yet: the restart "
+                      f"file holds one sphere layer (docs/size_classes.md)")
     if errors:
         raise ParameterError(errors)
     resolved = {"params": {k: v for k, v in params.as_dict().items() if v is not None}, **resolved}
