@@ -311,6 +311,32 @@ def cap_deposits(H, bufs, w, sp):
 
 
 @njit(cache=True)
+def solid_deposit(H, d, w, sp):
+    """``melt = cap`` in the transient spheres (docs/melting.md): add the
+    deposit ``d`` (K, volume-weighted: ``sum_i w_i a_i = d``) to the solid
+    material, per node ``a_i = d (1 - f_i) / sum_j w_j (1 - f_j)`` with
+    ``f`` the melt fraction before the deposit (uniform per unit mass of
+    solid), uniformly (``a_i = d / sum_j w_j``) where no solid is left. The
+    sphere's energy ``c_v sum w H - q sum w lam`` gains exactly ``c_v d``
+    (J/kg): the energy the bulk dissipated stays in the sphere."""
+    T_m, Lc = sp[SP_TM], sp[SP_LC]
+    n = H.shape[0]
+    s = 0.0
+    for i in range(n):
+        s += w[i] * (1.0 - melt_fraction(H[i], T_m, Lc))
+    if s > 0.0:
+        g = d / s
+        for i in range(n):
+            H[i] += g * (1.0 - melt_fraction(H[i], T_m, Lc))
+    else:
+        ws = 0.0
+        for i in range(n):
+            ws += w[i]
+        for i in range(n):
+            H[i] += d / ws
+
+
+@njit(cache=True)
 def melt_state(H, a, b, T_m, Lc):
     """(volume-averaged melt fraction, normalized molten radius r_m/r_o) of
     one sphere: ``r_m`` is the outer edge of the melt, placed inside the

@@ -10,6 +10,9 @@ CELL_FIELDS = ("x", "phi", "phi_tilde", "rho", "u", "P", "P_s", "beta", "T", "e_
 SPHERE_FIELDS = ("lam", "r_c", "S_hat", "T_hat_max", "T_hat_centre", "T_hat_peak", "e_uniform",
                  "sphere_state")
 PROFILE_FIELDS = ("T_hat", "lam_hat")
+# with melting on (docs/melting.md); e_withheld with melt = cap only
+MELT_FIELDS = ("f_melt", "r_melt", "f_melt_peak", "r_melt_peak")
+CAP_FIELDS = ("e_withheld",)
 FRAME_SCALARS = ("x_front", "x_piston", "u_piston", "P_piston")
 CELL_VARS = ("t_arr",)      # per cell, not per frame: the latest frame's values (front arrival times)
 
@@ -27,15 +30,40 @@ def cell_fields(b, params) -> dict:
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}
 
 
+def sphere_field_names(s) -> tuple:
+    """The per-cell sphere fields of Spheres ``s``: :data:`SPHERE_FIELDS`,
+    with melting on :data:`MELT_FIELDS` (and :data:`CAP_FIELDS` for
+    ``melt = cap``)."""
+    from ..sphere.layout import MELT_CAP
+    if not s.melt:
+        return SPHERE_FIELDS
+    return SPHERE_FIELDS + MELT_FIELDS + (CAP_FIELDS if s.melt == MELT_CAP else ())
+
+
 def sphere_fields(s, b, params) -> dict:
     """Per-cell sphere outputs of Spheres ``s``: T (volume average), lam,
     r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
     T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
-    sphere_state, and the profiles T_hat, lam_hat (cell, r)."""
-    from .spheres import CELL_ENUM, CELL_LAVG, CELL_SRATE, CELL_STATE, CELL_TAVG, CELL_TMAX, CELL_TPEAK
+    sphere_state, and the profiles T_hat, lam_hat (cell, r). With melting
+    on (``s.T`` holds the enthalpy ``H``): the temperatures are ``T(H)``
+    (the average ``T_avg = H_avg - (L_melt/c_v) f_avg``), with f_melt,
+    r_melt (m) and their running peaks, and for ``cap`` e_withheld (the
+    Eq. 5 deposit moved from molten to solid material, J/kg)."""
+    from .spheres import (CELL_ENUM, CELL_FMELT, CELL_FMELT_PEAK, CELL_HELD, CELL_LAVG, CELL_RMELT,
+                          CELL_RMELT_PEAK, CELL_SRATE, CELL_STATE, CELL_TAVG, CELL_TMAX, CELL_TPEAK)
     d = s.cells
-    return {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
-            "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
-            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
-            "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
-            "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
+    T_avg = d[:, CELL_TAVG].copy()
+    out = {"lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
+           "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
+           "T_hat_centre": s.temperature(s.T[:, 0]).copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
+           "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
+           "T_hat": s.temperature().copy(), "lam_hat": s.lam.copy()}
+    if s.melt:
+        from ..sphere.layout import SP_LC
+        T_avg -= s.sp[SP_LC] * d[:, CELL_FMELT]
+        r_o = s.grid.r_o
+        out.update(f_melt=d[:, CELL_FMELT].copy(), r_melt=r_o * d[:, CELL_RMELT],
+                   f_melt_peak=d[:, CELL_FMELT_PEAK].copy(), r_melt_peak=r_o * d[:, CELL_RMELT_PEAK])
+        if "e_withheld" in sphere_field_names(s):
+            out["e_withheld"] = d[:, CELL_HELD].copy()
+    return {"T": T_avg, **out}

@@ -47,11 +47,13 @@ from numba import get_num_threads
 
 from .._numba import njit, prange
 from ..sphere.deposit import quad_interp
-from ..sphere.driver import sphere_step
-from ..sphere.layout import (G_W, N_BUF, N_RES, N_STP, N_WORK, RES_DONE, RES_IGNITED, RES_ITERS, RES_LAVG,
-                             RES_PEAK, RES_PEAK_T, RES_TAVG, RES_TMAX, SP_CV, SP_QC, SP_SKIP_E, SP_T0, STP_DE,
-                             STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1, STP_SIG2, STP_T0)
-from ..sphere.linalg import FAST, factor_conduction
+from ..sphere.driver import sphere_step, sphere_step_melt
+from ..sphere.layout import (G_A, G_B, G_W, MELT_CAP, N_BUF, N_RES, N_STP, N_WORK, RES_DONE, RES_HELD,
+                             RES_IGNITED, RES_ITERS, RES_LAVG, RES_PEAK, RES_PEAK_T, RES_TAVG, RES_TMAX, SP_CV,
+                             SP_LC, SP_MELT, SP_QC, SP_SKIP_E, SP_T0, SP_TM, STP_DE, STP_DE1, STP_H, STP_SHIFT,
+                             STP_SIG0, STP_SIG1, STP_SIG2, STP_T0)
+from ..sphere.linalg import FAST, factor_conduction, value_range
+from ..sphere.melt import T_of_H, melt_state, melt_twin, solid_deposit
 from ..tableau import TR_BDF2
 from .bulk import SolverFailure
 
@@ -71,8 +73,14 @@ SPHERE_SKIP, SPHERE_ACTIVE, SPHERE_IGNITED = 0, 1, 2
  CELL_ETH,         # bulk thermal energy now (J/kg)
  CELL_STATE,       # SPHERE_SKIP, SPHERE_ACTIVE or SPHERE_IGNITED
  CELL_FAIL,        # 1 where the last sphere step failed
- ) = range(13)
-N_CELL_COLS = 13
+ # melting on (docs/melting.md; T holds the enthalpy H, CELL_TAVG its average)
+ CELL_FMELT,       # melt fraction averaged over the sphere
+ CELL_RMELT,       # molten radius / r_o
+ CELL_FMELT_PEAK,  # running peaks of both
+ CELL_RMELT_PEAK,
+ CELL_HELD,        # melt = cap: Eq. 5 deposit moved from molten to solid material so far (J/kg)
+ ) = range(18)
+N_CELL_COLS = 18
 # rows of the stage values of a chunk (from its StageRecord)
 (SG_DE1,    # Eq. 5 dissipation over [t, t + gamma h] (J/kg)
  SG_DE,     # ... over the chunk
@@ -83,10 +91,26 @@ N_CELL_COLS = 13
 N_SG = 5
 BLOCK = 8          # cells per thread work unit
 D_STAGE = TR_BDF2.d   # the diagonal coefficient of both TR-BDF2 stages
+MELT_ON = False       # True in the melting twins (melt_twin), a compile-time constant
+
+
+@njit(cache=True)
+def _melt_record(d, Tc, grid, sp):
+    """Melting on: the cell's maximum ``T_hat`` (``T(max H)``, ``T(H)``
+    monotone), melt fraction averaged over the sphere, molten radius / r_o
+    (:func:`~meso_ddt.sphere.melt.melt_state`) and their running peaks,
+    from its enthalpy row ``Tc``."""
+    T_m, Lc = sp[SP_TM], sp[SP_LC]
+    d[CELL_TMAX] = T_of_H(value_range(Tc)[1], T_m, Lc)
+    fa, rm = melt_state(Tc, grid[G_A], grid[G_B], T_m, Lc)
+    d[CELL_FMELT] = fa
+    d[CELL_RMELT] = rm
+    d[CELL_FMELT_PEAK] = max(d[CELL_FMELT_PEAK], fa)
+    d[CELL_RMELT_PEAK] = max(d[CELL_RMELT_PEAK], rm)
 
 
 @njit(cache=True, fastmath=FAST)
-def _bookkeeping(c0, c1, T, cells, stage, stp, sp, w_sum, d_num, active):
+def _bookkeeping(c0, c1, T, cells, stage, stp, grid, sp, w_sum, d_num, active):
     """Cells ``c0..c1-1``: the energy accounts of the chunk (see
     :func:`sphere_chunk`) and activation of skipped cells. Skipped and
     ignited (frozen) cells take their whole deposit uniformly (a uniform
@@ -94,7 +118,9 @@ def _bookkeeping(c0, c1, T, cells, stage, stp, sp, w_sum, d_num, active):
     sphere is uniform, lam = 0); the cells to step are listed in
     ``active[:m]`` (returned ``m``), their uniform deposit (J/kg) in
     ``d_num``. The chunk's ``h`` and ``t0`` are ``stp[STP_H]``,
-    ``stp[STP_T0]``."""
+    ``stp[STP_T0]``. With melting on, ``T`` holds the enthalpy ``H`` (K)
+    and the shift is one of ``H``: ``c_v (H_avg - T0) - q lam_avg`` is the
+    sphere's energy ``c_v (T_avg - T0) + L_melt f_avg - q lam_avg``."""
     c_v, qc, T0, skip_e = sp[SP_CV], sp[SP_QC], sp[SP_T0], sp[SP_SKIP_E]
     h, t0 = stp[STP_H], stp[STP_T0]
     N = T.shape[1]
@@ -124,12 +150,16 @@ def _bookkeeping(c0, c1, T, cells, stage, stp, sp, w_sum, d_num, active):
         if d[CELL_STATE] == SPHERE_SKIP:
             d[CELL_TMAX] = Tc[0]
             d[CELL_TAVG] = Tc[0] * w_sum
-            if Tc[0] > d[CELL_TPEAK]:
-                d[CELL_TPEAK] = Tc[0]
+            tc = T_of_H(Tc[0], sp[SP_TM], sp[SP_LC]) if MELT_ON else Tc[0]
+            if tc > d[CELL_TPEAK]:
+                d[CELL_TPEAK] = tc
                 d[CELL_TPEAK_TIME] = t0 + h
         else:
             d[CELL_TMAX] += sh
             d[CELL_TAVG] += sh * w_sum
+        if MELT_ON:
+            # H moved uniformly: T(H) and the melt state from the row
+            _melt_record(d, Tc, grid, sp)
     return m
 
 
@@ -147,6 +177,12 @@ def _active_cell(c, T, lam, cells, stage, d_num, ctx, ws, w_sum):
     Tc = T[c]
     d_loc = stage[SG_DE, c]
     stp[STP_SHIFT] = d_num[c] / sp[SP_CV]
+    if MELT_ON:
+        if sp[SP_MELT] == MELT_CAP:
+            # cap: no deposit in molten material, the uniform one included
+            # (docs/melting.md): it goes to the solid
+            solid_deposit(Tc, stp[STP_SHIFT], grid[G_W], sp)
+            stp[STP_SHIFT] = 0.0
     stp[STP_DE1] = stage[SG_DE1, c]
     stp[STP_DE] = d_loc
     stp[STP_SIG0] = stage[SG_SIG0, c]
@@ -163,6 +199,19 @@ def _active_cell(c, T, lam, cells, stage, d_num, ctx, ws, w_sum):
     d[CELL_TMAX] = res[RES_TMAX]
     d[CELL_TAVG] = res[RES_TAVG]
     d[CELL_LAVG] = res[RES_LAVG]
+    if MELT_ON:
+        if sp[SP_MELT] == MELT_CAP:
+            # the Eq. 5 deposit cap_deposits withheld from molten material
+            # (K, volume-weighted) goes to the solid, so that the sphere
+            # keeps the bulk thermal energy (docs/melting.md)
+            held = res[RES_HELD]
+            solid_deposit(Tc, held, grid[G_W], sp)
+            d[CELL_TAVG] += held
+            d[CELL_HELD] += held * sp[SP_CV]
+            tc = T_of_H(Tc[0], sp[SP_TM], sp[SP_LC])
+            if tc > d[CELL_TPEAK]:
+                d[CELL_TPEAK] = tc
+                d[CELL_TPEAK_TIME] = t0 + h
     if res[RES_IGNITED] != 0.0:
         # ignited inside the step: frozen from there; the rest of the
         # step's dissipation goes in uniformly (energy identity)
@@ -173,6 +222,8 @@ def _active_cell(c, T, lam, cells, stage, d_num, ctx, ws, w_sum):
             Tc[i] += sh
         d[CELL_TMAX] += sh
         d[CELL_TAVG] += sh * w_sum
+    if MELT_ON:
+        _melt_record(d, Tc, grid, sp)
 
 
 @njit(cache=True, parallel=True)
@@ -187,7 +238,9 @@ def sphere_chunk(T, lam, cells, stage, grid, sp, h, t0, n_threads):
     numerical dissipation of the hydro step, plus the round-off of the
     previous sphere step; summed in ``CELL_ENUM``). ``CELL_STATE``: skipped,
     active or ignited (frozen). ``CELL_FAIL`` is 1 where the step failed.
-    Threads take blocks of ``BLOCK`` cells round-robin."""
+    Threads take blocks of ``BLOCK`` cells round-robin. Without melting;
+    with melting on (``sp[SP_MELT]``), its twin :data:`sphere_chunk_melt`
+    (``T`` holds the enthalpy ``H``)."""
     n, N = T.shape
     F = np.empty((3, N))
     factor_conduction(D_STAGE * h, grid, F)
@@ -207,7 +260,7 @@ def sphere_chunk(T, lam, cells, stage, grid, sp, h, t0, n_threads):
         ws = (wk, bufs, stp, res)
         for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
             c0 = blk * BLOCK
-            n_active = _bookkeeping(c0, min(n, c0 + BLOCK), T, cells, stage, stp, sp, w_sum, d_num, active)
+            n_active = _bookkeeping(c0, min(n, c0 + BLOCK), T, cells, stage, stp, grid, sp, w_sum, d_num, active)
             for j in range(n_active):
                 _active_cell(active[j], T, lam, cells, stage, d_num, (grid, F, sp), ws, w_sum)
 
@@ -252,6 +305,24 @@ class Spheres:
         from ..sphere.layout import SP_Z
         return float(self.sp[SP_Z])
 
+    @property
+    def melt(self) -> int:
+        """0 (off), MELT_LATENT or MELT_CAP (:mod:`meso_ddt.sphere.layout`):
+        with melting on, ``T`` holds the enthalpy ``H = T + (L_melt/c_v) f``
+        (K) and the kernels are the melting twins."""
+        return int(self.sp[SP_MELT])
+
+    def temperature(self, H=None):
+        """T_hat (K) of the rows ``H`` (default: ``self.T``): ``T(H) = H -
+        (L_melt/c_v) f`` with melting on (:mod:`meso_ddt.sphere.melt`), the
+        rows themselves without."""
+        H = self.T if H is None else H
+        if not self.melt:
+            return H
+        T_m, Lc = self.sp[SP_TM], self.sp[SP_LC]
+        f = np.clip((H - T_m) / Lc, 0.0, 1.0) if Lc > 0.0 else (H > T_m).astype(float)
+        return H - Lc * f
+
     def advance(self, rec):
         """One sphere step over the bulk steps of the StageRecord ``rec``
         (:class:`~meso_ddt.transient.bulk.StageRecord`)."""
@@ -265,7 +336,8 @@ class Spheres:
         self.cells[:, CELL_ETH] = rec.e_th
         self.node_updates += int(np.count_nonzero(self.cells[:, CELL_STATE] == SPHERE_ACTIVE)) * self.N
         tk = time.perf_counter()
-        sphere_chunk(self.T, self.lam, self.cells, self.stage, self.grid.g, self.sp, h, t0, self.n_threads)
+        kernel = sphere_chunk_melt if self.melt else sphere_chunk
+        kernel(self.T, self.lam, self.cells, self.stage, self.grid.g, self.sp, h, t0, self.n_threads)
         self.kernel_time += time.perf_counter() - tk
         self.chunks += 1
         fail = self.cells[:, CELL_FAIL]
@@ -276,7 +348,9 @@ class Spheres:
 
     # diagnostics -------------------------------------------------------
     def sphere_energy(self):
-        """c_v (T_avg - T0) - q lam_avg (J/kg) per cell."""
+        """c_v (T_avg - T0) - q lam_avg (J/kg) per cell; with melting on
+        ``c_v (T_avg - T0) + L_melt f_avg - q lam_avg``, which is
+        ``c_v (H_avg - T0) - q lam_avg`` (``T`` holds ``H``)."""
         w = self.grid.w
         c_v, qc, T0 = self.sp[SP_CV], self.sp[SP_QC], self.sp[SP_T0]
         return c_v * (self.T @ w - T0) - qc * c_v * (self.lam @ w)
@@ -285,3 +359,10 @@ class Spheres:
         """Localization centre radii (m) of the cells of the bulk ``b``."""
         return self.grid.r_o * np.cbrt(np.minimum(b.sigma, 1.0))
 
+
+
+# the melting twins (meso_ddt.sphere.melt.melt_twin): T holds the enthalpy H
+_active_cell_melt = melt_twin(_active_cell, "_active_cell_melt", sphere_step=sphere_step_melt)
+_bookkeeping_melt = melt_twin(_bookkeeping, "_bookkeeping_melt")
+sphere_chunk_melt = melt_twin(sphere_chunk, "sphere_chunk_melt", _active_cell=_active_cell_melt,
+                              _bookkeeping=_bookkeeping_melt)

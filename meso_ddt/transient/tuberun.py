@@ -41,7 +41,7 @@ from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
 from .drives import DRIVES, drive_table, full_speed_time
 from .health import BULK_RANGES, HealthError, bad_value, in_range
-from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, sphere_fields
+from .fields import CELL_FIELDS, PROFILE_FIELDS, cell_fields, sphere_field_names, sphere_fields
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .bulk import BulkState
@@ -98,7 +98,7 @@ def make_spheres(cfg: RunConfig):
         raise ParameterError(errs)
     grid = make_grid(int(sp.N), loc.r_o(p), p.alpha)
     sv = settings(p, inert=bool(sp.inert), T_cut=float(sp.T_cut), maxit=25, tol=float(sp.newton_tol),
-                  max_level=50, skip_e=float(sp.skip_energy) if sp.skip else -1.0)
+                  max_level=50, skip_e=float(sp.skip_energy) if sp.skip else -1.0, melt_ok=True)
     return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
 
 
@@ -147,7 +147,7 @@ class TubeRun:
         self.phi_foot = foot_level(p.phi0, self.es.phi_f)
         self.log = IgnitionLog(x0, cfg.x_face, sp.x_startup, self.es.D, float(sp.steady_tol), sp.stop, p.phi0,
                                self.phi_foot, self.phi_mid, self.u_piston)
-        self.fields = CELL_FIELDS + (SPHERE_FIELDS if self.spheres is not None else ())
+        self.fields = CELL_FIELDS + (sphere_field_names(self.spheres) if self.spheres is not None else ())
         self.with_profiles = self.spheres is not None and cfg.profiles
         self.x_stop = cfg.front_fraction * cfg.length
         self.t_end = cfg.t_end if cfg.t_end is not None else np.inf
