@@ -146,6 +146,17 @@ def _map(ax, fig, ds, var, scale, label, cmap="inferno", log=False, n_xi=600, n_
     return m
 
 
+def _melt_line(ax, ds):
+    """With melting on (docs/melting.md): the molten radius r_melt(xi), the
+    outer edge of the melt, on a T_hat(xi, r) map where it is non-zero."""
+    if "r_melt" not in ds or not np.nanmax(ds["r_melt"].values) > 0:
+        return
+    rm = ds["r_melt"].values * UM
+    ax.plot(ds["xi"].values * MM, np.where(rm > 0, rm, np.nan), "-", color="cyan", lw=1.1,
+            label=r"molten radius $r_m$")
+    ax.legend(loc="upper left", fontsize="x-small", framealpha=0.6)
+
+
 def _lam_map(ax, fig, ds):
     """lam_hat(xi, r) on a log scale: light (barely reacted) to dark (burnt),
     so the reacted core stands out from the white unreacted background."""
@@ -292,6 +303,7 @@ def fig_steady(ds) -> Figure:
     _line(ax[5], ds, "T_hat_centre", 1.0, r"centre $\hat{T}$", "K")
     if "T_hat" in ds:
         _map(ax[6], fig, ds, "T_hat", 1.0, r"$\hat{T}$ (K)")
+        _melt_line(ax[6], ds)
         if inert or "lam_hat" not in ds:
             _mass_fraction(ax[7], fig, ds)
         else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 
 import matplotlib as mpl
+import matplotlib.lines  # noqa: F401  (mpl.lines)
 import matplotlib.patches  # noqa: F401  (mpl.patches)
 import numpy as np
 from matplotlib.figure import Figure
@@ -108,12 +109,17 @@ def fig_transient(ds, cells=None) -> Figure:
     at the burnt state of the step that crossed T_cut (4000-4800 K), no
     peak of the wave's; their ignitions are marked instead (small stars:
     the first frame in which each had ignited; the map is blank where they
-    are), and the run's first ignition (cell, time) by a large star."""
+    are), and the run's first ignition (cell, time) by a large star. With
+    melting on (docs/melting.md) the hot-spot map outlines the cells and
+    times with a molten core (``r_melt`` > 0) and the history panel draws
+    the largest molten radius (right axis), spheres not ignited."""
     _need(ds, ["x", "phi"], "the x-t diagram")
     ignited = None
     if "sphere_state" in ds and "T_hat_max" in ds:
         ignited = ds["sphere_state"].values == 2
         ds = ds.assign(T_hat_max=ds["T_hat_max"].where(~ignited))
+        if "r_melt" in ds:
+            ds = ds.assign(r_melt=ds["r_melt"].where(~ignited))
     t = ds["t_frame"].values * US
     x = ds["x"].values * MM
     fig, ax = _fig(2, 2, w=4.8, h=3.4)
@@ -164,7 +170,9 @@ def fig_transient(ds, cells=None) -> Figure:
             grey = mpl.patches.Patch(color=IGNITED_GREY)
             ax[2].legend([star, grey], ["ignited (first frame)", "ignited, frozen (not shown)"],
                          fontsize="x-small", loc="upper left", framealpha=0.7)
+        _melt_region(ax[2], ds, t, x)
         _history(ax[3], ds, hot, t, x, cells, ignited is not None)
+        _melt_history(ax[3], ds, t)
     else:
         ax[2].set_axis_off()
         ax[3].set_axis_off()
@@ -191,3 +199,42 @@ def _history(a, ds, hot, t, x, cells, masked):
     a.set_ylabel((r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"bulk $T$") + " (K)")
     _plain(a)
     a.legend(fontsize="x-small")
+
+
+def _molten(ds):
+    """r_melt (um) of a run with melting on where it is non-zero, or None."""
+    if "r_melt" not in ds or not np.nanmax(ds["r_melt"].values) > 0:
+        return None
+    return ds["r_melt"].values * UM
+
+
+def _melt_region(a, ds, t, x):
+    """Panel (c), melting on (docs/melting.md): the outline of the cells and
+    times with a molten core (r_melt > 0)."""
+    rm = _molten(ds)
+    if rm is None:
+        return
+    tt = np.broadcast_to(t[:, None], x.shape)
+    a.contour(x, tt, (rm > 0).astype(float), levels=[0.5], colors="cyan", linewidths=0.9)
+    leg = a.get_legend()          # the ignition legend, if any: keep its entries
+    handles = list(leg.legend_handles) if leg is not None else []
+    labels = [x.get_text() for x in leg.get_texts()] if leg is not None else []
+    line = mpl.lines.Line2D([], [], color="cyan", lw=0.9)
+    a.legend(handles + [line], labels + [r"molten core ($r_m$ > 0)"], fontsize="x-small", loc="upper left",
+             framealpha=0.7)
+
+
+def _melt_history(a, ds, t):
+    """Panel (d), melting on: the largest molten radius over the bed (um,
+    right axis) where it is non-zero."""
+    rm = _molten(ds)
+    if rm is None:
+        return
+    b = a.twinx()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN frames (all ignited)
+        top = np.nanmax(rm, axis=1)
+    b.plot(t, np.where(top > 0, top, np.nan), "--", color="tab:cyan", lw=1.2)
+    b.set_ylim(0.0, 1.15 * float(np.nanmax(top)))
+    b.set_ylabel(r"largest molten radius $r_m$ ($\mu$m), dashed", color="tab:cyan")
+    b.tick_params(axis="y", colors="tab:cyan")

@@ -45,8 +45,9 @@ def settings(params, inert=False, T_cut=1500.0, maxit=25, tol=1e-10, max_level=5
     melt = getattr(params, "melt", "off")
     if melt != "off" and not melt_ok:
         from ..spec import ParameterError
-        raise ParameterError([f"melt = {melt!r} is not available in this solver yet: the steady solver "
-                              "has it (docs/melting.md); use melt = 'off'"])
+        raise ParameterError([f"melt = {melt!r} is not available to this caller: it has no melting twins "
+                              "of the sphere kernels (the steady and transient solvers have them, "
+                              "docs/melting.md); use melt = 'off'"])
     if melt == "latent" and params.L_melt == 0.0 and params.melt_rate == 1.0:
         melt = "off"            # the same model: T(H) = H and z everywhere
     sp[L.SP_MELT] = {"off": 0.0, "latent": float(L.MELT_LATENT), "cap": float(L.MELT_CAP)}[melt]

@@ -201,6 +201,10 @@ def test_latent_melts_and_refreezes():
     assert float(ds["f_melt_peak"]) > 0.0 and float(ds["r_melt_peak"]) > 0.0
     assert ds["f_melt"].values[-1] == 0.0 and ds["r_melt"].values[-1] == 0.0
     assert float(ds["T_hat_peak"]) < float(solve(85.6, inert=True, record=False)["T_hat_peak"])
+    # the overview draws the molten radius on the T_hat(xi, r) map
+    from meso_ddt.figures.steady import fig_steady
+    labels = [ln.get_label() for ln in fig_steady(ds).axes[6].get_lines()]
+    assert any("molten radius" in s for s in labels)
 
 
 def test_cap_pins_the_centre_at_T_melt():
@@ -244,7 +248,7 @@ def test_L_melt_zero_is_the_model_without_melting():
             assert scal[7] == pytest.approx(float(off["t_ignition"]), rel=1e-3)
 
 
-def test_transient_refuses_melting():
+def test_settings_refuse_melting_without_the_twins():
     with pytest.raises(ParameterError, match="melt = 'latent' is not available"):
         settings(LATENT)
 

@@ -99,3 +99,35 @@ def test_melt_fields_in_the_file(tmp_path):
     assert np.allclose(at["T_hat_centre"].values, ds["T_hat"].values[..., 0], rtol=1e-6)
     assert ds["T_hat"].values.max() <= 553.0 + 5.0
     assert cf_errors(out) == []
+    # the figure outlines the molten cores and draws the largest molten radius
+    from meso_ddt.figures.transient import fig_transient
+    fig = fig_transient(ds)
+    hot, hist = fig.axes[2], fig.axes[3]          # panels (c), (d)
+    assert any("molten core" in t.get_text() for t in hot.get_legend().get_texts())
+    twin = [a for a in fig.axes if a is not hist and a.bbox.bounds == hist.bbox.bounds]
+    assert twin and "molten radius" in twin[0].get_ylabel()
+
+
+def test_steady_history_peak_with_melting():
+    """``latent``, inert, with the steady-history drive (6 mm bed, front to
+    4.5 mm, implicit scheme, dx = 20 um, N = 100): every cell beyond 1 mm
+    that the wave's peak has passed has the steady solver's peak centre
+    T_hat (Murnaghan, 667.44 K) within 2e-4 (measured 1.3e-4), and its
+    peak molten radius (1.376 um, where the melt stops: on a cell face)."""
+    from meso_ddt.params import Params
+    from meso_ddt.steady import solve
+    from meso_ddt.transient.drives import steady_history
+    ref = solve(85.6, params=Params(solid="murnaghan", melt="latent"), inert=True, N=100)
+    T_ref, r_ref = float(ref["T_hat_peak"]), float(ref["r_melt_peak"])
+    assert T_ref == pytest.approx(667.44, abs=0.01) and r_ref == pytest.approx(1.3758e-6, rel=1e-4)
+    dx = 20e-6
+    cfg = {"params": {"solid": "murnaghan", "melt": "latent"}, "piston": {"u_p": 85.6, "drive": "steady-history"},
+           "grid": {"length": 6e-3, "dx": dx}, "run": {"front_fraction": 0.75, "scheme": "implicit"},
+           "spheres": {"N": 100, "inert": True}, "output": {"frame_every": 1.0, "profiles": False}}
+    _, s, b = simulate(cfg, keep_frames=False, drive_table=steady_history(85.6, Params(solid="murnaghan")))
+    x0 = (np.arange(b.V.size) + 0.5) * dx
+    peaked = (x0 > 1e-3) & (b.x < s["x_front"] - 1e-3)
+    assert peaked.sum() * dx > 1.5e-3
+    c = b.spheres.cells[peaked]
+    assert np.max(np.abs(c[:, CELL_TPEAK] / T_ref - 1)) <= 2e-4
+    assert np.allclose(c[:, CELL_RMELT_PEAK] * b.spheres.grid.r_o, r_ref, rtol=1e-9, atol=0)
