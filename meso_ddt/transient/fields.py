@@ -27,15 +27,18 @@ def cell_fields(b, params) -> dict:
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}
 
 
-def sphere_fields(s, b, params) -> dict:
+def sphere_fields(s, b, params, profiles=True) -> dict:
     """Per-cell sphere outputs of Spheres ``s``: T (volume average), lam,
     r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
     T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
-    sphere_state, and the profiles T_hat, lam_hat (cell, r)."""
+    sphere_state, and with ``profiles`` the profiles T_hat, lam_hat (cell, r)
+    (copied only then: they are a hundred times the rest)."""
     from .spheres import CELL_ENUM, CELL_LAVG, CELL_SRATE, CELL_STATE, CELL_TAVG, CELL_TMAX, CELL_TPEAK
     d = s.cells
-    return {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
-            "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
-            "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
-            "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
-            "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
+    f = {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
+         "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
+         "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
+         "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy()}
+    if profiles:
+        f.update(T_hat=s.T.copy(), lam_hat=s.lam.copy())
+    return f

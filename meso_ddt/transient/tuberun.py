@@ -41,7 +41,7 @@ from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
 from .drives import DRIVES, drive_table, full_speed_time
 from .health import BULK_RANGES, HealthError, bad_value, in_range
-from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, sphere_fields
+from .fields import CELL_FIELDS, SPHERE_FIELDS, cell_fields, sphere_fields
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .bulk import BulkState
@@ -231,9 +231,11 @@ class TubeRun:
                                 force=done)
                 if done:
                     break
+            self._flush_output()            # the run's wall includes the frames still being written
         except BaseException as e:
-            if self.writer is not None:
-                self.writer.close({"status": f"stopped: {type(e).__name__}: {' '.join(str(e).split())}"})
+            if self.writer is not None:     # (a write failure of the writer's thread, if any, is lost to e)
+                self.writer.close({"status": f"stopped: {type(e).__name__}: {' '.join(str(e).split())}"},
+                                  report=False)
             raise
         finally:
             timer.__exit__(None, None, None)
@@ -285,15 +287,11 @@ class TubeRun:
         f = cell_fields(b, p)
         f["t_arr"] = self.log.t_arr.copy()
         if sph is not None:
-            sf = sphere_fields(sph, b, p)
-            if not self.profile_due():
-                for k in PROFILE_FIELDS:
-                    sf.pop(k)
-            f.update(sf)
+            f.update(sphere_fields(sph, b, p, profiles=self.profile_due()))
         stride = self.cfg.cell_stride
         f = {k: v[::stride] for k, v in f.items()}
         sc = {"x_front": front_position(b.x_f, b.phi, self.phi_mid), "x_piston": b.x_f[0],
-              "u_piston": piston_velocity(b.t, b.s, b.piston_table), "P_piston": float(b.phi[0] * b.P_s()[0])}
+              "u_piston": piston_velocity(b.t, b.s, b.piston_table), "P_piston": float(f["P"][0])}
         bad = bad_value("T", f["T"], b.t, b.steps, lo=0.0, hi=None, cells=self.cells)
         if bad:
             raise HealthError(bad)
@@ -335,6 +333,8 @@ class TubeRun:
                 w.close({"status": f"stopped: {err.headline()}"})
             except WRITE_ERRORS:
                 pass
+            if w.written < self._k_kept:    # handed over, not written whole (the writer's thread failed)
+                self._k_kept, self._t_kept = w.written, w.t_written
         err.kept = self.kept_text()
         err.restart = self.ck_path if self._ck_time is not None else None
         return err
@@ -344,6 +344,7 @@ class TubeRun:
         Spheres, and the loop's state), atomically: a failed write keeps the
         previous restart file."""
         from .checkpoint import nbytes, save
+        self._flush_output()                # the restart file says the output holds these frames
         loop = {"next_frame": self.next_frame, "next_ckpt": self.next_ckpt, "next_profile": self.next_profile,
                 "frames_written": self.writer.k if self.writer is not None else 0,
                 "profiles_written": self.writer.kp if self.writer is not None else 0}
@@ -354,6 +355,14 @@ class TubeRun:
         except WRITE_ERRORS as e:
             raise self._write_failed(e, self.ck_path, nbytes(objects)) from None
         self._ck_time = self.bulk.t
+
+    def _flush_output(self):
+        """Write and sync every frame handed to the writer (its thread)."""
+        if self.writer is not None:
+            try:
+                self.writer.flush()
+            except WRITE_ERRORS as e:
+                raise self._write_failed(e, self.output) from None
 
     def _resume(self):
         from .checkpoint import restore
