@@ -571,3 +571,27 @@ def test_a_steady_result_that_does_not_fit_is_a_write_failure(tmp_path, capsys, 
                                        f"free space (or fix the cause) and run: meso-ddt steady --inert -N 20 "
                                        f"-o {out}\n")
     assert not os.listdir(tmp_path)             # nothing half-written left
+
+
+def test_full_disk_in_the_writers_thread_keeps_the_frames_written_whole(tmp_path, capsys, monkeypatch, straight):
+    """The writer's thread writes a block (here only when flushed, at each
+    restart file) and finds the disk full: the run stops with the one line
+    of a full disk, naming the frames of the blocks written before, and
+    the resume is bit for bit."""
+    from meso_ddt.transient import writer
+    monkeypatch.setattr(writer, "SYNC_EVERY", 1e9)     # blocks at the restart files (1 and 2 us) only
+    _fail_on_call(monkeypatch, writer.FrameWriter, "_write_block", 2)
+    cfg = _cfg(tmp_path, "g.toml", 2e-6)
+    out = str(tmp_path / "g.nc")
+    assert main(["run", cfg, "-q", "-o", out]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"meso-ddt: error: no space left on device writing {out} at t = 2 us; "
+                          f"kept: 5 frames (t = 0 to 1 us) in {out} and the restart file "
+                          f"{out}.restart.nc (t = 1 us); to go on, free space")
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["t_frame"] == 5
+        assert ds.attrs["status"].startswith("stopped: no space left on device")
+    monkeypatch.undo()
+    assert main(["run", cfg, "-q", "-o", out, "--restart", out + ".restart.nc"]) == 0
+    _same_files(straight, out)

@@ -34,6 +34,15 @@ NOT_IN_FILE = ("u_p", "output")
 FRAME_TIME, CELL_INDEX, PROFILE_TIME, RADIUS = "frame_time", "cell_index", "profile_time", "radius"
 FIELD, PROFILE, FRAME_SCALAR, CELL_VAR = "field", "profile", "frame_scalar", "cell_var"
 
+# Fields stored without deflate: they differ in their low bits from cell
+# to cell and frame to frame, so that deflate (level 1, with shuffle) keeps
+# 60-85 % of their bytes, slowly: deflating them too takes twice the
+# writer's CPU time for a file 15 % smaller (the reference run with
+# stop = "never": 62.5 MB against 73.4 MB; docs/output.md). The other
+# fields (long runs of one value ahead of the front and on the compacted
+# plateau, a few flag values) and the profiles compress to 2-45 %, fast.
+RAW_FIELDS = ("x", "u", "P", "P_s", "beta", "e_diss", "e_num", "S_hat", "e_uniform")
+
 
 @dataclass(frozen=True)
 class Var:
@@ -41,7 +50,7 @@ class Var:
     (what it holds: the module's role names). ``coord``: a coordinate
     variable (no _FillValue: CF); ``on_x``: a field that names ``x`` in
     its ``coordinates``; ``chunks`` and ``compress`` (lossless deflate with
-    shuffle, which halves the size of the fields)."""
+    shuffle: the profiles and the fields not in :data:`RAW_FIELDS`)."""
 
     name: str
     dims: tuple
@@ -116,7 +125,7 @@ class FrameLayout:
             out += [Var(name, ("t_profile", "cell", "r"), np.float32, PROFILE, chunks=(1, n, self.n_r),
                         compress=True) for name in PROFILE_FIELDS]
         out += [Var(name, ("t_frame", "cell"), dtype_of(name), FIELD, on_x=name != "x", chunks=(1, n),
-                    compress=True) for name in self.fields]
+                    compress=name not in RAW_FIELDS) for name in self.fields]
         out += [Var(name, ("t_frame",), np.float64, FRAME_SCALAR) for name in FRAME_SCALARS]
         out += [Var(name, ("cell",), np.float64, CELL_VAR) for name in CELL_VARS]
         return tuple(out)

@@ -282,7 +282,8 @@ class TubeRun:
 
     def write_frame(self):
         """Stream the current state as a frame (and keep it if asked), with
-        the profiles where :meth:`profile_due`."""
+        the profiles where :meth:`profile_due`. The arrays are new for each
+        frame: the writer's thread writes them later."""
         b, p, sph = self.bulk, self.params, self.spheres
         f = cell_fields(b, p)
         f["t_arr"] = self.log.t_arr.copy()

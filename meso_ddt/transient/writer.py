@@ -3,15 +3,15 @@ layout of :mod:`meso_ddt.transient.layout` (dimensions, variables, storage
 types, chunking and attributes are defined there, once for this file and
 the in-memory Dataset).
 
-:meth:`FrameWriter.write` copies the frame and returns: a writer thread
+:meth:`FrameWriter.write` queues the frame and returns: a writer thread
 writes the frames handed to it in blocks, one put per variable for the
 frames of the last :data:`SYNC_EVERY` seconds of wall clock, and syncs the
 file after each block, so that the solver does not wait for the file.
-Measured on the reference run (``scripts/bench_output.py``): the frame-by-
-frame writes with a sync after each cost the solver 1.7x its own time;
-most of it was the 305 syncs and one put per variable and frame, and the
-rest the deflate of the fields, which now runs on the thread while the
-solver steps (netCDF4 releases the GIL in its C calls).
+The frame-by-frame writes, each synced before the solver went on, made
+the reference run 1.8 times as long as without a file, most of it the
+305 syncs and the puts, one per variable and frame; the deflate now runs
+on the thread while the solver steps (netCDF4 releases the GIL in its C
+calls; ``scripts/bench_output.py``, docs/reliability.md).
 
 What a crash loses: the file on disk holds every frame of the last block
 synced, so a ``kill -9`` loses at most the frames handed over in the last
@@ -141,12 +141,14 @@ class FrameWriter:
     def write(self, t, fields, scalars):
         """Hand over the frame at time ``t`` (s): ``fields`` per cell (with
         the profiles, if this frame writes them), ``scalars`` per frame.
-        Copied, so the caller may reuse its arrays; raises the error of a
-        failed write on the thread (once)."""
+        The arrays are the writer's from then on: the caller hands over
+        copies of its state (:meth:`.TubeRun.write_frame` builds new
+        arrays for each frame) and must not change them. Raises the error
+        of a failed write on the thread (once)."""
         self._check()
         profile = bool(self.profiles) and PROFILE_FIELDS[0] in fields
         names = self.fields + (self.profiles if profile else ()) + CELL_VARS
-        f = {name: np.array(fields[name]) for name in names}
+        f = {name: np.asarray(fields[name]) for name in names}
         frame = (t, f, {name: scalars[name] for name in FRAME_SCALARS}, profile)
         size = sum(a.nbytes for a in f.values())
         with self._cond:

@@ -65,3 +65,40 @@ def test_profiles_have_their_own_cadence_and_the_restart_file_says_internal(tmp_
         assert scalars(f)["t_end"] == scalars(mem)["t_end"]
     with netCDF4.Dataset(out + ".restart.nc") as nc:
         assert nc.getncattr("comment") == INTERNAL and "Conventions" not in nc.ncattrs()
+
+
+# a writer of 4 cells, then SIGKILL: what a crash leaves (issue 22)
+_KILLED = r'''
+import os, signal, sys, time
+import numpy as np
+from meso_ddt.transient import writer
+from meso_ddt.transient.fields import CELL_FIELDS, CELL_VARS, FRAME_SCALARS
+w = writer.FrameWriter(sys.argv[1], np.arange(4), "t")
+def frame(i):
+    f = {k: np.full(4, float(i)) for k in CELL_FIELDS + CELL_VARS}
+    w.write(1e-7 * i, f, {k: float(i) for k in FRAME_SCALARS})
+for i in range(3):
+    frame(i)
+time.sleep(4 * writer.SYNC_EVERY + 1.0)   # longer than the cadence: these three are on disk
+for i in range(3, 50):
+    frame(i)
+os.kill(os.getpid(), signal.SIGKILL)      # no close, no exit handlers
+'''
+
+
+def test_a_killed_writer_keeps_the_frames_of_before_its_cadence(tmp_path):
+    """Frames handed to the writer more than SYNC_EVERY s before a kill -9
+    are in the file, whole, and the file opens; later ones may be lost."""
+    import signal
+    import subprocess
+    import sys
+    out = str(tmp_path / "killed.nc")
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+    p = subprocess.run([sys.executable, "-c", _KILLED, out], cwd=root, capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=root), timeout=120)
+    assert p.returncode == -signal.SIGKILL, p.stderr
+    with xr.open_dataset(out) as ds:
+        n = ds.sizes["t_frame"]
+        assert 3 <= n <= 50
+        np.testing.assert_array_equal(ds.phi.values, np.repeat(np.arange(n, dtype=float)[:, None], 4, axis=1))
+        np.testing.assert_array_equal(ds.x_front.values, np.arange(n, dtype=float))
