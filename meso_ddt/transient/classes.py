@@ -58,6 +58,11 @@ class ClassSpheres:
     chunks = property(lambda self: self.layers[0].chunks)
     node_updates = property(lambda self: sum(s.node_updates for s in self.layers))
     kernel_time = property(lambda self: sum(s.kernel_time for s in self.layers))
+    melt = property(lambda self: self.layers[0].melt)   # 0: melting with classes is refused
+
+    def temperature(self, H=None):
+        """T_hat (K) of class 0's rows (the file's profiles)."""
+        return self.layers[0].temperature(H)
 
     @property
     def state(self):
@@ -139,6 +144,9 @@ def make_class_spheres(cfg, N, sv, substeps):
         raise ParameterError([f"output.checkpoint_every = {cfg.checkpoint_every!r} is not available with size "
                               "classes yet: the restart file holds one sphere layer (docs/size_classes.md)"])
     p = cfg.params
+    if p.melt != "off":
+        raise ParameterError([f"params.melt = {p.melt!r} is not available with size classes in the tube yet "
+                              "(allowed there: 'off'; docs/size_classes.md)"])
     R, w = cl.size_classes(p)
     a = cl.shares(p, R, w)
     grids = []

@@ -40,11 +40,12 @@ def sphere_field_names(s) -> tuple:
     return SPHERE_FIELDS + MELT_FIELDS + (CAP_FIELDS if s.melt == MELT_CAP else ())
 
 
-def sphere_fields(s, b, params) -> dict:
+def sphere_fields(s, b, params, profiles=True) -> dict:
     """Per-cell sphere outputs of Spheres ``s``: T (volume average), lam,
     r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
     T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
-    sphere_state, and the profiles T_hat, lam_hat (cell, r). With melting
+    sphere_state, and with ``profiles`` the profiles T_hat, lam_hat (cell, r)
+    (copied only then: they are a hundred times the rest). With melting
     on (``s.T`` holds the enthalpy ``H``): the temperatures are ``T(H)``
     (the average ``T_avg = H_avg - (L_melt/c_v) f_avg``), with f_melt,
     r_melt (m) and their running peaks, and for ``cap`` e_withheld (the
@@ -56,8 +57,9 @@ def sphere_fields(s, b, params) -> dict:
     out = {"lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
            "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
            "T_hat_centre": s.temperature(s.T[:, 0]).copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
-           "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
-           "T_hat": s.temperature().copy(), "lam_hat": s.lam.copy()}
+           "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy()}
+    if profiles:
+        out.update(T_hat=s.temperature().copy(), lam_hat=s.lam.copy())
     if s.melt:
         from ..sphere.layout import SP_LC
         T_avg -= s.sp[SP_LC] * d[:, CELL_FMELT]
