@@ -24,12 +24,14 @@ import contextlib
 import copy
 import os
 import tempfile
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from . import tomlio
 from .params import DEFAULT, ParameterError, check_value, param_spec, unknown_message
 from .spec import Spec
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 __all__ = ["steady_wave", "threshold", "run", "tube_threshold", "sweep", "plot", "parameters", "run_config",
            "sweep_config", "ParameterError"]
@@ -179,10 +181,12 @@ def _target(output, name="result.nc"):
 
 
 def _load(path) -> xr.Dataset:
+    import xarray as xr
     return xr.load_dataset(path, engine="netcdf4")
 
 
 def _load_tree(path) -> xr.DataTree:
+    import xarray as xr
     return xr.load_datatree(path, engine="netcdf4")
 
 
@@ -449,6 +453,7 @@ def _as_file(data):
     if isinstance(data, (str, os.PathLike)):
         yield os.fspath(data)
         return
+    import xarray as xr
     with _target(None, "plot.nc") as path:
         if isinstance(data, xr.DataTree):
             from .studies import write_sweeps
@@ -464,6 +469,7 @@ def _as_file(data):
 
 def _refuse_unplottable(path, name) -> None:
     """A steady threshold file holds numbers only: say so, and what plots."""
+    import xarray as xr
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
             numbers = "u_p_threshold" in ds and not ds.sizes and "meso_ddt_kind" not in ds.attrs

@@ -41,12 +41,15 @@ import contextlib
 import datetime as _dt
 import os
 import sys
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from ._version import __version__
 from .records import result_names
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 CONVENTIONS = "CF-1.11"
 REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for "

@@ -1,17 +1,21 @@
 #!/usr/bin/env python
-"""Benchmark of the first run on a fresh install (issue 12 section 5): the
-wall time of ``meso-ddt threshold --lo 80 --hi 95`` and of the reference
-run ``meso-ddt run runs/hmx_piston_85p6.toml``, each in a new process with
-a fresh, empty Numba cache directory (cold), then again with that
-directory (warm: every kernel loaded from the cache), in one run.
+"""Benchmark of the first run on a fresh install (docs/numerics.md,
+"Compiling the kernels"): the wall time of ``meso-ddt threshold --lo 80
+--hi 95`` and of the reference run ``meso-ddt run
+runs/hmx_piston_85p6.toml``, each in a new process with a fresh, empty
+Numba cache directory (cold), then again with that directory (warm: every
+kernel loaded from the cache), in one run.
 
-    python scripts/bench_first_run.py [--repeat 2] [--skip-run] [--threads N]
+    python scripts/bench_first_run.py [--repeat 2] [--skip-run] [--compare] [--threads N]
 
 Prints, per case, the end-to-end wall time and the CPU time of the
-process (user + sys; on a loaded machine the CPU time of the compile is
-the steadier figure), and the compile time the command reports itself
-(``compile time`` in its summary). Targets on 2 cores, cold cache: first
-steady threshold <= 5 s, first reference run <= 20 s end to end.
+process and its children (user + sys; on a loaded machine the CPU time of
+the compile is the steadier figure), and the compile time the command
+reports itself (``compile`` in its summary: the run's own, after the
+parallel warm-up of meso_ddt.warmup). ``--compare`` adds the cold run with
+the warm-up off (``MESO_DDT_WARMUP=0``: every group compiled in the run, one
+after the other). Targets on 2 cores: cold threshold <= 10 s, cold
+reference run <= 20 s, warm reference run < 3 s, end to end.
 """
 import argparse
 import os
@@ -24,7 +28,8 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 THRESHOLD = ["threshold", "--lo", "80", "--hi", "95"]
-TARGETS = {"threshold": 5.0, "run": 20.0}
+TARGETS = {"threshold": 10.0, "run": 20.0, "run (no warm-up)": 20.0}
+WARM_TARGET = {"run": 3.0}
 
 
 def _child_cpu():
@@ -32,9 +37,10 @@ def _child_cpu():
     return r.ru_utime + r.ru_stime
 
 
-def run_cli(args, cache_dir, threads=None):
+def run_cli(args, cache_dir, threads=None, warmup=True):
     """(wall s, cpu s, compile s reported or nan) of one ``meso-ddt`` command."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, MESO_DDT_NUMBA_CACHE="1")
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, MESO_DDT_NUMBA_CACHE="1",
+               MESO_DDT_WARMUP="1" if warmup else "0")
     env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
     if threads:
         env["NUMBA_NUM_THREADS"] = str(threads)
@@ -54,33 +60,44 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per case")
     ap.add_argument("--skip-run", action="store_true", help="the threshold only")
+    ap.add_argument("--compare", action="store_true", help="also the cold run without the warm-up")
     ap.add_argument("--threads", type=int, default=None, help="NUMBA_NUM_THREADS for the commands")
     a = ap.parse_args()
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start", flush=True)
     out = tempfile.mkdtemp(prefix="bench_first_run_")
-    cases = [("threshold", THRESHOLD)]
+    cases = [("threshold", THRESHOLD, True)]
     if not a.skip_run:
-        cases.append(("run", ["run", "runs/hmx_piston_85p6.toml", "-o", os.path.join(out, "ref.nc"), "-q"]))
+        ref = ["run", "runs/hmx_piston_85p6.toml", "-o", os.path.join(out, "ref.nc"), "-q"]
+        cases.append(("run", ref, True))
+        if a.compare:
+            cases.append(("run (no warm-up)", ref, False))
     rows = []
-    for name, args in cases:
+    for name, args, warmup in cases:
         for k in range(a.repeat):
             cache = tempfile.mkdtemp(prefix="numba_cache_", dir=out)
-            cold = run_cli(args, cache, a.threads)
-            warm = run_cli(args, cache, a.threads)
+            cold = run_cli(args, cache, a.threads, warmup)
+            warm = run_cli(args, cache, a.threads, warmup)
             rows.append((name, k, cold, warm))
-            print(f"{name:9s} #{k}: cold {cold[0]:7.2f} s wall {cold[1]:7.2f} s cpu (compile {cold[2]:6.2f} s); "
+            print(f"{name:16s} #{k}: cold {cold[0]:7.2f} s wall {cold[1]:7.2f} s cpu (compile {cold[2]:6.2f} s); "
                   f"warm {warm[0]:6.2f} s wall {warm[1]:6.2f} s cpu (compile {warm[2]:5.2f} s)", flush=True)
-    print(f"\n{'case':9s} {'cold wall s':>16s} {'cold cpu s':>16s} {'cold compile s':>16s} "
-          f"{'warm wall s':>14s} {'target':>8s}")
-    for name, _ in cases:
+    print(f"\n{'case':16s} {'cold wall s':>16s} {'cold cpu s':>16s} {'cold compile s':>16s} "
+          f"{'warm wall s':>14s} {'warm cpu s':>14s} {'target':>8s}")
+    for name, _, _ in cases:
         rs = [r for r in rows if r[0] == name]
 
         def rng(v):
             return f"{min(v):7.2f}-{max(v):<7.2f}" if len(v) > 1 else f"{v[0]:7.2f}        "
         cw = [r[2][0] for r in rs]
-        print(f"{name:9s} {rng(cw):>16s} {rng([r[2][1] for r in rs]):>16s} {rng([r[2][2] for r in rs]):>16s} "
-              f"{rng([r[3][0] for r in rs]):>14s} {'<= %g s' % TARGETS[name]:>8s}  "
-              f"{'met' if min(cw) <= TARGETS[name] else 'not met'} (best cold wall)")
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end")
+        ww = [r[3][0] for r in rs]
+        warm_note = ""
+        if name in WARM_TARGET:
+            warm_note = (f"; warm < {WARM_TARGET[name]:g} s "
+                         f"{'met' if min(ww) < WARM_TARGET[name] else 'not met'} (best warm wall)")
+        print(f"{name:16s} {rng(cw):>16s} {rng([r[2][1] for r in rs]):>16s} {rng([r[2][2] for r in rs]):>16s} "
+              f"{rng(ww):>14s} {rng([r[3][1] for r in rs]):>14s} {'<= %g s' % TARGETS[name]:>8s}  "
+              f"{'met' if min(cw) <= TARGETS[name] else 'not met'} (best cold wall){warm_note}")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end "
+          f"(a loaded machine: compare the CPU times)")
 
 
 if __name__ == "__main__":

@@ -7,9 +7,9 @@ Dataset built from the records (docs/model.md, section 7; docs/output.md). Share
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from .. import localization as loc
 from ..model import Model, model_for
@@ -20,6 +20,9 @@ from ..sphere import make_grid
 from ..tomlio import params_toml
 from . import path
 from .endstate import EndState, end_state
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 STATUS_MESSAGES = {
     path.ST_DONE: "followed the particle to t_front + t_obs: no ignition",
@@ -170,6 +173,7 @@ def build_dataset(prob: PathProblem, inert: bool, o: SteadyOptions, info: dict,
     :func:`meso_ddt.steady.path.march`), accepted steps only, so ``xi`` is
     strictly decreasing; results as 0-d variables, settings as attributes
     (:mod:`meso_ddt.output`)."""
+    import xarray as xr
     p, es, g = prob.params, prob.es, prob.grid
     cl = prob.model
     keep = accepted_rows(rb[:, 0])

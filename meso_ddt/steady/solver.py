@@ -4,13 +4,17 @@
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from ..params import DEFAULT, Params, ParameterError
 from . import path
 from .problem import (STATUS_MESSAGES, PathProblem, SteadyOptions, SteadySolverError, _options,  # noqa: F401
                       build_dataset, setup)
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 
 def run_path(prob: PathProblem, inert: bool, o: SteadyOptions, record: bool):

@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from .._numba import CompileTimer
 from ..bisection import bisect
@@ -13,6 +12,9 @@ from ..params import DEFAULT, Params, ParameterError
 from ..tomlio import params_toml
 from .problem import max_speed
 from .solver import ignites
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 
 @dataclass
@@ -37,6 +39,7 @@ class ThresholdResult:
         (m s-1), ``phi_f``, ``P_s_f`` (Pa), as a sweep point's (the
         results); the settings ``tol``, ``N``, ``method``, ``solid`` and the
         record ``n_solves`` as attributes."""
+        import xarray as xr
         from .endstate import end_state
         es = end_state(self.u_p_threshold, self.params)
         results = dict(u_p_threshold=self.u_p_threshold, u_p_lo=self.u_p_lo, u_p_hi=self.u_p_hi,

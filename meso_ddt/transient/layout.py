@@ -17,12 +17,15 @@ are 0-d variables, settings and the run's record global attributes
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from ..output import dtype_of, global_attrs, scalar_vars, split_results, var_attrs
 from .fields import CELL_FIELDS, CELL_VARS, FRAME_SCALARS, PROFILE_FIELDS
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 KIND = "transient"
 TITLE = "meso_ddt transient compaction run"
@@ -171,6 +174,7 @@ def frames_dataset(frames, cells, info, toml_text, summary, fields=CELL_FIELDS, 
     :class:`FrameLayout`; ``r`` the sphere's radial cell centres, m, if
     profiles were kept: the frames whose fields hold them), with the
     scalars of ``info`` and ``summary`` (:func:`split_scalars`)."""
+    import xarray as xr
     layout = FrameLayout(len(cells), tuple(fields), None if r is None else len(r))
     prof = [f for f in frames if PROFILE_FIELDS[0] in f[1]]
     coords, data = {}, {}
