@@ -1,30 +1,33 @@
-"""The first run on a cold Numba cache: its kernel groups compiled in
-parallel processes, then loaded (docs/numerics.md, "Compiling the
-kernels").
+"""The first run on a cold Numba cache: independent kernel groups
+compiled side by side in two processes, then loaded (README, "Numba
+cache").
 
 A tube run's kernels fall in two groups that share no kernel: the bulk
 scheme's (``run.scheme``) and the hot-spot spheres'. On a cold cache
-:func:`before_run` compiles each group in a process of its own, at the
-same time, with the run's own argument types (a tiny run of the same
-config: a few cells, the spheres off, for the bulk; the run's spheres on a
-few cells, one chunk, for the spheres), and waits; the run then loads
-every kernel from the cache. Compiling sequentially in one process costs
-the sum of the groups, in parallel about the larger one.
+:func:`before_run` says so in one line, compiles the bulk group here and
+the spheres in a child process at the same time, each with the run's own
+argument types (tiny runs of the same config: a few cells, the spheres
+off, for the bulk; one chunk of the run's spheres on a few cells at rest,
+for the spheres), and waits; the run then finds every kernel compiled or
+in the cache. Serially the compile costs the sum of the groups, side by
+side about the larger one.
 
-The check that the cache is cold is cheap: the cache index of each
-group's main kernel (:data:`BULK_KERNELS`, the spheres' ``sphere_chunk``)
-is read, not loaded; a group whose index holds specializations of the
-current source is taken as warm (a run with other argument types, another
-solid say, then compiles what it lacks in the run, as without the
-warm-up). Nothing here changes a result: the same kernels compiled with
-the same types, only earlier and elsewhere.
+The steady commands (``steady``, ``threshold``) compile one chain: the
+path's ``march`` calls the sphere step and the path's bulk step.
+:func:`before_steady` compiles the sphere step (the larger half) in a child
+and the bulk step here, by signature, then leaves ``march`` to the command.
 
-The steady commands (``steady``, ``threshold``) compile one chain (the
-steady path's ``march`` calls the sphere step): nothing to run in
-parallel; :func:`before_steady` only says, on a cold cache, that it is
-compiling. ``MESO_DDT_WARMUP=0`` turns the parallel compile off.
+The check for a cold cache is cheap: the cache index of each group's main
+kernel (:data:`BULK_KERNELS`, :data:`SPHERE_KERNEL`,
+:data:`STEADY_KERNELS`) is read, not loaded; a group whose index holds a
+specialization of the current source is taken as warm (a run with other
+argument types, another solid say, then compiles what it lacks itself, as
+without the warm-up). Nothing here changes a result: the same kernels,
+compiled with the same types, only earlier and elsewhere. A group that
+fails here is left to the command, which meets the error itself.
+``MESO_DDT_WARMUP=0`` turns the warm-up off.
 
-    python -m meso_ddt.warmup GROUP CONFIG.toml     # one group (the child process)
+    python -m meso_ddt.warmup GROUP ARG     # one group (the child process)
 """
 from __future__ import annotations
 
@@ -70,11 +73,12 @@ def _kernel(where):
     return getattr(import_module(module), name)
 
 
-def is_cached(kernel) -> bool:
+def is_cached(kernel, python: bool = True) -> bool:
     """True if the Numba cache holds a specialization of ``kernel`` (a
-    :class:`meso_ddt._numba.Kernel`, as Python calls it) compiled from its
-    current source: its index file is read, nothing is loaded."""
-    disp = getattr(kernel, "py_twin", kernel)
+    :class:`meso_ddt._numba.Kernel`: as Python calls it, or with ``python
+    = False`` as kernels call it) compiled from its current source: its
+    index file is read, nothing is loaded."""
+    disp = getattr(kernel, "py_twin", kernel) if python else kernel
     cache = getattr(disp, "_cache", None)
     cache_file = getattr(cache, "_cache_file", None)
     if cache_file is None:                       # no on-disk cache: never warm
@@ -140,28 +144,41 @@ def _compile_quietly(group, data) -> None:
         pass
 
 
-def before_steady(params, quiet: bool = False, stream=None) -> bool:
-    """Before a steady solve of ``params``: on a cold cache say so in one
-    line (unless ``quiet``); True if cold."""
+def before_steady(params, quiet: bool = False, stream=None) -> float:
+    """Before a steady solve of ``params`` on a cold cache: one line
+    (unless ``quiet``), then the sphere step compiled in a child process
+    while this one compiles the path's bulk step; the path's ``march``,
+    which calls both, then compiles in the command. Returns the wall time
+    spent (s; 0 on a warm cache)."""
     if not enabled():
-        return False
+        return 0.0
     from .params import Params
-    melt = (params or Params()).melt != "off"
+    p = params or Params()
+    melt = p.melt != "off"
     if is_cached(_kernel(STEADY_KERNELS[melt])):
-        return False
+        return 0.0
     if not quiet:
         print(compiling_line(COMPILE_S["steady"], WARM_START_S["steady"]),
               file=sys.stderr if stream is None else stream, flush=True)
-    return True
+    t0 = time.perf_counter()
+    from .sphere.driver import sphere_step, sphere_step_melt
+    procs = {}
+    if not is_cached(sphere_step_melt if melt else sphere_step, python=False):
+        procs = start_groups(["sphere_step"], "melt" if melt else "plain")
+    try:
+        _compile_quietly("steady_bulk", p)
+    finally:
+        wait_groups(procs)
+    return time.perf_counter() - t0
 
 
-def start_groups(groups, config_path) -> dict:
-    """Start one process per group compiling it for the run file
-    ``config_path``: {group: Popen}."""
+def start_groups(groups, arg) -> dict:
+    """Start one process per group compiling it (``arg``: the run file of
+    the run groups, ``melt``/``plain`` for the sphere step): {group: Popen}."""
     env = dict(os.environ)
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")   # this copy of meso_ddt
-    return {g: subprocess.Popen([sys.executable, "-m", "meso_ddt.warmup", g, config_path], env=env,
+    return {g: subprocess.Popen([sys.executable, "-m", "meso_ddt.warmup", g, arg], env=env,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
             for g in groups}
@@ -198,18 +215,32 @@ def for_run(config, set=None, output=None) -> float:
     return before_run(cfg)
 
 
-def for_steady(set=None, values=None, method="numba") -> bool:
+def for_steady(set=None, values=None, method="numba") -> float:
     """``meso-ddt steady``/``threshold``'s start: :func:`before_steady`
     of the parameters ``set``/``values``; bad ones are left to the command."""
     if not enabled() or method != "numba":
-        return False
+        return 0.0
     from . import api
     from .params import ParameterError
     try:
         p = api.parameters(set, **(values or {}))
     except ParameterError:
-        return False
+        return 0.0
     return before_steady(p)
+
+
+def for_test_session() -> float:
+    """A test session's start (``pytest_sessionstart`` in tests/conftest.py
+    may call it): on a cold cache, the reference run's groups, then the
+    steady chain's halves, compiled as for a first run, quietly. Returns
+    the wall time spent (s)."""
+    from .params import Params
+    from .transient.config import load_config
+    ref = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "runs",
+                       "hmx_piston_85p6.toml")
+    if not enabled() or not os.path.exists(ref):
+        return 0.0
+    return before_run(load_config(ref), quiet=True) + before_steady(Params(), quiet=True)
 
 
 # -- the children ---------------------------------------------------------------
@@ -252,12 +283,45 @@ def compile_spheres(data: dict) -> None:
         pass
 
 
-GROUPS = {"bulk": compile_bulk, "spheres": compile_spheres}
+# the sphere step's arguments as the steady path and the spheres' chunk pass
+# them: (T, lam, stp, grid, F, sp, wk, bufs, res), float64 arrays in C order
+# of these dimensions
+_SPHERE_STEP_DIMS = (1, 1, 1, 2, 2, 1, 2, 2, 1)
+
+
+def compile_sphere_step(melt: bool) -> None:
+    """The steady chain's larger half: the sphere step (with melting if
+    ``melt``), as kernels call it."""
+    from numba import types
+
+    from .sphere.driver import sphere_step, sphere_step_melt
+    arr = {1: types.float64[::1], 2: types.float64[:, ::1]}
+    (sphere_step_melt if melt else sphere_step).compile(tuple(arr[d] for d in _SPHERE_STEP_DIMS))
+
+
+def compile_steady_bulk(params) -> None:
+    """The steady chain's other half: the end state (the model's Python
+    face, which the solve calls first) and the path's bulk step for the
+    model of ``params``, as ``march`` calls it."""
+    from numba import types
+
+    from .model import model_for
+    from .steady.endstate import end_state
+    from .steady.path import bulk_advance
+    end_state(85.6, params)
+    v, f = types.float64[::1], types.float64
+    bulk_advance.compile((v, f, f, v, bulk_advance.typeof_pyval(model_for(params).m), f))
+
+
+GROUPS = {"bulk": compile_bulk, "spheres": compile_spheres, "steady_bulk": compile_steady_bulk}
 
 
 def main(argv=None) -> int:
-    group, path = (sys.argv[1:] if argv is None else argv)[:2]
-    with open(path, "rb") as f:
+    group, arg = (sys.argv[1:] if argv is None else argv)[:2]
+    if group == "sphere_step":
+        compile_sphere_step(arg == "melt")
+        return 0
+    with open(arg, "rb") as f:
         data = tomllib.load(f)
     GROUPS[group](data)
     return 0

@@ -7,14 +7,20 @@ Numba cache directory (cold), then again with that directory (warm: every
 kernel loaded from the cache), in one run.
 
     python scripts/bench_first_run.py [--repeat 2] [--skip-run] [--compare] [--threads N]
+    python scripts/bench_first_run.py --groups
 
 Prints, per case, the end-to-end wall time and the CPU time of the
 process and its children (user + sys; on a loaded machine the CPU time of
 the compile is the steadier figure), and the compile time the command
 reports itself (``compile`` in its summary: the run's own, after the
-parallel warm-up of meso_ddt.warmup). ``--compare`` adds the cold run with
-the warm-up off (``MESO_DDT_WARMUP=0``: every group compiled in the run, one
-after the other). Targets on 2 cores: cold threshold <= 10 s, cold
+parallel warm-up of meso_ddt.warmup). ``--compare`` adds the cold commands
+with the warm-up off (``MESO_DDT_WARMUP=0``: every group compiled in the run, one
+after the other). ``--groups`` times instead each kernel group of the
+warm-up alone, cold, in a process of its own (the run's bulk and spheres,
+the steady chain's sphere step and bulk step, and the whole steady chain):
+on a loaded machine their CPU times say what the parallel compile gives on
+quiet cores (the larger group of a pair, where the serial compile costs
+their sum). Targets on 2 cores: cold threshold <= 10 s, cold
 reference run <= 20 s, warm reference run < 3 s, end to end.
 """
 import argparse
@@ -28,7 +34,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 THRESHOLD = ["threshold", "--lo", "80", "--hi", "95"]
-TARGETS = {"threshold": 10.0, "run": 20.0, "run (no warm-up)": 20.0}
+TARGETS = {"threshold": 10.0, "threshold (no warm-up)": 10.0, "run": 20.0, "run (no warm-up)": 20.0}
 WARM_TARGET = {"run": 3.0}
 
 
@@ -56,16 +62,53 @@ def run_cli(args, cache_dir, threads=None, warmup=True):
     return wall, cpu, float(m.group(1)) if m else float("nan")
 
 
+GROUP_CODE = {
+    "run: bulk": "from meso_ddt import warmup; warmup.main(['bulk', {cfg!r}])",
+    "run: spheres": "from meso_ddt import warmup; warmup.main(['spheres', {cfg!r}])",
+    "steady: sphere step": "from meso_ddt import warmup; warmup.main(['sphere_step', 'plain'])",
+    "steady: bulk step": "from meso_ddt import warmup; from meso_ddt.params import DEFAULT; "
+                         "warmup.compile_steady_bulk(DEFAULT)",
+    "steady: all (warm)": "from meso_ddt.params import DEFAULT; from meso_ddt.steady.solver import warm; "
+                          "warm(DEFAULT)",
+}
+
+
+def bench_groups(out, threads=None):
+    """Each group alone on a fresh cache: (name, wall s, cpu s)."""
+    sys.path.insert(0, ROOT)
+    from meso_ddt.transient.config import load_config
+    cfg = os.path.join(out, "ref.toml")
+    with open(cfg, "w") as f:
+        f.write(load_config(os.path.join(ROOT, "runs", "hmx_piston_85p6.toml")).to_toml())
+    print(f"{'group (alone, cold)':24s} {'wall s':>8s} {'cpu s':>8s}")
+    for name, code in GROUP_CODE.items():
+        env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="numba_cache_", dir=out),
+                   MESO_DDT_NUMBA_CACHE="1", PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        if threads:
+            env["NUMBA_NUM_THREADS"] = str(threads)
+        c0 = _child_cpu()
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code.format(cfg=cfg)], cwd=ROOT, env=env, check=True)
+        print(f"{name:24s} {time.perf_counter() - t0:8.2f} {_child_cpu() - c0:8.2f}", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per case")
     ap.add_argument("--skip-run", action="store_true", help="the threshold only")
-    ap.add_argument("--compare", action="store_true", help="also the cold run without the warm-up")
+    ap.add_argument("--groups", action="store_true", help="each warm-up group alone, cold")
+    ap.add_argument("--compare", action="store_true", help="also the cold commands without the warm-up")
     ap.add_argument("--threads", type=int, default=None, help="NUMBA_NUM_THREADS for the commands")
     a = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start", flush=True)
     out = tempfile.mkdtemp(prefix="bench_first_run_")
+    if a.groups:
+        bench_groups(out, a.threads)
+        print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end")
+        return
     cases = [("threshold", THRESHOLD, True)]
+    if a.compare:
+        cases.append(("threshold (no warm-up)", THRESHOLD, False))
     if not a.skip_run:
         ref = ["run", "runs/hmx_piston_85p6.toml", "-o", os.path.join(out, "ref.nc"), "-q"]
         cases.append(("run", ref, True))
@@ -78,9 +121,9 @@ def main():
             cold = run_cli(args, cache, a.threads, warmup)
             warm = run_cli(args, cache, a.threads, warmup)
             rows.append((name, k, cold, warm))
-            print(f"{name:16s} #{k}: cold {cold[0]:7.2f} s wall {cold[1]:7.2f} s cpu (compile {cold[2]:6.2f} s); "
+            print(f"{name:22s} #{k}: cold {cold[0]:7.2f} s wall {cold[1]:7.2f} s cpu (compile {cold[2]:6.2f} s); "
                   f"warm {warm[0]:6.2f} s wall {warm[1]:6.2f} s cpu (compile {warm[2]:5.2f} s)", flush=True)
-    print(f"\n{'case':16s} {'cold wall s':>16s} {'cold cpu s':>16s} {'cold compile s':>16s} "
+    print(f"\n{'case':22s} {'cold wall s':>16s} {'cold cpu s':>16s} {'cold compile s':>16s} "
           f"{'warm wall s':>14s} {'warm cpu s':>14s} {'target':>8s}")
     for name, _, _ in cases:
         rs = [r for r in rows if r[0] == name]
@@ -93,7 +136,7 @@ def main():
         if name in WARM_TARGET:
             warm_note = (f"; warm < {WARM_TARGET[name]:g} s "
                          f"{'met' if min(ww) < WARM_TARGET[name] else 'not met'} (best warm wall)")
-        print(f"{name:16s} {rng(cw):>16s} {rng([r[2][1] for r in rs]):>16s} {rng([r[2][2] for r in rs]):>16s} "
+        print(f"{name:22s} {rng(cw):>16s} {rng([r[2][1] for r in rs]):>16s} {rng([r[2][2] for r in rs]):>16s} "
               f"{rng(ww):>14s} {rng([r[3][1] for r in rs]):>14s} {'<= %g s' % TARGETS[name]:>8s}  "
               f"{'met' if min(cw) <= TARGETS[name] else 'not met'} (best cold wall){warm_note}")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end "

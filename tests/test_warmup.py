@@ -110,4 +110,32 @@ def test_bad_command_left_to_the_command(monkeypatch, tmp_path):
     assert warmup.for_run(REF, ["grid.dx=abc"], str(tmp_path / "x.nc")) == 0.0
     assert warmup.for_run(REF, None, str(tmp_path / "no" / "such" / "x.nc")) == 0.0
     assert warmup.for_run(REF, None, None) == 0.0
-    assert not warmup.for_steady(["phi0=2"])
+    assert warmup.for_steady(["phi0=2"]) == 0.0
+
+
+def test_steady_halves_are_the_paths_own_specializations():
+    """The sphere step and the path's bulk step compiled by signature are
+    the ones ``march`` calls: a steady solve afterwards adds none."""
+    from meso_ddt.params import DEFAULT
+    from meso_ddt.sphere.driver import sphere_step
+    from meso_ddt.steady import solve
+    from meso_ddt.steady.path import bulk_advance
+    warmup.compile_sphere_step(False)
+    warmup.compile_steady_bulk(DEFAULT)
+    before = (len(sphere_step.overloads), len(bulk_advance.overloads))
+    assert before[0] >= 1 and before[1] >= 1
+    solve(85.6, DEFAULT, inert=True, N=8, record=False, t_obs=1e-6)
+    assert (len(sphere_step.overloads), len(bulk_advance.overloads)) == before
+
+
+def test_cold_steady_says_one_line_and_splits_the_chain(monkeypatch):
+    calls = []
+    monkeypatch.setattr(warmup, "enabled", lambda: True)
+    monkeypatch.setattr(warmup, "is_cached", lambda kernel, python=True: False)
+    monkeypatch.setattr(warmup, "start_groups", lambda groups, arg: calls.append(("start", groups, arg)) or {})
+    monkeypatch.setattr(warmup, "wait_groups", lambda procs: calls.append(("wait",)) or {})
+    monkeypatch.setitem(warmup.GROUPS, "steady_bulk", lambda p: calls.append(("here", p.melt)))
+    out = io.StringIO()
+    warmup.before_steady(None, stream=out)
+    assert calls == [("start", ["sphere_step"], "plain"), ("here", "off"), ("wait",)]
+    assert out.getvalue().startswith("compiling kernels once, about ")
