@@ -71,7 +71,7 @@ def _solver_options(items) -> dict:
 
 
 def cmd_steady(a):
-    warmup.for_steady(a.set, _solid(a), a.method)      # on a cold cache, say so first
+    warmup.for_steady(a.set, _solid(a), a.method, a.output)   # on a cold cache, compile side by side
     p, ds, wall, compile_s = api.compute_steady(a.up, a.set, _solid(a), a.inert, a.N, a.method,
                                                 _solver_options(a.solver), a.output)
     print(steady_summary(ds, p, a.inert, wall, compile_s, a.output))
@@ -79,7 +79,7 @@ def cmd_steady(a):
 
 
 def cmd_threshold(a):
-    warmup.for_steady(a.set, _solid(a), a.method)      # on a cold cache, say so first
+    warmup.for_steady(a.set, _solid(a), a.method, a.output)   # on a cold cache, compile side by side
     p, r = api.compute_threshold(a.set, _solid(a), a.lo, a.hi, a.tol, a.N, a.method,
                                  _solver_options(a.solver), a.output)
     print(threshold_summary(r, p, a.output))
@@ -107,7 +107,7 @@ def cmd_validate(a):
 
 
 def cmd_run(a):
-    warmup.for_run(a.config, a.set, a.output)         # on a cold cache, compile in parallel first
+    warmup.for_run(a.config, a.set, a.output)         # on a cold cache, compile side by side
     cfg, summary = api.compute_run(a.config, a.set, a.output, progress=not a.quiet, restart=a.restart)
     print(run_summary(cfg, summary))
     return 0

@@ -51,12 +51,13 @@ STEADY_KERNELS = {False: ("meso_ddt.steady.path", "march"), True: ("meso_ddt.ste
 
 # the tiny runs of the children: cells of the bulk's run, of the spheres' chunk
 WARM_CELLS = 16
-# seconds, measured on 2 quiet cores (bench_first_run.py): the cold compile
-# of each group alone, of the steady chain, and a warm start of the
-# reference run / of a threshold (imports, cache loads); the printed line's
-# estimates
-COMPILE_S = {"bulk": 20.0, "spheres": 16.0, "steady": 21.0}
-WARM_START_S = {"run": 1.5, "steady": 1.5}
+# the printed line's estimates (s, 2 quiet cores): the cold compile of each
+# run group alone (bulk, spheres; side by side the larger one), of the
+# steady chain with its halves side by side (21 s serially, the sphere step
+# ~45 % of it overlapped with the end state and bulk step ~20 %), and a warm
+# start (imports, cache loads) of a run / a steady command
+COMPILE_S = {"bulk": 20.0, "spheres": 16.0, "steady": 17.0}
+WARM_START_S = {"run": 2.0, "steady": 1.5}
 
 
 def enabled() -> bool:
@@ -106,6 +107,16 @@ def compiling_line(compile_s: float, warm_s: float) -> str:
             f"{warm_s:.0f} s")
 
 
+def _say(line: str, stream) -> None:
+    """``line`` to ``stream``; by default to stderr where it is a terminal
+    (as the progress bar: a log or a captured stream gets nothing)."""
+    if stream is None:
+        stream = sys.stderr
+        if not getattr(stream, "isatty", lambda: False)():
+            return
+    print(line, file=stream, flush=True)
+
+
 def before_run(cfg, quiet: bool = False, stream=None) -> float:
     """Before the tube run ``cfg``: on a cold cache, say so in one line
     (unless ``quiet``) and compile the cold groups in parallel processes;
@@ -117,9 +128,8 @@ def before_run(cfg, quiet: bool = False, stream=None) -> float:
     groups = cold_groups(cfg)
     if not groups:
         return 0.0
-    stream = sys.stderr if stream is None else stream
     if not quiet:
-        print(compiling_line(max(COMPILE_S[g] for g in groups), WARM_START_S["run"]), file=stream, flush=True)
+        _say(compiling_line(max(COMPILE_S[g] for g in groups), WARM_START_S["run"]), stream)
     if len(groups) == 1:                         # nothing to overlap: the run compiles it
         return 0.0
     t0 = time.perf_counter()
@@ -132,8 +142,10 @@ def before_run(cfg, quiet: bool = False, stream=None) -> float:
         procs = start_groups(groups[1:], path)
         try:
             _compile_quietly(groups[0], tomllib.loads(text))
-        finally:
-            wait_groups(procs)
+        except BaseException:                    # Ctrl-C: the children go too, at once
+            stop_groups(procs)
+            raise
+        wait_groups(procs)
     return time.perf_counter() - t0
 
 
@@ -158,8 +170,7 @@ def before_steady(params, quiet: bool = False, stream=None) -> float:
     if is_cached(_kernel(STEADY_KERNELS[melt])):
         return 0.0
     if not quiet:
-        print(compiling_line(COMPILE_S["steady"], WARM_START_S["steady"]),
-              file=sys.stderr if stream is None else stream, flush=True)
+        _say(compiling_line(COMPILE_S["steady"], WARM_START_S["steady"]), stream)
     t0 = time.perf_counter()
     from .sphere.driver import sphere_step, sphere_step_melt
     procs = {}
@@ -167,8 +178,10 @@ def before_steady(params, quiet: bool = False, stream=None) -> float:
         procs = start_groups(["sphere_step"], "melt" if melt else "plain")
     try:
         _compile_quietly("steady_bulk", p)
-    finally:
-        wait_groups(procs)
+    except BaseException:                        # Ctrl-C: the child goes too, at once
+        stop_groups(procs)
+        raise
+    wait_groups(procs)
     return time.perf_counter() - t0
 
 
@@ -190,10 +203,15 @@ def wait_groups(procs) -> dict:
     try:
         return {g: p.wait() for g, p in procs.items()}
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+        stop_groups(procs)
+
+
+def stop_groups(procs) -> None:
+    """Kill the processes of :func:`start_groups` still running."""
+    for p in procs.values():
+        if p.poll() is None:
+            p.kill()
+            p.wait()
 
 
 # -- the commands' start ------------------------------------------------------
@@ -206,7 +224,7 @@ def for_run(config, set=None, output=None) -> float:
     from . import api
     from .output import check_writable
     from .params import ParameterError
-    if check_writable(output, probe=False):
+    if check_writable(output):                  # the command's own check (a real block written)
         return 0.0
     try:
         cfg = api.run_config(config, set)
@@ -215,13 +233,17 @@ def for_run(config, set=None, output=None) -> float:
     return before_run(cfg)
 
 
-def for_steady(set=None, values=None, method="numba") -> float:
+def for_steady(set=None, values=None, method="numba", output=None) -> float:
     """``meso-ddt steady``/``threshold``'s start: :func:`before_steady`
-    of the parameters ``set``/``values``; bad ones are left to the command."""
+    of the parameters ``set``/``values``; bad ones, or an ``output`` that
+    cannot be written, are left to the command."""
     if not enabled() or method != "numba":
         return 0.0
     from . import api
+    from .output import check_writable
     from .params import ParameterError
+    if output is not None and check_writable(output):
+        return 0.0
     try:
         p = api.parameters(set, **(values or {}))
     except ParameterError:

@@ -111,6 +111,18 @@ def test_bad_command_left_to_the_command(monkeypatch, tmp_path):
     assert warmup.for_run(REF, None, str(tmp_path / "no" / "such" / "x.nc")) == 0.0
     assert warmup.for_run(REF, None, None) == 0.0
     assert warmup.for_steady(["phi0=2"]) == 0.0
+    monkeypatch.setattr(warmup, "before_steady", lambda p: pytest.fail("warmed up a bad command"))
+    assert warmup.for_steady(None, None, "numba", "/proc/meso_ddt_test.nc") == 0.0
+    assert warmup.for_steady(None, None, "scipy") == 0.0
+
+
+def test_the_line_goes_to_a_terminal_only(monkeypatch, capsys):
+    """By default the line goes to stderr where it is a terminal, as the
+    progress bar: a captured or logged stream gets nothing."""
+    monkeypatch.setattr(warmup, "enabled", lambda: True)
+    monkeypatch.setattr(warmup, "cold_groups", lambda cfg: ["spheres"])
+    warmup.before_run(load_config(REF))
+    assert capsys.readouterr().err == ""
 
 
 def test_steady_halves_are_the_paths_own_specializations():
@@ -139,3 +151,26 @@ def test_cold_steady_says_one_line_and_splits_the_chain(monkeypatch):
     warmup.before_steady(None, stream=out)
     assert calls == [("start", ["sphere_step"], "plain"), ("here", "off"), ("wait",)]
     assert out.getvalue().startswith("compiling kernels once, about ")
+
+
+def test_interrupt_stops_the_children(monkeypatch):
+    """Ctrl-C while this process compiles its group: the child is killed
+    at once, not waited for."""
+    import subprocess
+    import sys
+    procs = {}
+
+    def start(groups, arg):
+        procs["spheres"] = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+        return procs
+
+    def interrupted(data):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(warmup, "enabled", lambda: True)
+    monkeypatch.setattr(warmup, "cold_groups", lambda cfg: ["bulk", "spheres"])
+    monkeypatch.setattr(warmup, "start_groups", start)
+    monkeypatch.setitem(warmup.GROUPS, "bulk", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        warmup.before_run(load_config(REF), quiet=True)
+    assert procs["spheres"].poll() is not None
