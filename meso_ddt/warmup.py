@@ -12,10 +12,12 @@ for the spheres), and waits; the run then finds every kernel compiled or
 in the cache. Serially the compile costs the sum of the groups, side by
 side about the larger one.
 
-The steady commands (``steady``, ``threshold``) compile one chain: the
-path's ``march`` calls the sphere step and the path's bulk step.
-:func:`before_steady` compiles the sphere step (the larger half) in a child
-and the bulk step here, by signature, then leaves ``march`` to the command.
+The steady commands (``steady``, ``threshold``) compile one chain (the
+path's ``march`` calls the sphere step and the path's bulk step):
+:func:`before_steady` only says the line. Split in two processes (the
+sphere step in a child, by signature) the chain gained nothing: ``march``
+links and optimises the sphere step's code again, and each process compiles
+Numba's own helpers (``np.empty``, ``max``, ...) afresh.
 
 The check for a cold cache is cheap: the cache index of each group's main
 kernel (:data:`BULK_KERNELS`, :data:`SPHERE_KERNEL`,
@@ -27,7 +29,7 @@ compiled with the same types, only earlier and elsewhere. A group that
 fails here is left to the command, which meets the error itself.
 ``MESO_DDT_WARMUP=0`` turns the warm-up off.
 
-    python -m meso_ddt.warmup GROUP ARG     # one group (the child process)
+    python -m meso_ddt.warmup GROUP CONFIG.toml     # one group (the child process)
 """
 from __future__ import annotations
 
@@ -53,10 +55,9 @@ STEADY_KERNELS = {False: ("meso_ddt.steady.path", "march"), True: ("meso_ddt.ste
 WARM_CELLS = 16
 # the printed line's estimates (s, 2 quiet cores): the cold compile of each
 # run group alone (bulk, spheres; side by side the larger one), of the
-# steady chain with its halves side by side (21 s serially, the sphere step
-# ~45 % of it overlapped with the end state and bulk step ~20 %), and a warm
-# start (imports, cache loads) of a run / a steady command
-COMPILE_S = {"bulk": 20.0, "spheres": 16.0, "steady": 17.0}
+# steady chain, and a warm start (imports, cache loads) of a run / a steady
+# command
+COMPILE_S = {"bulk": 20.0, "spheres": 16.0, "steady": 21.0}
 WARM_START_S = {"run": 2.0, "steady": 1.5}
 
 
@@ -74,12 +75,11 @@ def _kernel(where):
     return getattr(import_module(module), name)
 
 
-def is_cached(kernel, python: bool = True) -> bool:
+def is_cached(kernel) -> bool:
     """True if the Numba cache holds a specialization of ``kernel`` (a
-    :class:`meso_ddt._numba.Kernel`: as Python calls it, or with ``python
-    = False`` as kernels call it) compiled from its current source: its
-    index file is read, nothing is loaded."""
-    disp = getattr(kernel, "py_twin", kernel) if python else kernel
+    :class:`meso_ddt._numba.Kernel`, as Python calls it) compiled from its
+    current source: its index file is read, nothing is loaded."""
+    disp = getattr(kernel, "py_twin", kernel)
     cache = getattr(disp, "_cache", None)
     cache_file = getattr(cache, "_cache_file", None)
     if cache_file is None:                       # no on-disk cache: never warm
@@ -156,42 +156,30 @@ def _compile_quietly(group, data) -> None:
         pass
 
 
-def before_steady(params, quiet: bool = False, stream=None) -> float:
-    """Before a steady solve of ``params`` on a cold cache: one line
-    (unless ``quiet``), then the sphere step compiled in a child process
-    while this one compiles the path's bulk step; the path's ``march``,
-    which calls both, then compiles in the command. Returns the wall time
-    spent (s; 0 on a warm cache)."""
+def before_steady(params, quiet: bool = False, stream=None) -> bool:
+    """Before a steady solve of ``params`` on a cold cache: the one line
+    (unless ``quiet``); True if cold. The steady chain is compiled by the
+    command itself: split in two processes it gained nothing (the path's
+    ``march`` links and optimises the sphere step again, and each process
+    compiles Numba's own helpers afresh; README, "Numba cache")."""
     if not enabled():
-        return 0.0
+        return False
     from .params import Params
-    p = params or Params()
-    melt = p.melt != "off"
+    melt = (params or Params()).melt != "off"
     if is_cached(_kernel(STEADY_KERNELS[melt])):
-        return 0.0
+        return False
     if not quiet:
         _say(compiling_line(COMPILE_S["steady"], WARM_START_S["steady"]), stream)
-    t0 = time.perf_counter()
-    from .sphere.driver import sphere_step, sphere_step_melt
-    procs = {}
-    if not is_cached(sphere_step_melt if melt else sphere_step, python=False):
-        procs = start_groups(["sphere_step"], "melt" if melt else "plain")
-    try:
-        _compile_quietly("steady_bulk", p)
-    except BaseException:                        # Ctrl-C: the child goes too, at once
-        stop_groups(procs)
-        raise
-    wait_groups(procs)
-    return time.perf_counter() - t0
+    return True
 
 
-def start_groups(groups, arg) -> dict:
-    """Start one process per group compiling it (``arg``: the run file of
-    the run groups, ``melt``/``plain`` for the sphere step): {group: Popen}."""
+def start_groups(groups, config_path) -> dict:
+    """Start one process per group compiling it for the run file
+    ``config_path``: {group: Popen}."""
     env = dict(os.environ)
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")   # this copy of meso_ddt
-    return {g: subprocess.Popen([sys.executable, "-m", "meso_ddt.warmup", g, arg], env=env,
+    return {g: subprocess.Popen([sys.executable, "-m", "meso_ddt.warmup", g, config_path], env=env,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
             for g in groups}
@@ -233,36 +221,34 @@ def for_run(config, set=None, output=None) -> float:
     return before_run(cfg)
 
 
-def for_steady(set=None, values=None, method="numba", output=None) -> float:
+def for_steady(set=None, values=None, method="numba", output=None) -> bool:
     """``meso-ddt steady``/``threshold``'s start: :func:`before_steady`
     of the parameters ``set``/``values``; bad ones, or an ``output`` that
     cannot be written, are left to the command."""
     if not enabled() or method != "numba":
-        return 0.0
+        return False
     from . import api
     from .output import check_writable
     from .params import ParameterError
     if output is not None and check_writable(output):
-        return 0.0
+        return False
     try:
         p = api.parameters(set, **(values or {}))
     except ParameterError:
-        return 0.0
+        return False
     return before_steady(p)
 
 
 def for_test_session() -> float:
     """A test session's start (``pytest_sessionstart`` in tests/conftest.py
-    may call it): on a cold cache, the reference run's groups, then the
-    steady chain's halves, compiled as for a first run, quietly. Returns
-    the wall time spent (s)."""
-    from .params import Params
+    may call it): on a cold cache, the reference run's groups compiled as
+    for a first run, quietly. Returns the wall time spent (s)."""
     from .transient.config import load_config
     ref = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "runs",
                        "hmx_piston_85p6.toml")
     if not enabled() or not os.path.exists(ref):
         return 0.0
-    return before_run(load_config(ref), quiet=True) + before_steady(Params(), quiet=True)
+    return before_run(load_config(ref), quiet=True)
 
 
 # -- the children ---------------------------------------------------------------
@@ -305,45 +291,12 @@ def compile_spheres(data: dict) -> None:
         pass
 
 
-# the sphere step's arguments as the steady path and the spheres' chunk pass
-# them: (T, lam, stp, grid, F, sp, wk, bufs, res), float64 arrays in C order
-# of these dimensions
-_SPHERE_STEP_DIMS = (1, 1, 1, 2, 2, 1, 2, 2, 1)
-
-
-def compile_sphere_step(melt: bool) -> None:
-    """The steady chain's larger half: the sphere step (with melting if
-    ``melt``), as kernels call it."""
-    from numba import types
-
-    from .sphere.driver import sphere_step, sphere_step_melt
-    arr = {1: types.float64[::1], 2: types.float64[:, ::1]}
-    (sphere_step_melt if melt else sphere_step).compile(tuple(arr[d] for d in _SPHERE_STEP_DIMS))
-
-
-def compile_steady_bulk(params) -> None:
-    """The steady chain's other half: the end state (the model's Python
-    face, which the solve calls first) and the path's bulk step for the
-    model of ``params``, as ``march`` calls it."""
-    from numba import types
-
-    from .model import model_for
-    from .steady.endstate import end_state
-    from .steady.path import bulk_advance
-    end_state(85.6, params)
-    v, f = types.float64[::1], types.float64
-    bulk_advance.compile((v, f, f, v, bulk_advance.typeof_pyval(model_for(params).m), f))
-
-
-GROUPS = {"bulk": compile_bulk, "spheres": compile_spheres, "steady_bulk": compile_steady_bulk}
+GROUPS = {"bulk": compile_bulk, "spheres": compile_spheres}
 
 
 def main(argv=None) -> int:
-    group, arg = (sys.argv[1:] if argv is None else argv)[:2]
-    if group == "sphere_step":
-        compile_sphere_step(arg == "melt")
-        return 0
-    with open(arg, "rb") as f:
+    group, path = (sys.argv[1:] if argv is None else argv)[:2]
+    with open(path, "rb") as f:
         data = tomllib.load(f)
     GROUPS[group](data)
     return 0

@@ -16,11 +16,10 @@ reports itself (``compile`` in its summary: the run's own, after the
 parallel warm-up of meso_ddt.warmup). ``--compare`` adds the cold commands
 with the warm-up off (``MESO_DDT_WARMUP=0``: every group compiled in the run, one
 after the other). ``--groups`` times instead each kernel group of the
-warm-up alone, cold, in a process of its own (the run's bulk and spheres,
-the steady chain's sphere step and bulk step, and the whole steady chain):
-on a loaded machine their CPU times say what the parallel compile gives on
-quiet cores (the larger group of a pair, where the serial compile costs
-their sum). Targets on 2 cores: cold threshold <= 10 s, cold
+warm-up alone, cold, in a process of its own (the run's bulk and spheres;
+the steady chain, for scale): on a loaded machine their CPU times say what
+the parallel compile gives on quiet cores (the larger group of the pair,
+where the serial compile costs their sum). Targets on 2 cores: cold threshold <= 10 s, cold
 reference run <= 20 s, warm reference run < 3 s, end to end.
 """
 import argparse
@@ -65,11 +64,8 @@ def run_cli(args, cache_dir, threads=None, warmup=True):
 GROUP_CODE = {
     "run: bulk": "from meso_ddt import warmup; warmup.main(['bulk', {cfg!r}])",
     "run: spheres": "from meso_ddt import warmup; warmup.main(['spheres', {cfg!r}])",
-    "steady: sphere step": "from meso_ddt import warmup; warmup.main(['sphere_step', 'plain'])",
-    "steady: bulk step": "from meso_ddt import warmup; from meso_ddt.params import DEFAULT; "
-                         "warmup.compile_steady_bulk(DEFAULT)",
-    "steady: all (warm)": "from meso_ddt.params import DEFAULT; from meso_ddt.steady.solver import warm; "
-                          "warm(DEFAULT)",
+    "steady chain": "from meso_ddt.params import DEFAULT; from meso_ddt.steady.solver import warm; "
+                    "warm(DEFAULT)",
 }
 
 
@@ -92,6 +88,21 @@ def bench_groups(out, threads=None):
         print(f"{name:24s} {time.perf_counter() - t0:8.2f} {_child_cpu() - c0:8.2f}", flush=True)
 
 
+def bytecode_note() -> str:
+    """Whether meso_ddt's modules start from bytecode: without .pyc files
+    (PYTHONDONTWRITEBYTECODE set and none compiled) every process compiles
+    them from source, part of every start."""
+    import glob
+    mods = glob.glob(os.path.join(ROOT, "meso_ddt", "**", "*.py"), recursive=True)
+    tag = sys.implementation.cache_tag
+    have = sum(os.path.exists(os.path.join(os.path.dirname(m), "__pycache__",
+                                           f"{os.path.basename(m)[:-3]}.{tag}.pyc")) for m in mods)
+    flag = "set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"
+    return (f"bytecode: {have} of {len(mods)} meso_ddt modules have a .pyc; PYTHONDONTWRITEBYTECODE {flag}"
+            + (" (each start compiles the rest from source; python -m compileall meso_ddt writes them)"
+               if have < len(mods) and flag == "set" else ""))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per case")
@@ -101,6 +112,7 @@ def main():
     ap.add_argument("--threads", type=int, default=None, help="NUMBA_NUM_THREADS for the commands")
     a = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start", flush=True)
+    print(bytecode_note(), flush=True)
     out = tempfile.mkdtemp(prefix="bench_first_run_")
     if a.groups:
         bench_groups(out, a.threads)

@@ -110,10 +110,10 @@ def test_bad_command_left_to_the_command(monkeypatch, tmp_path):
     assert warmup.for_run(REF, ["grid.dx=abc"], str(tmp_path / "x.nc")) == 0.0
     assert warmup.for_run(REF, None, str(tmp_path / "no" / "such" / "x.nc")) == 0.0
     assert warmup.for_run(REF, None, None) == 0.0
-    assert warmup.for_steady(["phi0=2"]) == 0.0
     monkeypatch.setattr(warmup, "before_steady", lambda p: pytest.fail("warmed up a bad command"))
-    assert warmup.for_steady(None, None, "numba", "/proc/meso_ddt_test.nc") == 0.0
-    assert warmup.for_steady(None, None, "scipy") == 0.0
+    assert not warmup.for_steady(["phi0=2"])
+    assert not warmup.for_steady(None, None, "numba", "/proc/meso_ddt_test.nc")
+    assert not warmup.for_steady(None, None, "scipy")
 
 
 def test_the_line_goes_to_a_terminal_only(monkeypatch, capsys):
@@ -125,32 +125,13 @@ def test_the_line_goes_to_a_terminal_only(monkeypatch, capsys):
     assert capsys.readouterr().err == ""
 
 
-def test_steady_halves_are_the_paths_own_specializations():
-    """The sphere step and the path's bulk step compiled by signature are
-    the ones ``march`` calls: a steady solve afterwards adds none."""
-    from meso_ddt.params import DEFAULT
-    from meso_ddt.sphere.driver import sphere_step
-    from meso_ddt.steady import solve
-    from meso_ddt.steady.path import bulk_advance
-    warmup.compile_sphere_step(False)
-    warmup.compile_steady_bulk(DEFAULT)
-    before = (len(sphere_step.overloads), len(bulk_advance.overloads))
-    assert before[0] >= 1 and before[1] >= 1
-    solve(85.6, DEFAULT, inert=True, N=8, record=False, t_obs=1e-6)
-    assert (len(sphere_step.overloads), len(bulk_advance.overloads)) == before
-
-
-def test_cold_steady_says_one_line_and_splits_the_chain(monkeypatch):
-    calls = []
+def test_cold_steady_says_one_line(monkeypatch):
     monkeypatch.setattr(warmup, "enabled", lambda: True)
-    monkeypatch.setattr(warmup, "is_cached", lambda kernel, python=True: False)
-    monkeypatch.setattr(warmup, "start_groups", lambda groups, arg: calls.append(("start", groups, arg)) or {})
-    monkeypatch.setattr(warmup, "wait_groups", lambda procs: calls.append(("wait",)) or {})
-    monkeypatch.setitem(warmup.GROUPS, "steady_bulk", lambda p: calls.append(("here", p.melt)))
+    monkeypatch.setattr(warmup, "is_cached", lambda kernel: False)
+    monkeypatch.setattr(warmup, "start_groups", lambda *a: pytest.fail("the steady chain is compiled in one process"))
     out = io.StringIO()
-    warmup.before_steady(None, stream=out)
-    assert calls == [("start", ["sphere_step"], "plain"), ("here", "off"), ("wait",)]
-    assert out.getvalue().startswith("compiling kernels once, about ")
+    assert warmup.before_steady(None, stream=out)
+    assert out.getvalue().startswith("compiling kernels once, about ") and out.getvalue().count("\n") == 1
 
 
 def test_interrupt_stops_the_children(monkeypatch):
