@@ -119,10 +119,10 @@ def _say(line: str, stream) -> None:
 
 def before_run(cfg, quiet: bool = False, stream=None) -> float:
     """Before the tube run ``cfg``: on a cold cache, say so in one line
-    (unless ``quiet``) and compile the cold groups in parallel processes;
-    returns the wall time spent (s; 0 on a warm cache). A group whose
-    process fails is left to the run to compile (its error is the run's to
-    report)."""
+    (unless ``quiet``) and, if both groups are cold, compile them side by
+    side (the first here, the second in a child process); returns the wall
+    time spent (s; 0 when nothing was compiled here). A group that fails
+    is left to the run to compile (its error is the run's to report)."""
     if not enabled():
         return 0.0
     groups = cold_groups(cfg)
