@@ -6,7 +6,7 @@ runs/hmx_piston_85p6.toml``, each in a new process with a fresh, empty
 Numba cache directory (cold), then again with that directory (warm: every
 kernel loaded from the cache), in one run.
 
-    python scripts/bench_first_run.py [--repeat 2] [--skip-run] [--compare] [--threads N]
+    python scripts/bench_first_run.py [--repeat 2] [--skip-run | --skip-threshold] [--compare] [--threads N]
     python scripts/bench_first_run.py --groups
 
 Prints, per case, the end-to-end wall time and the CPU time of the
@@ -107,6 +107,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=1, help="cold/warm pairs per case")
     ap.add_argument("--skip-run", action="store_true", help="the threshold only")
+    ap.add_argument("--skip-threshold", action="store_true", help="the reference run only")
     ap.add_argument("--groups", action="store_true", help="each warm-up group alone, cold")
     ap.add_argument("--compare", action="store_true", help="also the cold commands without the warm-up")
     ap.add_argument("--threads", type=int, default=None, help="NUMBA_NUM_THREADS for the commands")
@@ -118,9 +119,11 @@ def main():
         bench_groups(out, a.threads)
         print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end")
         return
-    cases = [("threshold", THRESHOLD, True)]
-    if a.compare:
-        cases.append(("threshold (no warm-up)", THRESHOLD, False))
+    cases = []
+    if not a.skip_threshold:
+        cases.append(("threshold", THRESHOLD, True))
+        if a.compare:
+            cases.append(("threshold (no warm-up)", THRESHOLD, False))
     if not a.skip_run:
         ref = ["run", "runs/hmx_piston_85p6.toml", "-o", os.path.join(out, "ref.nc"), "-q"]
         cases.append(("run", ref, True))
