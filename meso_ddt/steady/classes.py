@@ -11,8 +11,9 @@ marched by the same kernel. The bed ignites when a class with
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from .. import classes as cl
 from .. import localization as loc
@@ -21,6 +22,9 @@ from ..params import ParameterError
 from ..tomlio import params_toml
 from . import path
 from .problem import STATUS_MESSAGES, SteadySolverError, accepted_rows, build_dataset, run_path, setup
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray
+    import xarray as xr
 
 IGNITED = (path.ST_IGNITED_LAM, path.ST_IGNITED_TCUT)
 

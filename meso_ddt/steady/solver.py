@@ -4,13 +4,17 @@
 """
 from __future__ import annotations
 
-import xarray as xr
+from typing import TYPE_CHECKING
+
 
 from ..classes import is_polydisperse
 from ..params import DEFAULT, Params, ParameterError
 from . import classes, path
 from .problem import (STATUS_MESSAGES, PathProblem, SteadyOptions, SteadySolverError, _options,  # noqa: F401
                       build_dataset, run_path, setup)
+
+if TYPE_CHECKING:          # imported where used: `meso-ddt run` never loads xarray (or pandas)
+    import xarray as xr
 
 
 def solve(u_p: float, params: Params | None = None, inert: bool = False, N: int = 100,
