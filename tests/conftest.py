@@ -1,6 +1,7 @@
 import os
 import sys
 
+import pytest
 from hypothesis import settings
 
 # tests/ mirrors the package (tests/transient/test_implicit.py tests
@@ -23,3 +24,36 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
 settings.register_profile("dev")
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+# The steady solutions several test files assert on, computed once per
+# session (each is seconds of solver time, and the threshold a bisection of
+# about 17 solves): closure A, incompressible, N = 100, the paper's
+# Section 4 case (tests/steady/test_solver.py, tests/closures/test_closure_b.py).
+@pytest.fixture(scope="session")
+def steady_inert_a():
+    """``solve(85.6, inert=True)``: the inert wave of the paper's Section 4."""
+    from meso_ddt.steady import solve
+    return solve(85.6, inert=True)
+
+
+@pytest.fixture(scope="session")
+def steady_threshold_a():
+    """``threshold()``: the reference ignition threshold (N = 100, tol =
+    0.01 m/s, DESIGN 5: 85.59 m/s)."""
+    from meso_ddt.steady import threshold
+    return threshold()
+
+
+@pytest.fixture(scope="session")
+def loopback():
+    """One 2-worker process cluster on 127.0.0.1 (helpers.loopback_cluster,
+    as the package starts one) for every test that passes a scheduler
+    address or a client: each worker process starts, imports the package
+    and loads the Numba cache once per session instead of once per test
+    file. Tests of the package starting its own cluster (``n_workers=``,
+    ``--workers``), of TLS or of a failing scheduler keep their own."""
+    from helpers import loopback_cluster
+    cluster = loopback_cluster(2)
+    yield cluster
+    cluster.close()

@@ -90,10 +90,38 @@ def loopback_cluster(n_workers):
                         dashboard_address=None, scheduler_kwargs=LOCAL_SCHEDULER_KWARGS, env=WORKER_ENV)
 
 
-def cf_errors(path) -> list[str]:
-    """The errors (high-priority findings) of the CF-1.11 checker
-    (compliance-checker, as ``compliance-checker --test=cf:1.11 FILE``)
-    on the netCDF file ``path``; [] when it has none."""
+# The CF-1.11 checks whose findings are functions of a file's structure
+# alone: its dimensions (names, unlimited or not), its variables (names,
+# types, dimensions, every attribute with its value) and the global
+# attributes the checker reads to classify variables (CF_GLOBALS); they read
+# no data values (compliance-checker 6.1's cf/cf_1_6.py and cf/util.py use
+# only ``len(var.dimensions)`` and ``var.ndim`` of the shapes). Together they
+# are over 90 % of the checker's time on a transient file (56 variables:
+# about 15 s on 2 cores), so they run once per structure per session, and
+# another file of the same structure (another case of the same kind) gets
+# their findings with only the data-reading checks run on it.
+CF_STRUCTURAL = ("check_grid_coordinates", "check_reduced_horizontal_grid", "check_duplicate_axis",
+                 "check_aux_coordinates", "check_coordinates_attribute_format", "check_units",
+                 "check_standard_name", "check_spatiotemporal_dims_have_coordinate_vars")
+CF_GLOBALS = ("Conventions", "featureType", "platform", "instrument", "standard_name_vocabulary")
+_CF_STRUCTURAL_FINDINGS: dict = {}      # cf_structure(path) -> errors of the CF_STRUCTURAL checks
+
+
+def cf_structure(path) -> tuple:
+    """What the CF_STRUCTURAL checks read of the netCDF file ``path``, as a
+    hashable value: equal for two files, equal findings."""
+    import netCDF4
+    with netCDF4.Dataset(str(path)) as nc:
+        glob = tuple((k, str(nc.getncattr(k))) for k in CF_GLOBALS if k in nc.ncattrs())
+        dims = tuple((k, d.isunlimited()) for k, d in nc.dimensions.items())
+        var = tuple((k, str(v.dtype), v.dimensions, tuple((a, repr(v.getncattr(a))) for a in v.ncattrs()))
+                    for k, v in nc.variables.items())
+    return glob, dims, var
+
+
+def _cf_run(path, **select) -> list[str]:
+    """The high-priority findings of the CF-1.11 checker's checks chosen by
+    ``select`` (``include_checks`` or ``skip_checks`` of CheckSuite.run_all)."""
     import warnings
 
     with warnings.catch_warnings():
@@ -104,7 +132,7 @@ def cf_errors(path) -> list[str]:
         suite.load_all_available_checkers()
         ds = suite.load_dataset(str(path))
         try:
-            results, failures = suite.run_all(ds, ["cf:1.11"], skip_checks=[])["cf:1.11"]
+            results, failures = suite.run_all(ds, ["cf:1.11"], **select)["cf:1.11"]
         finally:
             ds.close()
     assert not failures, f"the checker itself failed on {path}: {failures}"
@@ -115,6 +143,18 @@ def cf_errors(path) -> list[str]:
         if r.weight == BaseCheck.HIGH and not passed:
             out.extend(r.msgs or [r.name])
     return out
+
+
+def cf_errors(path) -> list[str]:
+    """The errors (high-priority findings) of the CF-1.11 checker
+    (compliance-checker, as ``compliance-checker --test=cf:1.11 FILE``)
+    on the netCDF file ``path``; [] when it has none. Every check runs on
+    the file, except that the CF_STRUCTURAL checks' findings are taken from
+    an earlier file of the same cf_structure where there was one."""
+    key = cf_structure(path)
+    if key not in _CF_STRUCTURAL_FINDINGS:
+        _CF_STRUCTURAL_FINDINGS[key] = _cf_run(path, include_checks=list(CF_STRUCTURAL))
+    return _CF_STRUCTURAL_FINDINGS[key] + _cf_run(path, skip_checks=list(CF_STRUCTURAL))
 
 
 def group_as_file(path, group, out) -> str:

@@ -52,6 +52,34 @@ def test_each_sweep_group_has_no_cf_errors(tmp_path):
         assert cf_errors(group_as_file(_ref("sweep"), g, tmp_path / f"{g}.nc")) == [], g
 
 
+def test_the_cf_check_of_a_file_of_a_known_structure_is_the_full_check(tmp_path):
+    """cf_errors (tests/helpers.py) takes the structure-only checks' findings
+    from the first file of a structure: a second file of that structure
+    with other data gets them (a bad unit) and its own data's findings (a
+    coordinate out of order), as the checker's full run on it does; a file
+    of another structure (the unit fixed) is checked afresh."""
+    from helpers import _cf_run, cf_structure
+
+    def write(name, x, units):
+        with netCDF4.Dataset(tmp_path / name, "w") as nc:
+            nc.Conventions = "CF-1.11"
+            nc.createDimension("x", len(x))
+            v = nc.createVariable("x", "f8", ("x",))
+            v.units, v.long_name, v[:] = "m", "position", x
+            w = nc.createVariable("p", "f8", ("x",))
+            w.units, w.long_name, w[:] = units, "pressure", 1.0
+        return tmp_path / name
+
+    bad_unit = 'units for p, "wibbles" are not recognized by UDUNITS'
+    unordered = 'Coordinate variable "x" must be strictly monotonic'
+    a, b = write("a.nc", [0.0, 1.0, 2.0], "wibbles"), write("b.nc", [0.0, 2.0, 1.0], "wibbles")
+    c = write("c.nc", [0.0, 2.0, 1.0], "Pa")
+    assert cf_structure(a) == cf_structure(b) != cf_structure(c)
+    assert cf_errors(a) == [bad_unit]
+    assert sorted(cf_errors(b)) == sorted(_cf_run(b, skip_checks=[])) == sorted([bad_unit, unordered])
+    assert cf_errors(c) == [unordered]
+
+
 def test_sweep_groups_embed_their_settings_as_toml():
     """One encoding of embedded settings, TOML: the root's ``config`` and
     each group's ``settings`` (parameters, baseline changes, solver) and

@@ -16,8 +16,10 @@ CLOSURES = ["A", "B"]
 
 
 @pytest.fixture(scope="module", params=CLOSURES)
-def inert(request):
+def inert(request, steady_inert_a):
     p = Params(closure=request.param)
+    if p == Params():                     # closure A: the session's solve(85.6, inert=True, N=100)
+        return p, steady_inert_a
     return p, solve(85.6, p, inert=True, N=100)
 
 
@@ -54,9 +56,11 @@ def test_reference_values(inert):
 
 
 @pytest.mark.parametrize("closure", CLOSURES)
-def test_reference_threshold(closure):
+def test_reference_threshold(closure, steady_threshold_a):
     """Paper: 85.6 m/s does not ignite, 85.7 does; DESIGN 5 (N = 100): 85.59 m/s."""
-    assert threshold(Params(closure=closure)).u_p_threshold == pytest.approx(85.59, abs=0.05)
+    p = Params(closure=closure)
+    r = steady_threshold_a if p == Params() else threshold(p)      # closure A: the session's threshold()
+    assert r.u_p_threshold == pytest.approx(85.59, abs=0.05)
 
 
 def test_the_kernel_runs_the_chosen_closure(inert):

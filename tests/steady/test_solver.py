@@ -10,8 +10,8 @@ MURN = Params(solid="murnaghan")
 
 
 @pytest.fixture(scope="module")
-def inert():
-    return solve(85.6, inert=True)
+def inert(steady_inert_a):
+    return steady_inert_a                 # solve(85.6, inert=True), tests/conftest.py
 
 
 def test_reference_values_closure_A(inert):
@@ -93,8 +93,8 @@ def test_numba_and_scipy_thresholds_agree():
     assert sc.u_p_threshold == pytest.approx(nb.u_p_threshold, abs=0.02)
 
 
-def test_reference_thresholds():
-    assert threshold().u_p_threshold == pytest.approx(85.59, abs=0.05)
+def test_reference_thresholds(steady_threshold_a):
+    assert steady_threshold_a.u_p_threshold == pytest.approx(85.59, abs=0.05)
     assert threshold(Params(R=2.5e-6)).u_p_threshold == pytest.approx(385.7, abs=1.0)
 
 
@@ -102,8 +102,8 @@ def test_murnaghan_threshold():
     assert threshold(MURN).u_p_threshold == pytest.approx(85.79, abs=0.02)
 
 
-def test_threshold_bracket_is_honest():
-    r = threshold(tol=0.01)
+def test_threshold_bracket_is_honest(steady_threshold_a):
+    r = steady_threshold_a                # threshold(tol=0.01): tol's default
     assert r.u_p_hi - r.u_p_lo <= 0.01
     assert result(solve(r.u_p_hi, record=False), "ignited") == 1
     assert result(solve(r.u_p_lo, record=False), "ignited") == 0
