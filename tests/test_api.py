@@ -10,7 +10,7 @@ import xarray as xr
 
 import meso_ddt as md
 import reference_cases as rc
-from helpers import SMALL_COUPLED, TINY_TUBE, loopback_cluster
+from helpers import SMALL_COUPLED, TINY_TUBE
 from meso_ddt.cli import main
 
 CLOCK_VARS = ("wall_time", "compile_time")        # per-run timings of a tube threshold
@@ -44,13 +44,11 @@ def assert_same(api: xr.Dataset, cli: xr.Dataset, where="/"):
 
 
 @pytest.fixture(scope="module")
-def cluster():
+def cluster(loopback):
     from dask.distributed import Client
-    c = loopback_cluster(2)
-    client = Client(c)
-    yield c.scheduler_address, client
+    client = Client(loopback)                  # the session's cluster (tests/conftest.py)
+    yield loopback.scheduler_address, client
     client.close()
-    c.close()
 
 
 def test_all_names_resolve():

@@ -26,12 +26,14 @@ values."piston.accel" = {list(ACCELS)}
 
 
 @pytest.fixture(scope="module")
-def swept(tmp_path_factory):
+def swept(tmp_path_factory, loopback):
+    """The map swept on the session's cluster (tests/conftest.py; the
+    package's own LocalCluster is tests/studies/test_transient_sweep.py's)."""
     d = tmp_path_factory.mktemp("imap")
     (d / "base.toml").write_text(BASE)
     (d / "map.toml").write_text(SWEEP)
     out = d / "map.nc"
-    run_sweeps(str(d / "map.toml"), str(out), progress=False, n_workers=2)
+    run_sweeps(str(d / "map.toml"), str(out), progress=False, scheduler=loopback.scheduler_address)
     return d, out
 
 

@@ -213,11 +213,8 @@ values.gamma = [4, 8, 12]
 
 
 @pytest.fixture(scope="module")
-def address():
-    from helpers import loopback_cluster
-    cluster = loopback_cluster(2)
-    yield cluster.scheduler_address
-    cluster.close()
+def address(loopback):
+    return loopback.scheduler_address          # the session's cluster (tests/conftest.py)
 
 
 def _sweep_cfg(tmp_path, top="", name="s.toml", text=SWEEP):

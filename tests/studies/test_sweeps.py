@@ -18,15 +18,10 @@ def write(tmp_path, text, name="cfg.toml"):
 
 
 @pytest.fixture(scope="module")
-def address():
-    """One 2-worker process cluster on 127.0.0.1 shared by the module (each
-    fresh worker pays the Numba cache load once)."""
-    from dask.distributed import LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None,
-                           scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
-    yield cluster.scheduler_address
-    cluster.close()
+def address(loopback):
+    """The session's 2-worker process cluster on 127.0.0.1 (tests/conftest.py:
+    each fresh worker pays the Numba cache load once)."""
+    return loopback.scheduler_address
 
 
 def results(tree, name):

@@ -8,7 +8,7 @@ import pytest
 
 from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies import load_config, open_sweeps, run_sweeps, summary_table  # noqa: E402
-from helpers import TINY_TUBE, cf_errors, group_as_file, loopback_cluster  # noqa: E402
+from helpers import TINY_TUBE, cf_errors, group_as_file  # noqa: E402
 
 BASE = TINY_TUBE + "x_face = 5.0e-4\n"          # [spheres] is its last table
 SWEEP = """
@@ -44,10 +44,8 @@ def files(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def address():
-    cluster = loopback_cluster(2)
-    yield cluster.scheduler_address
-    cluster.close()
+def address(loopback):
+    return loopback.scheduler_address          # the session's cluster (tests/conftest.py)
 
 
 def test_config_is_checked_at_once(files):

@@ -15,7 +15,7 @@ from meso_ddt.params import ParameterError  # noqa: E402
 from meso_ddt.studies.tube import tube_threshold  # noqa: E402
 from meso_ddt.transient.config import config_from_dict  # noqa: E402
 from meso_ddt.transient.threshold import threshold  # noqa: E402
-from helpers import TINY_TUBE, cf_errors, loopback_cluster  # noqa: E402
+from helpers import TINY_TUBE, cf_errors  # noqa: E402
 
 TOML = TINY_TUBE
 LO, HI, TOL, X_MIN = 40.0, 80.0, 2.0, 5e-4
@@ -29,13 +29,14 @@ def cfg_path(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def client():
+def client(loopback):
+    """A client of the session's 2-worker cluster (tests/conftest.py): with
+    W = 3 the round's three speeds share two workers, the k-section is the
+    same (W is the k of the k-section, not the number of processes)."""
     from dask.distributed import Client
-    cluster = loopback_cluster(3)
-    c = Client(cluster)
+    c = Client(loopback)
     yield c
     c.close()
-    cluster.close()
 
 
 @pytest.fixture(scope="module")
