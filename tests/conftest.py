@@ -27,9 +27,11 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.ge
 
 
 # The steady solutions several test files assert on, computed once per
-# session (each is seconds of solver time, and the threshold a bisection of
-# about 17 solves): closure A, incompressible, N = 100, the paper's
-# Section 4 case (tests/steady/test_solver.py, tests/closures/test_closure_b.py).
+# session instead of once in each (the threshold is a bisection of about
+# 17 solves; warm, both are well under a second, so the gain is small, but
+# the tests read one result): closure A, incompressible, N = 100, the
+# paper's Section 4 case (tests/steady/test_solver.py,
+# tests/closures/test_closure_b.py).
 @pytest.fixture(scope="session")
 def steady_inert_a():
     """``solve(85.6, inert=True)``: the inert wave of the paper's Section 4."""
