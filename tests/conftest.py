@@ -26,6 +26,15 @@ settings.register_profile("dev")
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 
+def pytest_sessionstart(session):
+    """On a cold Numba cache (a fresh clone, as CI runs), compile the
+    reference run's bulk and sphere kernels side by side before the first
+    test, as a first ``meso-ddt run`` does (meso_ddt.warmup); on a warm
+    cache this returns at once. MESO_DDT_WARMUP=0 turns it off."""
+    from meso_ddt.warmup import for_test_session
+    for_test_session()
+
+
 # The steady solutions several test files assert on, computed once per
 # session instead of once in each (the threshold is a bisection of about
 # 17 solves; warm, both are well under a second, so the gain is small, but
