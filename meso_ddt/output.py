@@ -5,8 +5,8 @@ The rule: **results are variables, settings are attributes.** Every
 number a computation finds about the physics (an end state, a wave
 speed, a peak and where and when, the ignition flag, time and place, a
 threshold and its bracket) is a variable: a 0-d variable for a scalar
-result, named as in :data:`RESULTS`, with ``units`` and ``long_name``
-from the one table :data:`VAR_ATTRS` (flags and counts are integers,
+result, named as in :data:`RESULTS`, with ``units``, ``long_name`` (a
+short label) and ``comment`` (the sentence that defines it) from the one table :data:`VAR_ATTRS` (flags and counts are integers,
 flags with ``flag_values``/``flag_meanings``). Global attributes hold
 the file's CF globals, the settings the computation was given (``u_p``,
 ``drive``, tolerances: the same values as the embedded ``config``, TOML,
@@ -49,18 +49,27 @@ from ._version import __version__
 from .records import result_names
 
 CONVENTIONS = "CF-1.11"
+LONG_NAME_MAX = 40
 REFERENCES = ("K. A. Gonthier, Modeling and analysis of reactive compaction for "
               "granular energetic solids; meso_ddt docs/model.md")
 
-# the one output schema table: name -> (units, long name), for every file kind
+# the one output schema table, for every file kind: name -> (units, long_name)
+# or (units, long_name, comment). CF's long_name is a short label (at most
+# LONG_NAME_MAX characters: it is what xarray's plots put on an axis or a
+# colour bar); the sentence that defines the variable, where a label cannot
+# say it all, is its comment
 VAR_ATTRS = {
     # coordinates
-    "xi": ("m", "position in the wave frame (only differences are physical)"),
-    "t_particle": ("s", "particle time since the start of the path"),
+    "xi": ("m", "wave-frame position",
+           "position in the wave frame (only differences are physical)"),
+    "t_particle": ("s", "particle time",
+                   "particle time since the start of the path"),
     "t_frame": ("s", "time since piston impact"),
-    "t_profile": ("s", "time since piston impact of the radial profiles"),
+    "t_profile": ("s", "time since impact, radial profiles",
+                  "time since piston impact of the radial profiles"),
     "x": ("m", "position of the cell centre"),
-    "r": ("m", "radial position in the localization sphere"),
+    "r": ("m", "radial position in the sphere",
+          "radial position in the localization sphere"),
     "cell": ("1", "Lagrangian cell index from the piston"),
     # bulk fields
     "phi": ("1", "solid volume fraction"),
@@ -71,35 +80,51 @@ VAR_ATTRS = {
     "P": ("Pa", "granular pressure phi P_s"),
     "P_s": ("Pa", "solid pressure"),
     "beta": ("Pa", "intragranular stress"),
-    "T": ("K", "bulk temperature (the sphere volume average, Eq. 17; T0 + (e - e_cold - B)/c_v)"),
-    "lam": ("1", "bulk reaction progress (sphere volume average, Eq. 18)"),
-    "e_diss": ("J kg-1", "cumulative Eq. 5 dissipation per unit mass"),
-    "e_num": ("J kg-1", "cumulative numerical dissipation of the hydro step (thermal energy it adds)"),
+    "T": ("K", "bulk temperature",
+          "bulk temperature (the sphere volume average, Eq. 17; T0 + (e - e_cold - B)/c_v)"),
+    "lam": ("1", "bulk reaction progress",
+            "bulk reaction progress (sphere volume average, Eq. 18)"),
+    "e_diss": ("J kg-1", "cumulative Eq. 5 dissipation",
+               "cumulative Eq. 5 dissipation per unit mass"),
+    "e_num": ("J kg-1", "cumulative numerical dissipation",
+              "cumulative numerical dissipation of the hydro step (thermal energy it adds)"),
     "n": ("m-3", "grain number density"),
     "n_c": ("m-3", "localization site density"),
     # hot-spot sphere
     "r_c": ("m", "localization centre radius"),
-    "S_hat": ("W m-3", "heating rate in the localization centre (Eq. 21)"),
+    "S_hat": ("W m-3", "localization-centre heating rate",
+              "heating rate in the localization centre (Eq. 21)"),
     "T_hat": ("K", "hot-spot sphere temperature"),
     "lam_hat": ("1", "hot-spot sphere reaction progress"),
     "T_hat_max": ("K", "maximum sphere temperature"),
-    "T_hat_centre": ("K", "temperature of the centre cell of the sphere"),
-    "T_hat_peak": ("K", "peak centre hot-spot temperature so far (an ignited sphere, sphere_state 2, "
+    "T_hat_centre": ("K", "sphere centre temperature",
+                     "temperature of the centre cell of the sphere"),
+    "T_hat_peak": ("K", "peak centre hot-spot temperature",
+                   "peak centre hot-spot temperature so far (an ignited sphere, sphere_state 2, "
                         "holds the value of the step that crossed T_cut, the burnt state: no peak)"),
     # melting in the sphere (docs/melting.md)
-    "f_melt": ("1", "melt fraction averaged over the hot-spot sphere"),
-    "r_melt": ("m", "molten radius: outer edge of the melt in the hot-spot sphere"),
-    "e_withheld": ("J kg-1", "cumulative Eq. 5 dissipation withheld from molten material (melt = cap)"),
-    "f_melt_peak": ("1", "peak melt fraction averaged over the hot-spot sphere"),
-    "r_melt_peak": ("m", "peak molten radius of the hot-spot sphere"),
-    "e_uniform": ("J kg-1", "cumulative energy deposited uniformly in the sphere (numerical "
+    "f_melt": ("1", "sphere-averaged melt fraction",
+               "melt fraction averaged over the hot-spot sphere"),
+    "r_melt": ("m", "molten radius",
+               "molten radius: outer edge of the melt in the hot-spot sphere"),
+    "e_withheld": ("J kg-1", "cumulative dissipation withheld (melt)",
+                   "cumulative Eq. 5 dissipation withheld from molten material (melt = cap)"),
+    "f_melt_peak": ("1", "peak sphere-averaged melt fraction",
+                    "peak melt fraction averaged over the hot-spot sphere"),
+    "r_melt_peak": ("m", "peak molten radius",
+                    "peak molten radius of the hot-spot sphere"),
+    "e_uniform": ("J kg-1", "cumulative uniform sphere heating",
+                  "cumulative energy deposited uniformly in the sphere (numerical "
                             "dissipation of the hydro step)"),
-    "sphere_state": ("", "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
+    "sphere_state": ("", "sphere state",
+                     "sphere state: 0 skipped (unforced, uniform), 1 active, 2 ignited (frozen)"),
     # per-cell results of a tube run
-    "t_arr": ("s", "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
+    "t_arr": ("s", "front arrival time",
+              "front arrival time at the cell: first time phi exceeds phi0 + 0.01 (phi_f - phi0), "
                    "the wave's foot (NaN: not arrived)"),
     # per-frame scalars of a tube run
-    "x_front": ("m", "compaction front position (phi at the mid-level between phi0 and phi_f)"),
+    "x_front": ("m", "compaction front position",
+                "compaction front position (phi at the mid-level between phi0 and phi_f)"),
     "x_piston": ("m", "piston face position"),
     "u_piston": ("m s-1", "piston speed"),
     "P_piston": ("Pa", "granular pressure on the piston face"),
@@ -110,78 +135,128 @@ VAR_ATTRS = {
     "P_s_f": ("Pa", "compacted solid pressure"),
     # a tube run's ignition record (docs/output.md) and a tube threshold
     "run": ("1", "index of the run, in the order run"),
-    "round": ("1", "k-section round of the run (0: the bracket check)"),
+    "round": ("1", "k-section round",
+              "k-section round of the run (0: the bracket check)"),
     "u_p": ("m s-1", "piston speed"),
-    "ignited": ("1", "a sphere beyond x_min (x_face) ignited before the run ended"),
-    "ignition_time": ("s", "time of the first ignition beyond x_face, from the piston start"),
-    "ignition_distance": ("m", "distance of the first igniting cell from the piston then"),
-    "ignition_x0": ("m", "initial distance of the first igniting cell from the piston"),
-    "ignition_zone": ("", "zone of the first ignition beyond x_face: face, start-up or "
+    "ignited": ("1", "ignited beyond x_face",
+                "a sphere beyond x_min (x_face) ignited before the run ended"),
+    "ignition_time": ("s", "time of the first ignition beyond x_face",
+                      "time of the first ignition beyond x_face, from the piston start"),
+    "ignition_distance": ("m", "ignition distance from the piston",
+                          "distance of the first igniting cell from the piston then"),
+    "ignition_x0": ("m", "initial distance of the igniting cell",
+                    "initial distance of the first igniting cell from the piston"),
+    "ignition_zone": ("", "zone of the first ignition",
+                      "zone of the first ignition beyond x_face: face, start-up or "
                           "steady-wave (none or empty: no ignition)"),
     "u_piston_at_ignition": ("m s-1", "piston speed at the first ignition"),
-    "D_local_over_D_steady": ("1", "local wave speed at the igniting cell over the steady D"),
+    "D_local_over_D_steady": ("1", "local over steady wave speed",
+                              "local wave speed at the igniting cell over the steady D"),
     "wall_time": ("s", "wall-clock time of the run"),
-    "compile_time": ("s", "wall-clock time spent compiling Numba kernels in this run"),
+    "compile_time": ("s", "Numba compile time",
+                     "wall-clock time spent compiling Numba kernels in this run"),
     "tol": ("m s-1", "tolerance of the threshold bracket"),
-    ("tube_threshold", "u_p_threshold"): ("m s-1", "tube ignition threshold piston speed (bracket midpoint)"),
+    ("tube_threshold", "u_p_threshold"): ("m s-1", "tube ignition threshold piston speed",
+                                          "tube ignition threshold piston speed (bracket midpoint)"),
     # a sweep point (meso_ddt.studies): keyed (file kind, name) where the
     # meaning is narrower than the name's own
-    ("sweep", "u_p_threshold"): ("m s-1", "ignition threshold piston speed (bisection midpoint)"),
+    ("sweep", "u_p_threshold"): ("m s-1", "ignition threshold piston speed",
+                                 "ignition threshold piston speed (bisection midpoint)"),
     "u_p_lo": ("m s-1", "highest piston speed found not to ignite"),
     "u_p_hi": ("m s-1", "lowest piston speed found to ignite"),
-    "n_solves": ("1", "steady solves used by the bisection (-1: none, a failed point)"),
-    "n_runs": ("1", "tube runs used by the bisection (-1: none, a failed point)"),
+    "n_solves": ("1", "steady solves of the bisection",
+                 "steady solves used by the bisection (-1: none, a failed point)"),
+    "n_runs": ("1", "tube runs of the bisection",
+               "tube runs used by the bisection (-1: none, a failed point)"),
     ("sweep", "D"): ("m s-1", "compaction wave speed at the threshold"),
-    ("sweep", "phi_f"): ("1", "compacted solid volume fraction at the threshold"),
-    ("sweep", "P_s_f"): ("Pa", "compacted solid pressure at the threshold"),
-    ("sweep", "T_hat_peak"): ("K", "peak centre hot-spot temperature, inert, at u_p_ref"),
-    "T_hat_peak_threshold": ("K", "peak centre hot-spot temperature, inert, at the threshold"),
-    "error": ("", "error message of a failed point (empty if it succeeded)"),
+    ("sweep", "phi_f"): ("1", "compacted volume fraction at threshold",
+                         "compacted solid volume fraction at the threshold"),
+    ("sweep", "P_s_f"): ("Pa", "compacted solid pressure at threshold",
+                         "compacted solid pressure at the threshold"),
+    ("sweep", "T_hat_peak"): ("K", "peak hot-spot temperature at u_p_ref",
+                              "peak centre hot-spot temperature, inert, at u_p_ref"),
+    "T_hat_peak_threshold": ("K", "peak hot-spot temperature at threshold",
+                             "peak centre hot-spot temperature, inert, at the threshold"),
+    "error": ("", "error message",
+              "error message of a failed point (empty if it succeeded)"),
     # scalar results of a steady file (0-d variables)
-    ("steady", "ignited"): ("1", "the hot spot ignited (volume-averaged lam reached 0.5 or T_hat passed T_cut)"),
+    ("steady", "ignited"): ("1", "hot spot ignited",
+                            "the hot spot ignited (volume-averaged lam reached 0.5 or T_hat passed T_cut)"),
     "rho_s_f": ("kg m-3", "compacted solid density"),
     ("steady", "t_end"): ("s", "particle time at the end of the path"),
-    "t_front": ("s", "particle time at which phi passes its mid-level between phi0 and phi_f (the front)"),
-    ("steady", "T_hat_peak"): ("K", "peak centre hot-spot temperature along the path"),
-    "t_peak": ("s", "particle time of the peak centre hot-spot temperature"),
-    "xi_peak": ("m", "position of the peak centre hot-spot temperature"),
-    "S_hat_peak": ("W m-3", "peak heating rate in the localization centre"),
-    "phi_at_S_hat_peak": ("1", "solid volume fraction at the peak heating rate"),
-    "t_ignition": ("s", "particle time of ignition (NaN: no ignition)"),
+    "t_front": ("s", "particle time at the front",
+                "particle time at which phi passes its mid-level between phi0 and phi_f (the front)"),
+    ("steady", "T_hat_peak"): ("K", "peak centre hot-spot temperature",
+                               "peak centre hot-spot temperature along the path"),
+    "t_peak": ("s", "time of the peak hot-spot temperature",
+               "particle time of the peak centre hot-spot temperature"),
+    "xi_peak": ("m", "xi of the peak hot-spot temperature",
+                "position of the peak centre hot-spot temperature"),
+    "S_hat_peak": ("W m-3", "peak localization-centre heating rate",
+                   "peak heating rate in the localization centre"),
+    "phi_at_S_hat_peak": ("1", "phi at the peak heating rate",
+                          "solid volume fraction at the peak heating rate"),
+    "t_ignition": ("s", "particle time of ignition",
+                   "particle time of ignition (NaN: no ignition)"),
     "xi_ignition": ("m", "position of ignition (NaN: no ignition)"),
     # scalar results of a transient file (0-d variables)
-    "D_steady": ("m s-1", "compaction wave speed of the steady wave at u_p"),
-    "phi_f_steady": ("1", "compacted solid volume fraction of the steady wave at u_p"),
-    "P_s_f_steady": ("Pa", "compacted solid pressure of the steady wave at u_p"),
-    "D_measured": ("m s-1", "compaction wave speed measured from the front history (NaN: no formed wave)"),
-    "D_rel_error": ("1", "relative difference of the measured and the steady wave speed"),
-    "wave_formed": ("1", "a compaction wave formed whose speed could be measured (3 front samples at "
+    "D_steady": ("m s-1", "steady compaction wave speed",
+                 "compaction wave speed of the steady wave at u_p"),
+    "phi_f_steady": ("1", "steady compacted solid volume fraction",
+                     "compacted solid volume fraction of the steady wave at u_p"),
+    "P_s_f_steady": ("Pa", "steady compacted solid pressure",
+                     "compacted solid pressure of the steady wave at u_p"),
+    "D_measured": ("m s-1", "measured compaction wave speed",
+                   "compaction wave speed measured from the front history (NaN: no formed wave)"),
+    "D_rel_error": ("1", "relative error of the wave speed",
+                    "relative difference of the measured and the steady wave speed"),
+    "wave_formed": ("1", "compaction wave formed",
+                    "a compaction wave formed whose speed could be measured (3 front samples at "
                          "full piston speed in the fit window)"),
-    ("transient", "phi_f"): ("1", "compacted solid volume fraction behind the front at the end"),
-    ("transient", "P_s_f"): ("Pa", "compacted solid pressure behind the front at the end"),
-    ("transient", "t_end"): ("s", "time since piston impact at which the run stopped"),
-    "piston_impulse": ("Pa s", "time integral of the granular pressure on the piston face"),
-    "piston_work": ("J m-2", "work done by the piston per unit face area"),
-    "face_ignited": ("1", "the first ignition was in the face layer (within x_face of the piston)"),
+    ("transient", "phi_f"): ("1", "final compacted solid volume fraction",
+                             "compacted solid volume fraction behind the front at the end"),
+    ("transient", "P_s_f"): ("Pa", "final compacted solid pressure",
+                             "compacted solid pressure behind the front at the end"),
+    ("transient", "t_end"): ("s", "end time of the run",
+                             "time since piston impact at which the run stopped"),
+    "piston_impulse": ("Pa s", "piston impulse per unit area",
+                       "time integral of the granular pressure on the piston face"),
+    "piston_work": ("J m-2", "piston work per unit area",
+                    "work done by the piston per unit face area"),
+    "face_ignited": ("1", "first ignition in the face layer",
+                     "the first ignition was in the face layer (within x_face of the piston)"),
     "n_ignited_cells": ("1", "cells whose sphere ignited"),
-    "t_steady": ("s", "time from which the wave speed stays within steady_tol of D_steady to the end "
+    "t_steady": ("s", "time the wave became steady",
+                 "time from which the wave speed stays within steady_tol of D_steady to the end "
                       "(NaN: not steady at the end)"),
     "x_front_steady": ("m", "front position at t_steady"),
-    "ignition_cell": ("1", "cell of the first ignition beyond x_face (-1: no ignition)"),
-    "ignition_D_local": ("m s-1", "local wave speed at the cell of the first ignition beyond x_face"),
-    "first_ignition_cell": ("1", "cell of the first ignition anywhere (-1: no ignition)"),
-    "first_ignition_time": ("s", "time of the first ignition anywhere, from the piston start"),
-    "first_ignition_x0": ("m", "initial distance of the first igniting cell anywhere from the piston"),
-    "first_ignition_distance": ("m", "distance of the first igniting cell anywhere from the piston then"),
-    "first_ignition_D_local": ("m s-1", "local wave speed at the cell of the first ignition anywhere"),
-    "u_piston_at_first_ignition": ("m s-1", "piston speed at the first ignition anywhere"),
-    "first_ignition_D_local_over_D_steady": ("1", "local wave speed at the first ignition anywhere over "
+    "ignition_cell": ("1", "first igniting cell beyond x_face",
+                      "cell of the first ignition beyond x_face (-1: no ignition)"),
+    "ignition_D_local": ("m s-1", "local wave speed at ignition",
+                         "local wave speed at the cell of the first ignition beyond x_face"),
+    "first_ignition_cell": ("1", "first igniting cell",
+                            "cell of the first ignition anywhere (-1: no ignition)"),
+    "first_ignition_time": ("s", "time of the first ignition",
+                            "time of the first ignition anywhere, from the piston start"),
+    "first_ignition_x0": ("m", "initial distance, first igniting cell",
+                          "initial distance of the first igniting cell anywhere from the piston"),
+    "first_ignition_distance": ("m", "distance of first ignition from piston",
+                                "distance of the first igniting cell anywhere from the piston then"),
+    "first_ignition_D_local": ("m s-1", "local wave speed at first ignition",
+                               "local wave speed at the cell of the first ignition anywhere"),
+    "u_piston_at_first_ignition": ("m s-1", "piston speed at the first ignition",
+                                   "piston speed at the first ignition anywhere"),
+    "first_ignition_D_local_over_D_steady": ("1", "local/steady wave speed, first ignition",
+                                             "local wave speed at the first ignition anywhere over "
                                                   "the steady D"),
-    "T_hat_peak_face": ("K", "peak centre hot-spot temperature of the face zone's spheres that did not "
+    "T_hat_peak_face": ("K", "peak hot-spot temperature, face zone",
+                        "peak centre hot-spot temperature of the face zone's spheres that did not "
                              "ignite (NaN: none)"),
-    "T_hat_peak_startup": ("K", "peak centre hot-spot temperature of the start-up zone's spheres that "
+    "T_hat_peak_startup": ("K", "peak hot-spot temperature, start-up zone",
+                           "peak centre hot-spot temperature of the start-up zone's spheres that "
                                 "did not ignite (NaN: none)"),
-    "T_hat_peak_steady": ("K", "peak centre hot-spot temperature of the steady zone's spheres that did "
+    "T_hat_peak_steady": ("K", "peak hot-spot temperature, steady zone",
+                          "peak centre hot-spot temperature of the steady zone's spheres that did "
                                "not ignite (NaN: none)"),
     "n_ignited_face": ("1", "ignited spheres in the face zone"),
     "n_ignited_startup": ("1", "ignited spheres in the start-up zone"),
@@ -220,16 +295,34 @@ NOT_RESULTS = ("x_front",)
 
 def var_attrs(name: str, kind: str | None = None) -> dict:
     """CF attributes of an output variable (of a file of ``kind``, where the
-    table says more for that kind): ``units`` and ``long_name`` (a string
-    or flag variable has no units), and ``flag_values``/``flag_meanings``
-    for a flag."""
-    units, long_name = VAR_ATTRS.get((kind, name)) or VAR_ATTRS.get(name, ("1", name))
+    table says more for that kind): ``units`` and ``long_name`` (a short
+    label; a string or flag variable has no units), ``comment`` (the
+    defining sentence, where the table has one), and
+    ``flag_values``/``flag_meanings`` for a flag."""
+    units, long_name, *comment = VAR_ATTRS.get((kind, name)) or VAR_ATTRS.get(name, ("1", name))
     out = {"units": units, "long_name": long_name} if units and name not in FLAGS else {"long_name": long_name}
+    if comment:
+        out["comment"] = comment[0]
     if name in FLAGS:
         values, meanings = FLAGS[name]
         out.update(flag_values=np.array(values, dtype=np.int8), flag_meanings=meanings)
     if name in AXES:
         out["axis"] = AXES[name]
+    return out
+
+
+def setting_attrs(units: str, text: str, name: str) -> dict:
+    """CF attributes of a swept setting's coordinate (a sweep axis, from
+    its Spec): ``units``, ``long_name`` a short label (``text`` itself if
+    at most :data:`LONG_NAME_MAX` characters, else its head before a
+    parenthesis or colon if that is short enough and says something, else
+    the setting's ``name``) and, where ``text`` was shortened, ``comment``
+    = ``text``."""
+    text = text or name
+    out = {"units": units or "1", "long_name": text}
+    if len(text) > LONG_NAME_MAX:
+        head = text.split(" (")[0].split(":")[0].strip()
+        out.update(long_name=head if 3 <= len(head) <= LONG_NAME_MAX else name, comment=text)
     return out
 
 

@@ -37,6 +37,13 @@ REWORDED = {"references": ("K. A. Gonthier, Modeling and analysis of reactive co
                            "solids; meso_ddt DESIGN.md",
                            "K. A. Gonthier, Modeling and analysis of reactive compaction for granular energetic "
                            "solids; meso_ddt docs/model.md")}
+# variable attributes moved after the reference files were written
+# (docs/output.md: CF's long_name is a short label, the defining sentence
+# is the comment): a reference variable's long_name sentence, exactly,
+# stands for the new file's comment; the short label beside it is a label,
+# not a result, and is checked by tests/test_output.py (at most
+# LONG_NAME_MAX characters) instead
+MOVED_TO_COMMENT = "long_name"
 
 BULK = {
     "params": {"phi0": 0.655},

@@ -151,3 +151,35 @@ def test_transient_axes_coordinates_and_flags():
 def test_output_defaults():
     from meso_ddt.transient.config import Output
     assert Output().frame_every == 2e-7 and Output().profile_every == 1e-6
+
+
+def test_long_names_are_short_labels_and_the_sentence_is_the_comment():
+    """CF's ``long_name`` is a short label (xarray's plots put it on an axis
+    or a colour bar, ``long_name [units]``): at most LONG_NAME_MAX
+    characters for every variable of every file kind (each takes its
+    attributes from VAR_ATTRS, a swept setting's coordinate from its Spec
+    through ``setting_attrs``); where the label cannot say it all, the
+    defining sentence is the ``comment``, longer than the label."""
+    from meso_ddt.output import LONG_NAME_MAX, VAR_ATTRS, setting_attrs, var_attrs
+    from meso_ddt.params import CORE_SPECS
+    from meso_ddt.transient.config import SCHEMA
+    for key, entry in VAR_ATTRS.items():
+        name, kind = (key[1], key[0]) if isinstance(key, tuple) else (key, None)
+        a = var_attrs(name, kind)
+        assert 0 < len(a["long_name"]) <= LONG_NAME_MAX, (key, a["long_name"])
+        if "comment" in a:
+            assert len(a["comment"]) > len(a["long_name"]), key
+    settings = [(n, sp) for n, sp in CORE_SPECS.items()]
+    settings += [(f"{s}.{n}", sp) for s, d in SCHEMA.items() for n, sp in d.items() if sp.kind in ("float", "int")]
+    shortened = 0
+    for name, sp in settings:
+        a = setting_attrs(sp.units, sp.long_name, name)
+        assert 0 < len(a["long_name"]) <= LONG_NAME_MAX, (name, a["long_name"])
+        assert a.get("comment", sp.long_name or name) == (sp.long_name or name), name   # nothing lost
+        shortened += "comment" in a
+    assert shortened                         # the rule is exercised: some Spec texts are sentences
+    # the sentence the reference files held as T_hat_peak's long_name is now its comment
+    with xr.open_dataset(_ref("coupled_reactive")) as ds:
+        old = ds["T_hat_peak"].attrs["long_name"]
+    assert var_attrs("T_hat_peak", "transient") == {"units": "K", "long_name": "peak centre hot-spot temperature",
+                                                    "comment": old}

@@ -171,8 +171,20 @@ def test_fig7_panels_follow_the_sweeps(tmp_path):
     assert len(visible) == 2
     assert "contacts/grain" in visible[0].get_xlabel()
     assert r"($\mu$m)" in visible[1].get_xlabel()          # R drawn in micrometres
-    assert len(visible[1].get_lines()) == 2                   # one line per PY_over_Y
+    curves = [l for l in visible[1].get_lines() if l.get_linestyle() != "None"]
+    assert len(curves) == 2                                   # one line per PY_over_Y
     assert any(l.get_marker() == "x" for l in visible[0].get_lines())   # the failed point
+    # the grid has no line at the baseline P_Y/Y = 3: its baseline star is
+    # the file's threshold at the full baseline (sweep a, gamma = 12), at R = 25 um
+    star, = [l for l in visible[1].get_lines() if l.get_marker() == "*"]
+    a = sweeps["a"]
+    assert star.get_xdata()[0] == pytest.approx(25.0)
+    assert star.get_ydata()[0] == float(a["u_p_threshold"].sel(gamma=12.0))
+    assert "R$ = 25" in star.get_label() and "$P_Y/Y$ = 3" in star.get_label()
+    # the log R axis is labelled at the swept values, 10 and 25 um
+    fig.canvas.draw()
+    labels = {t.get_text() for t in visible[1].get_xticklabels() if t.get_text()}
+    assert {"10", "25"} <= labels
 
 
 def test_fig7_closures_draws_one_curve_per_file(tmp_path):
@@ -191,7 +203,7 @@ def test_fig7_closures_draws_one_curve_per_file(tmp_path):
     assert [l.get_label() for l in curves] == ["closure A", "closure B"]
     assert curves[0].get_color() != curves[1].get_color()
     assert sum(l.get_marker() == "x" for l in visible[0].get_lines()) == 2   # each file's failed point
-    assert len(visible[1].get_lines()) == 4                   # 2 files x 2 values of PY_over_Y
+    assert len([l for l in visible[1].get_lines() if l.get_linestyle() != "None"]) == 4   # 2 files x 2 PY_over_Y
     assert r"($\mu$m)" in visible[1].get_xlabel()
     assert is_png(P.save(fig, str(tmp_path / "f7c.png")))
 

@@ -260,7 +260,7 @@ def test_sweep_fig7(files):
     path = _need(files, "sweep")
     fig = P.figure_for_file(path)
     axes = check_figure(fig, 2)
-    assert fig.get_suptitle() == "tiny Fig. 7"                           # the file's title
+    assert fig.get_suptitle() == "tiny Fig. 7 (N = 20 sphere cells, tol = 1 m/s)"     # the file's title, N stated
     a, grid = axes
     for ax in axes:
         texts = legend_texts(ax)
@@ -301,10 +301,21 @@ def test_transient_run_figure(files):
     soon = np.vstack([ign[1:], np.zeros_like(ign[:1])])               # ignites by the next frame
     hot = np.where(ign | soon, np.nan, ds["T_hat_max"].values)
     assert mesh(c).norm.vmax == pytest.approx(np.nanmax(hot))
-    assert any("ignited" in t for t in legend_texts(c))
-    # x0 to the cell size (dx = 20 um: three decimals of a mm)
-    assert any("$x_0$ = 0.010 mm" in t for t in legend_texts(d))
     assert all(a.get_ylabel() for a in axes)
+    # (d) draws cells chosen from what happened: the first ignition's cell
+    # (x0 to the cell size, dx = 20 um: three decimals of a mm), the first
+    # beyond x_face, each curve a cell the front reached, no two alike
+    d_texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    first, beyond = int(result(ds, "first_ignition_cell")), int(result(ds, "ignition_cell"))
+    assert f"cell {first}, $x_0$ = {ds['x'].values[0, first] * MM:.3f} mm: first ignition" in d_texts
+    assert any(t.startswith(f"cell {beyond},") and "beyond" in t for t in d_texts)
+    cells = [int(t.split(",")[0].split()[1]) for t in d_texts if t.startswith("cell ")]
+    assert 3 <= len(cells) <= 5 and np.isfinite(ds["t_arr"].values[cells]).all()
+    curves = [ln.get_ydata() for ln in d.get_lines() if ln.get_label().startswith("cell ")]
+    for i in range(len(curves)):
+        for j in range(i):
+            assert np.nanmax(np.abs(curves[i] - curves[j])) > 10.0      # no overlapping flat lines
+    assert all(np.nanmax(y) - y[0] > 50.0 for y in curves)              # each was heated by the wave
 
 
 def test_transient_sweep_pop_plot(files):
@@ -322,11 +333,11 @@ def test_tube_threshold_figure(files):
     import xarray as xr
     path = _need(files, "tube_threshold")
     fig = P.figure_for_file(path)
-    axes = check_figure(fig, 2)
+    axes = check_figure(fig, 3)                 # the runs, the last rounds zoomed, x0
     with xr.open_dataset(path) as ds:
         thr = float(ds["u_p_threshold"])
     assert all(a.get_xlabel() == r"piston speed, $u_p$ (m/s)" for a in axes)
-    assert any(t.startswith(f"threshold {thr:.3f}") for t in legend_texts(axes[0]))
+    assert any(t.get_text().startswith(f"threshold {thr:.3f}") for t in fig.legends[0].get_texts())
     assert r"dx = 20 $\mu$m" in fig.get_suptitle()
 
 
@@ -374,3 +385,132 @@ def test_figures_read_results_as_variables_or_attributes(files, tmp_path):
             assert (a.get_xlabel(), a.get_ylabel(), a.get_title(loc="right")) == \
                 (b.get_xlabel(), b.get_ylabel(), b.get_title(loc="right"))
             assert legend_texts(a) == legend_texts(b)
+
+
+# ----------------------------------------------------------------------
+# what a reader sees (issue 20 section 4): legends that name only what
+# shows and cover no data, marks inside the frame, labelled log axes
+def _bbox_data(ax, artist):
+    """An artist's extent in the data coordinates of ``ax``."""
+    ax.figure.canvas.draw()
+    return artist.get_window_extent().transformed(ax.transData.inverted())
+
+
+def _shows(ax, handle, label):
+    """Whether the artist behind a legend entry shows in ``ax``: a line or
+    marker with a finite point in view; the grey of frozen spheres: masked
+    cells of the map below its last row (wider than the last frame)."""
+    if label.startswith("ignited, frozen"):
+        z = np.ma.masked_invalid(mesh(ax).get_array())
+        return bool(np.ma.getmaskarray(z)[:-2].any())
+    lines = [ln for ln in ax.get_lines() if ln.get_label() == label] or \
+        [ln for ln in ax.get_lines() if ln.get_label().startswith(label.split(":")[0])]
+    (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    for ln in lines:
+        x, y = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
+        if ln.get_transform() != ax.transData:        # on an axis (crosses): x in data units
+            return bool(np.isfinite(x).any())
+        if np.any(np.isfinite(x) & np.isfinite(y) & (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)):
+            return True
+    return False
+
+
+def test_transient_legends_and_marks_show_what_they_name(files):
+    fig = P.figure_for_file(files["transient"])
+    fig.canvas.draw()
+    a, c = panel(fig, "a"), panel(fig, "c")
+    import xarray as xr
+    with xr.open_dataset(files["transient"]) as ds:
+        t_end, x_front, t = float(ds.t_frame[-1]) * 1e6, ds.x_front.values * MM, ds.t_frame.values * 1e6
+    for ax in (a, c):
+        leg = ax.get_legend()
+        for h, txt in zip(leg.legend_handles, leg.get_texts()):
+            assert _shows(ax, h, txt.get_text()), txt.get_text()
+        # the legend sits where the wave never was: right of the front over its time span
+        box = _bbox_data(ax, leg)
+        assert np.all(x_front[t <= box.y1] < box.x0)
+    # the ignition stars (at the last frame: the run stops there) inside the frame, whole
+    for ln in (ln for ln in a.get_lines() if ln.get_marker() in ("*", "P")):
+        box = _bbox_data(a, ln)
+        assert a.get_ylim()[1] >= box.y1 and ln.get_ydata()[0] <= t_end
+    assert a.get_ylim()[1] > t_end
+
+
+def test_frame_times_are_the_cadence(files):
+    """Frames are written at multiples of frame_every to round-off, and
+    their times are those multiples as written (2.5e-07, 7.5e-07, not
+    7.499999999999999e-07); the last frame, at the run's stop, is as it is."""
+    import xarray as xr
+    with xr.open_dataset(files["transient"]) as ds:
+        t = ds.t_frame.values
+    every = 2.5e-7
+    on = t[:-1]
+    assert np.array_equal(on, [float(f"{k * every:.12g}") for k in range(on.size)])
+    assert all(len(repr(float(v))) <= 8 for v in on)
+    from meso_ddt.transient.tuberun import on_cadence
+    assert on_cadence(10 * 1e-6, 1e-6) == 1e-05 and on_cadence(2.07e-6, 2.5e-7) == 2.07e-6
+
+
+def test_log_axes_are_labelled_and_no_point_on_a_corner(files):
+    fig = P.figure_for_file(files["transient_sweep"])
+    fig.canvas.draw()
+    for ax in data_axes(fig):
+        labels = [t.get_text() for t in ax.get_xticklabels() if t.get_text()
+                  and ax.get_xlim()[0] <= t.get_position()[0] <= ax.get_xlim()[1]]
+        assert len(labels) >= 3, labels                      # 30 to 120 m/s: 30, 50, 70, 100
+        lo, hi = ax.get_xlim()
+        for ln in ax.get_lines():
+            x = np.asarray(ln.get_xdata(), float)
+            if ln.get_linestyle() == "None" and x.size:
+                assert np.all((x > lo * 1.01) & (x < hi / 1.01))
+
+
+def test_tube_threshold_rounds_and_final_bracket_show(files):
+    import xarray as xr
+    fig = P.figure_for_file(files["tube_threshold"])
+    fig.canvas.draw()
+    a, b = panel(fig, "a"), panel(fig, "b")
+    with xr.open_dataset(files["tube_threshold"]) as ds:
+        rounds, lo, hi = ds["round"].values, float(ds.u_p_lo), float(ds.u_p_hi)
+    # the rounds are an axis (no number labels to overlap)
+    assert a.get_ylabel() == "k-section round" and not a.texts
+    assert {int(v) for v in a.get_yticks()} == set(rounds.tolist())
+    # the final bracket is in the legend, and its band is wide enough to see where drawn
+    texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert any(t.startswith("final bracket") for t in texts)
+    band = next(p for p in b.patches if np.allclose(sorted(_bbox_data(b, p).intervalx), [lo, hi]))
+    assert band.get_window_extent().width >= 0.02 * b.get_window_extent().width
+
+
+def test_steady_titles_say_reactive_and_the_outcome(files):
+    import xarray as xr
+    for kind in ("steady_inert", "steady_reactive"):
+        title = P.figure_for_file(files[kind]).get_suptitle()
+        with xr.open_dataset(files[kind]) as ds:
+            ignited = int(ds.ignited)
+        if kind == "steady_inert":
+            assert ", inert:" in title
+        else:
+            assert ("reactive, ignited at" if ignited else "reactive, no ignition") in title
+
+
+def test_every_file_kind_has_short_long_names_and_no_cf_errors(files, tmp_path):
+    """xarray's own plots show long_name: a short label (docs/output.md),
+    the sentence in the comment; and the CF checker still finds no error,
+    on a file of each kind written with these attributes."""
+    import netCDF4
+
+    from helpers import cf_errors, group_as_file
+    from meso_ddt.output import LONG_NAME_MAX
+    paths = []
+    for kind, path in files.items():
+        with netCDF4.Dataset(path) as nc:
+            groups = list(nc.groups)
+        paths += [group_as_file(path, g, tmp_path / f"{kind}_{g}.nc") for g in groups] or [path]
+    for path in paths:
+        with netCDF4.Dataset(path) as nc:
+            for name, v in nc.variables.items():
+                assert 0 < len(v.long_name) <= LONG_NAME_MAX, (path, name, v.long_name)
+                if "comment" in v.ncattrs():
+                    assert len(v.comment) > len(v.long_name), (path, name)
+        assert cf_errors(path) == [], path

@@ -55,7 +55,7 @@ def test_numbers_are_results_with_units_text_is_attributes():
     for k, v in rec.items():
         assert (k in names) == (not isinstance(v, str) and k not in ("x_face", "steady_tol", "x_startup")), k
     for k in names:
-        units, _ = VAR_ATTRS[k]
+        units = VAR_ATTRS[k][0]
         assert units, k
         assert np.asarray(rec[k], dtype=dtype_of(k)) == rec[k] or math.isnan(rec[k]), k
 

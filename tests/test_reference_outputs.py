@@ -1,6 +1,7 @@
 """Bit-for-bit regression against the reference files of ``tests/data``
 (issue 11): every variable of every group equal, and every attribute that
-does not depend on the machine or the clock (``reference_cases.VOLATILE``).
+does not depend on the machine or the clock (``reference_cases.VOLATILE``;
+a long_name sentence moved verbatim to the comment, ``MOVED_TO_COMMENT``).
 The files were written by ``python tests/reference_cases.py`` before the
 redesign; see that module for the cases."""
 from __future__ import annotations
@@ -32,6 +33,8 @@ CASES = list(rc.NAMES)
 
 
 def _same_attrs(a: dict, b: dict, where: str):
+    if "comment" in b and "comment" not in a and a.get(rc.MOVED_TO_COMMENT) == b["comment"]:
+        a = dict(a, long_name=b["long_name"], comment=b["comment"])   # the sentence moved, verbatim
     keys = (set(a) | set(b)) - set(rc.VOLATILE)
     for k in sorted(keys):
         if k in rc.ADDED and k not in a and where in ("/", "."):

@@ -197,11 +197,25 @@ def _mass_fraction(ax, fig, ds, dT=10.0):
     _xi_axis(ax, ds)
 
 
+def _outcome(ds):
+    """'inert', 'reactive, ignited at xi = -4.16 mm' or 'reactive, no
+    ignition (peak centre T_hat 760 K)': what the steady file solved and
+    what happened."""
+    if int(result(ds, "inert", 0) or 0):
+        return "inert"
+    if int(result(ds, "ignited", 0) or 0):
+        xi = float(result(ds, "xi_ignition", np.nan))
+        return "reactive, ignited" + (rf" at $\xi$ = {xi * MM:.2f} mm" if np.isfinite(xi) else "")
+    peak = float(result(ds, "T_hat_peak", np.nan))
+    return "reactive, no ignition" + (rf" (peak centre $\hat{{T}}$ {peak:.0f} K)" if np.isfinite(peak) else "")
+
+
 def _title(fig, ds, what):
     a = ds.attrs
-    fig.suptitle(f"{what}: $u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s, "
-                 f"D = {float(result(ds, 'D', np.nan)):.1f} m/s, {a.get('solid', '')}"
-                 + (", ignited" if int(result(ds, "ignited", 0)) else ""), fontsize="medium")
+    solid = str(a.get("solid", "") or "")
+    fig.suptitle(f"{what}, {_outcome(ds)}: $u_p$ = {float(a.get('u_p', np.nan)):.4g} m/s, "
+                 f"D = {float(result(ds, 'D', np.nan)):.1f} m/s" + (f", {solid} solid" if solid else ""),
+                 fontsize="medium")
 
 
 def _rc_panel(ax, ds):
@@ -305,5 +319,5 @@ def fig_steady(ds) -> Figure:
         _line(ax[8], ds, "lam", 1.0, r"$\lambda$", pow10=True)
     for a, t in zip(ax, "abcdefghi"):
         _tag(a, t)
-    _title(fig, ds, "Steady compaction wave" + (" (inert)" if inert else ""))
+    _title(fig, ds, "Steady compaction wave")
     return fig

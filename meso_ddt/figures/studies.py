@@ -4,11 +4,12 @@ tube-threshold search. SI in the files, mm/us/m s-1 on the axes."""
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import ticker
 
 from ..output import result
 from ..spec import ParameterError
 from ..tomlio import embedded
-from .style import RUN_AXES as AXES, _fig, _log_labels, _plain, _tag, run_axis as _axis  # noqa: F401 (AXES)
+from .style import RUN_AXES as AXES, _fig, _log_labels, _log_margins, _plain, _tag, run_axis as _axis  # noqa: F401 (AXES)
 
 ZONE_STYLE = {"face": ("tab:red", "s"), "start-up": ("tab:orange", "^"), "steady-wave": ("tab:blue", "o")}
 
@@ -64,6 +65,9 @@ def pop_plot(sweeps: dict):
             a.grid(True, which="both", alpha=0.3)
             _log_labels(a.xaxis)
             _log_labels(a.yaxis)
+            _log_margins(a, "x", u)             # no point on a corner
+        _log_margins(a_x, "y", np.where(ig, sel["ignition_x0"].values, np.nan) * 1e3)
+        _log_margins(a_t, "y", np.where(ig, sel["ignition_time"].values, np.nan) * 1e6)
         a_x.set_ylabel(r"run distance to ignition, $x_0$ (mm)")
         a_t.set_ylabel(r"time to ignition, $t$ ($\mu$s)")
         what = ds.attrs.get("label") or name
@@ -79,35 +83,81 @@ def pop_plot(sweeps: dict):
     return fig
 
 
+def brackets(u, ignited, rounds):
+    """The bracket [lo, hi] (m/s) after each k-section round: the fastest
+    run so far that did not ignite and the slowest that did (NaN where
+    none yet); (round numbers, lo, hi)."""
+    rs = np.unique(rounds)
+    lo = np.array([np.max(u[(rounds <= r) & ~ignited], initial=-np.inf) for r in rs])
+    hi = np.array([np.min(u[(rounds <= r) & ignited], initial=np.inf) for r in rs])
+    return rs, np.where(np.isfinite(lo), lo, np.nan), np.where(np.isfinite(hi), hi, np.nan)
+
+
+ZOOM = 0.1          # the zoom panel starts at the first round whose bracket is this narrow (of the first)
+
+
+def _zoom_window(rs, lo, hi):
+    """(x range, first round shown) of the zoom on the last rounds: the
+    bracket of the first round whose bracket is ZOOM of the first's or
+    narrower (the last round's if none), widened by a quarter each side."""
+    w = hi - lo
+    ok = np.flatnonzero(np.isfinite(w) & (w <= ZOOM * w[np.isfinite(w)][0])) if np.isfinite(w).any() else []
+    i = int(ok[0]) if len(ok) else len(rs) - 1
+    pad = 0.25 * (hi[i] - lo[i])
+    return (lo[i] - pad, hi[i] + pad), int(rs[i])
+
+
+def _runs_panel(a, u, ig, rounds, rs, lo, hi):
+    """The runs of a search against their round (round 0 at the top), the
+    bracket after each round as a grey bar."""
+    for r, l, h in zip(rs, lo, hi):
+        if np.isfinite(l) and np.isfinite(h):
+            a.plot([l, h], [r, r], "-", color="0.6", lw=3, solid_capstyle="butt", zorder=1)
+    a.plot(u[ig], rounds[ig], "o", color="tab:red", label="ignites", zorder=3)
+    a.plot(u[~ig], rounds[~ig], "o", color="tab:blue", label="does not ignite", zorder=3)
+    a.set_yticks(rs)
+    a.set_ylim(rs.max() + 0.6, rs.min() - 0.6)
+    a.set_ylabel("k-section round")
+
+
 def fig_tube_threshold(ds):
-    """The runs of a tube-threshold search: ignited or not against the
-    piston speed, and the initial position of the igniting cell; the
-    bracket and the threshold marked."""
-    fig, ax = _fig(1, 2, w=4.6, h=3.4)
+    """The runs of a tube-threshold search: (a) each run's piston speed
+    against its k-section round (red: ignites, blue: not), the bracket
+    after each round as a grey bar; (b) the same over the last rounds
+    (:func:`_zoom_window`), where the final bracket is wide enough to see,
+    shaded; (c) the initial position of the igniting cell. The threshold
+    (the final bracket's midpoint) dashed."""
+    fig, ax = _fig(1, 3, w=4.0, h=3.7)
     u = ds["u_p"].values
     ig = ds["ignited"].values == 1
-    ax[0].plot(u[ig], np.ones(ig.sum()), "o", color="tab:red", label="ignites")
-    ax[0].plot(u[~ig], np.zeros((~ig).sum()), "o", color="tab:blue", label="does not ignite")
-    for k, (a, b) in enumerate(zip(u, ds["round"].values)):
-        ax[0].annotate(str(int(b)), (a, 1.0 if ig[k] else 0.0), textcoords="offset points", xytext=(0, 6),
-                       fontsize="x-small", ha="center")
-    ax[0].set_yticks([0, 1], ["no", "yes"])
-    ax[0].set_ylim(-0.5, 1.5)
-    ax[0].set_ylabel(r"ignition beyond $x_{min}$")
-    ax[1].plot(u[ig], ds["ignition_x0"].values[ig] * 1e3, "o", color="tab:red")
-    ax[1].set_ylabel(r"initial position of the igniting cell, $x_0$ (mm)")
-    _plain(ax[1])
+    rounds = ds["round"].values.astype(int)
+    rs, lo, hi = brackets(u, ig, rounds)
     thr = float(result(ds, "u_p_threshold", np.nan))
-    for a, letter in zip(ax, "ab"):
+    (x_lo, x_hi), r0 = _zoom_window(rs, lo, hi)
+    _runs_panel(ax[0], u, ig, rounds, rs, lo, hi)
+    _runs_panel(ax[1], u, ig, rounds, rs, lo, hi)
+    ax[1].set_xlim(x_lo, x_hi)
+    ax[1].set_ylim(rs.max() + 0.6, r0 - 0.6)
+    ax[0].axvspan(x_lo, x_hi, color="tab:green", alpha=0.12, lw=0, label=f"zoomed in (b): rounds {r0}-{rs.max()}")
+    ax[2].plot(u[ig], ds["ignition_x0"].values[ig] * 1e3, "o", color="tab:red", label="ignites")
+    ax[2].set_ylabel(r"run distance to ignition, $x_0$ (mm)")      # the igniting cell's initial position
+    _plain(ax[2])
+    for a, letter in zip(ax, "abc"):
         a.set_xlabel(r"piston speed, $u_p$ (m/s)")
         _plain(a, "x")
         _tag(a, letter)
         if np.isfinite(thr):
-            a.axvspan(float(result(ds, "u_p_lo")), float(result(ds, "u_p_hi")), color="0.85",
-                      label="final bracket")
             a.axvline(thr, color="k", ls="--", lw=0.8, label=f"threshold {thr:.3f} m/s")
-    ax[0].legend(fontsize="x-small", loc="center right")
-    ax[0].set_title("runs (numbers: round)", loc="right", fontsize="small")
+    if np.isfinite(thr):
+        ax[1].axvspan(float(result(ds, "u_p_lo")), float(result(ds, "u_p_hi")), color="0.85", zorder=0,
+                      label=f"final bracket, {float(result(ds, 'u_p_lo')):.3f}-{float(result(ds, 'u_p_hi')):.3f}")
+    handles, labels = ax[0].get_legend_handles_labels()
+    for h, lab in zip(*ax[1].get_legend_handles_labels()):
+        if lab.startswith("final bracket"):       # drawn in (b) only, where it is wide enough to see
+            handles.append(h)
+            labels.append(lab)
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize="small")
+    ax[1].xaxis.set_major_locator(ticker.MaxNLocator(4))
     at = ds.attrs
     fig.suptitle(f"Tube threshold: {at.get('drive')} drive, bed {float(at.get('length', 0)) * 1e3:g} mm, "
                  rf"dx = {float(at.get('dx', 0)) * 1e6:g} $\mu$m, $x_{{min}}$ = {float(at.get('x_min', 0)) * 1e3:g} mm",

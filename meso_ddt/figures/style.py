@@ -68,10 +68,56 @@ def _plain(ax, axis="y"):
     ax.ticklabel_format(axis=axis, style="plain", useOffset=False)
 
 
+# "nice" mantissas of the ticks of a log axis spanning less than a decade,
+# coarse to fine: the first that gives at least NICE_MIN ticks in view
+NICE = ((1.0, 2.0, 5.0), (1.0, 1.5, 2.0, 3.0, 5.0, 7.0), (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0),
+        (1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.8, 2.0, 2.2, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 7.0, 8.0, 9.0))
+NICE_MIN = 4
+
+
+def _span(axis):
+    """Decades in view of a log axis (9 when unknown)."""
+    lo, hi = sorted(axis.get_view_interval()) if axis is not None else (1.0, 1e9)
+    return np.log10(hi / lo) if lo > 0 and hi > 0 else 9.0
+
+
+class _LogTicks(ticker.Locator):
+    """Major ticks of a log axis: the decades over a decade or more, else
+    the coarsest "nice" values (:data:`NICE`) that put :data:`NICE_MIN` or
+    more ticks in view (80 to 200: 80, 100, 120, 150, 200; over a narrower
+    span, evenly spaced values, as on a linear axis), or the given
+    ``values`` (the points of a sweep), all labelled by :class:`_LogLabels`."""
+
+    def __init__(self, values=None):
+        self.values = None if values is None else np.unique(np.asarray(values, dtype=float))
+
+    def __call__(self):
+        lo, hi = sorted(self.axis.get_view_interval())
+        return self.tick_values(lo, hi)
+
+    def tick_values(self, vmin, vmax):
+        lo, hi = sorted((vmin, vmax))
+        if self.values is not None:
+            return self.values
+        if not (lo > 0 and hi > lo):
+            return np.array([])
+        k0, k1 = int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi)))
+        if np.log10(hi / lo) >= 1.0:
+            return 10.0 ** np.arange(k0, k1 + 1)
+        for subs in NICE:
+            v = np.array([m * 10.0 ** k for k in range(k0, k1 + 1) for m in subs])
+            inside = v[(v >= lo * (1 - 1e-9)) & (v <= hi * (1 + 1e-9))]
+            if inside.size >= NICE_MIN:
+                return v
+        # a narrow span (a factor under ~1.5): a log axis there is nearly linear
+        v = ticker.MaxNLocator(5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+        return v[v > 0]
+
+
 class _LogLabels(ticker.Formatter):
     """Tick labels of a log axis as plain numbers (5, 10, 20, not 10^1):
-    the decades and, over less than two decades, the 2 and 5 (over less
-    than one, every minor tick)."""
+    every major tick (:class:`_LogTicks`) and, over one to two decades,
+    the minor 2 and 5 (under one decade the major ticks are dense enough)."""
 
     def __init__(self, minor=False):
         self.minor = minor
@@ -79,26 +125,39 @@ class _LogLabels(ticker.Formatter):
     def __call__(self, v, pos=None):
         if not v > 0:
             return ""
-        k = np.floor(np.log10(v) + 1e-9)
-        m = v / 10.0 ** k
         if not self.minor:
-            return f"{v:g}" if np.isclose(m, 1.0) else ""
-        lo, hi = sorted(self.axis.get_view_interval()) if self.axis is not None else (1.0, 1e9)
-        span = np.log10(hi / lo) if lo > 0 else 9.0
-        if span < 1.0 or (span < 2.0 and any(np.isclose(m, s) for s in (2.0, 5.0))):
+            return f"{v:.3g}"
+        m = v / 10.0 ** np.floor(np.log10(v) + 1e-9)
+        if 1.0 <= _span(self.axis) < 2.0 and any(np.isclose(m, s) for s in (2.0, 5.0)):
             return f"{v:.3g}"
         return ""
 
 
-def _log_labels(axis):
+def _log_labels(axis, values=None):
     """Plain-number labels (:class:`_LogLabels`) on the log ``axis``
-    (an ``Axes.xaxis`` or ``yaxis``)."""
+    (an ``Axes.xaxis`` or ``yaxis``), the major ticks of :class:`_LogTicks`
+    (at ``values``, if given: the swept values of a sweep axis, and then
+    no minor tick is labelled)."""
+    axis.set_major_locator(_LogTicks(values))
     axis.set_major_formatter(_LogLabels())
-    axis.set_minor_formatter(_LogLabels(minor=True))
+    axis.set_minor_formatter(_LogLabels(minor=True) if values is None else ticker.NullFormatter())
     xy = axis.axis_name
     rc = mpl.rcParams
     axis.set_tick_params(which="minor", pad=rc[f"{xy}tick.major.size"] + rc[f"{xy}tick.major.pad"]
                          - rc[f"{xy}tick.minor.size"])      # minor labels level with the major ones
+
+
+def _log_margins(a, axis, values, frac=0.06):
+    """Limits of a log ``axis`` ("x" or "y") of axes ``a`` around the
+    finite positive ``values`` with ``frac`` of their span (in log) free
+    on each side, so that no point sits on a corner."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if not v.size:
+        return
+    lo, hi = np.log10(v.min()), np.log10(v.max())
+    pad = frac * (hi - lo) if hi > lo else 0.02
+    (a.set_xlim if axis == "x" else a.set_ylim)(10.0 ** (lo - pad), 10.0 ** (hi + pad))
 
 
 def run_axis(ds, dim):

@@ -97,12 +97,15 @@ def _fig7(sweeps_by_label: dict, title: str) -> Figure:
                                       f"the other files vary {dim0!r}"])
             _threshold_curves(a, ds, curve, _COLOURS[i % len(_COLOURS)], _STYLES[i % len(_STYLES)],
                               many=len(sweeps_by_label) > 1)
-            _baseline_point(a, ds, _COLOURS[i % len(_COLOURS)], first=i == 0)
+            _baseline_point(a, ds, _COLOURS[i % len(_COLOURS)], first=i == 0,
+                            file_baseline=_file_baseline(sweeps))
         a.set_xlabel(_param_label(dim0)[0])
         a.set_ylabel(r"threshold piston speed, $u_p$ (m/s)")
         if dim0 == "R":
             a.set_xscale("log")
-            _log_labels(a.xaxis)
+            xs = np.unique(np.concatenate([sw[name][dim0].values for sw in sweeps_by_label.values()
+                                           if name in sw])) * _param_label(dim0)[1]
+            _log_labels(a.xaxis, value_ticks(xs))
         else:
             _plain(a, "x")
         a.set_ylim(0, None)
@@ -110,36 +113,100 @@ def _fig7(sweeps_by_label: dict, title: str) -> Figure:
         a.legend(fontsize="x-small")
         a.set_title(label if label.startswith("(") else f"({letter}) {label}", loc="left",
                     fontsize="medium")
-    fig.suptitle(title, fontsize="medium")
+    fig.suptitle(title + _solver_text(sweeps_by_label), fontsize="medium")
     return fig
 
 
-def _baseline_point(a, ds, colour, first):
-    """The sweep's threshold at the baseline value of its parameter (on the
-    line of a grid whose other parameter is at its baseline, if any), as an
-    open star; interpolated where the baseline is not a point of the sweep."""
+MAX_VALUE_TICKS = 8       # a log axis of this many swept values or fewer has its ticks at them
+
+
+def value_ticks(values):
+    """The ticks of a log axis of swept ``values`` (in the axis' units): all
+    of them if :data:`MAX_VALUE_TICKS` or fewer, else those of mantissa 1,
+    2.5 or 5 (2.5, 5, 10, 25, 50, 100 of Fig. 7's R: the baseline 25 um
+    among them; not 2 too, whose 20 would touch 25) if at least three,
+    else None (the decades)."""
+    v = np.unique(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size <= MAX_VALUE_TICKS:
+        return v if v.size else None
+    m = v / 10.0 ** np.floor(np.log10(v) + 1e-9)
+    nice = v[np.any(np.isclose(m[:, None], [1.0, 2.5, 5.0], rtol=1e-9), axis=1)]
+    return nice if nice.size >= 3 else None
+
+
+def _solver_text(sweeps_by_label):
+    """', N = 100 sphere cells, tol = 0.01 m/s': the steady solver's
+    resolution and the bisection tolerance, where every sweep has the
+    same ("" where they differ: the files' titles should say)."""
+    got = {(ds.attrs.get("N"), ds.attrs.get("tol")) for sw in sweeps_by_label.values()
+           for k, ds in sw.items() if k != "/"}
+    got.discard((None, None))
+    if len(got) != 1:
+        return ""
+    N, tol = got.pop()
+    return (f" (N = {int(N)} sphere cells" if N is not None else " (") + \
+        (f", tol = {float(tol):g} m/s)" if tol is not None else ")")
+
+
+def _hits(ds, base, dims):
+    """{dim: index} of the grid points at the baseline values of ``dims``
+    (None if one is not a grid value)."""
+    out = {}
+    for d in dims:
+        hit = np.flatnonzero(np.isclose(ds[d].values, base.get(d, np.nan), rtol=1e-9, atol=0.0))
+        if not hit.size:
+            return None
+        out[d] = int(hit[0])
+    return out
+
+
+def _file_baseline(sweeps):
+    """The threshold (m/s) at the full baseline, from the first sweep of a
+    file that has the baseline as one of its points (every sweep of a file
+    shares its solver settings), else NaN."""
+    for k, ds in sweeps.items():
+        if k == "/" or "u_p_threshold" not in ds:
+            continue
+        dims = list(ds["u_p_threshold"].dims)
+        hit = _hits(ds, sweep_baseline(ds), dims)
+        if hit is not None:
+            v = float(ds["u_p_threshold"].isel(hit))
+            if np.isfinite(v):
+                return v
+    return np.nan
+
+
+def _baseline_point(a, ds, colour, first, file_baseline=np.nan):
+    """The threshold at the baseline, as an open star at the baseline value
+    of the sweep's parameter: on the line of a grid whose other parameters
+    are at their baseline (interpolated along it where the baseline is not a
+    point of the sweep); where no line is (a grid of P_Y/Y = 2, 4 and a
+    baseline 3), the file's threshold at the full baseline
+    (``file_baseline``, :func:`_file_baseline`), the same configuration."""
     thr = ds["u_p_threshold"]
     dims = list(thr.dims)
     base = sweep_baseline(ds)
     if dims[0] not in base:
         return
-    line = thr
-    for d in dims[1:]:
-        hit = np.flatnonzero(np.isclose(ds[d].values, base.get(d, np.nan), rtol=1e-9, atol=0.0))
-        if not hit.size:
-            return
-        line = line.isel({d: int(hit[0])})
-    x, u = ds[dims[0]].values, line.values
-    ok = np.isfinite(u)
     x0 = base[dims[0]]
-    if ok.sum() < 1 or not (x[ok].min() <= x0 <= x[ok].max()):
-        return
-    order = np.argsort(x[ok])
-    u0 = float(np.interp(x0, x[ok][order], u[ok][order]))
-    exact = np.isclose(x[ok], x0, rtol=1e-9, atol=0.0).any()
+    where = ", ".join(_param_value(d, base[d]) for d in dims if d in base)
+    hit = _hits(ds, base, dims[1:])
+    x = ds[dims[0]].values
+    if hit is None:
+        if not (np.isfinite(file_baseline) and x.min() <= x0 <= x.max()):
+            return
+        u0, how = file_baseline, ""
+    else:
+        u = thr.isel(hit).values
+        ok = np.isfinite(u)
+        if ok.sum() < 1 or not (x[ok].min() <= x0 <= x[ok].max()):
+            return
+        order = np.argsort(x[ok])
+        u0 = float(np.interp(x0, x[ok][order], u[ok][order]))
+        how = "" if np.isclose(x[ok], x0, rtol=1e-9, atol=0.0).any() else " (interpolated)"
     a.plot([x0 * _param_label(dims[0])[1]], [u0], "*", ms=12, mfc="none", mec=colour, mew=1.3, zorder=5,
-           label=(f"baseline, {_param_value(dims[0], x0)}" + ("" if exact else " (interpolated)"))
-           if first else None)
+           label=f"baseline, {where}{how}" if first else None)
 
 
 def _threshold_curves(a, ds, curve, colour, style, many):

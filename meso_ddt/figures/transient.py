@@ -14,6 +14,10 @@ from ..records import IgnitionRecord
 from .style import MM, MPA, UM, US, _fig, _need, _plain, _tag
 
 IGNITED_GREY = "0.8"           # the hot-spot map where the spheres have ignited
+# the x-t maps' legends go where the wave never is: far from the piston,
+# early (the wave starts at the piston at t = 0 and runs to larger x)
+LEGEND_LOC = "lower right"
+HEADROOM = 0.05                # time axis above the last frame, so that a run's last-frame ignition star shows
 
 
 def _refine_time(t, fields, rows=400):
@@ -140,12 +144,12 @@ def fig_transient(ds, cells=None) -> Figure:
             a.plot([xm], [tm], mk, ms=13, mfc=col, mec="k", mew=0.8, ls="none", label=lab, zorder=6,
                    clip_on=False)
         a.set_xlim(np.nanmin(x), np.nanmax(x))
-        a.set_ylim(t.min(), t.max())
+        a.set_ylim(t.min(), t.max() + (HEADROOM * (t.max() - t.min()) if marks else 0.0))
         a.set_xlabel(r"$x$ (mm)")
         a.set_ylabel(r"$t$ ($\mu$s)")
 
     xt(ax[0], "phi", 1.0, r"$\phi$", "viridis")
-    ax[0].legend(fontsize="x-small", loc="upper left", framealpha=0.7)
+    ax[0].legend(fontsize="x-small", loc=LEGEND_LOC, framealpha=0.8)
     _tag(ax[0], "a")
     if "P" in ds:
         xt(ax[1], "P", MPA, r"$P$ (MPa)", "cividis")
@@ -157,14 +161,8 @@ def fig_transient(ds, cells=None) -> Figure:
         xt(ax[2], hot, 1.0, (r"$\hat{T}_{max}$, not ignited" if hot == "T_hat_max" else r"$T$") + " (K)",
            "inferno", robust=True)
         if ignited is not None and ignited.any():
-            k = np.argmax(ignited, axis=0)                  # first frame in which each cell had ignited
-            c = np.flatnonzero(ignited.any(axis=0))
-            star, = ax[2].plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
-                               label="ignited")
-            grey = mpl.patches.Patch(color=IGNITED_GREY)
-            ax[2].legend([star, grey], ["ignited (first frame)", "ignited, frozen (not shown)"],
-                         fontsize="x-small", loc="upper left", framealpha=0.7)
-        _history(ax[3], ds, hot, t, x, cells, ignited is not None)
+            _ignited_marks(ax[2], ignited, x, t, {m[5] for m in marks}, ds)
+        _history(ax[3], ds, hot, t, x, cells, ignited is not None, marks)
     else:
         ax[2].set_axis_off()
         ax[3].set_axis_off()
@@ -174,20 +172,99 @@ def fig_transient(ds, cells=None) -> Figure:
     return fig
 
 
-def _history(a, ds, hot, t, x, cells, masked):
+def _ignited_marks(a, ignited, x, t, marked, ds):
+    """Panel (c): a small star where each ignited cell had first ignited
+    (the cells the large stars of the run's first ignitions do not already
+    mark), and a legend of what is visible: the stars, and the grey of the
+    frozen spheres if any froze before the last frame (else the grey is no
+    wider than the last frame's row)."""
+    cells = ds["cell"].values if "cell" in ds else np.arange(ignited.shape[1])
+    k = np.argmax(ignited, axis=0)                          # first frame in which each cell had ignited
+    c = np.flatnonzero(ignited.any(axis=0) & ~np.isin(cells, list(marked)))
+    handles, labels = [], []
+    if c.size:
+        star, = a.plot(x[k[c], c], t[k[c]], "*", color="cyan", mec="k", mew=0.3, ms=5, ls="none",
+                       label="ignited (first frame)", zorder=7, clip_on=False)     # over the large stars
+        handles.append(star)
+        labels.append(f"ignited (first frame): {c.size} more cell" + ("s" if c.size > 1 else ""))
+    if ignited[:-1].any():
+        handles.append(mpl.patches.Patch(color=IGNITED_GREY))
+        labels.append("ignited, frozen (not shown)")
+    if handles:
+        a.legend(handles, labels, fontsize="x-small", loc=LEGEND_LOC, framealpha=0.8)
+
+
+def example_cells(ds, hot, x, marks):
+    """The cells whose histories panel (d) draws, chosen from what
+    happened: [(column, what)] sorted by initial position, at most one
+    each of: the hottest face-layer cell (x0 <= x_face) that did not
+    ignite, the cells of the run's first ignitions (:func:`_ignition_marks`),
+    a start-up cell (beyond x_face, reached by the front before the wave
+    was steady: ``t_arr < t_steady``, or any reached cell where the wave
+    never was) and a steady-wave cell (reached at or after ``t_steady``),
+    each of the last two half way across its zone's reached cells (half
+    way to the first ignition, where that is in the zone: a hot spot the
+    wave passed, not the igniting one's neighbour). Reached:
+    a finite front arrival ``t_arr``; in a file without it, a rise of
+    ``hot`` above its first frame by 1 % of the bed's largest rise."""
+    T = ds[hot].values
+    cells = ds["cell"].values if "cell" in ds else np.arange(T.shape[1])
+    x0 = x[0]
+    sc = scalars(ds)
+    x_face = float(sc.get("x_face", 0.0) or 0.0) * MM
+    t_steady = float(sc.get("t_steady", np.nan))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN columns (ignited at once)
+        peak = np.nanmax(T, axis=0)
+    rise = peak - T[0]
+    if "t_arr" in ds and ds["t_arr"].dims == ("cell",):
+        t_arr = ds["t_arr"].values
+        reached = np.isfinite(t_arr)
+    else:
+        t_arr = np.full(T.shape[1], np.nan)
+        reached = np.isfinite(rise) & (rise > 0.01 * np.nanmax(rise, initial=0.0))
+    ign = {int(np.argmin(np.abs(cells - m[5]))): m for m in marks}
+    out = {col: "first ignition" if m[1] == "*" else "first ignition beyond $x_{face}$"
+           for col, m in ign.items()}
+    free = reached & ~np.isin(np.arange(T.shape[1]), list(ign))
+    face = free & (x0 <= x_face)
+    if face.any():
+        col = int(np.flatnonzero(face)[np.nanargmax(np.where(face, peak, -np.inf)[face])])
+        out[col] = "face layer"
+    beyond = free & (x0 > x_face)
+    steady = beyond & (t_arr >= t_steady) if np.isfinite(t_steady) else np.zeros_like(beyond)
+    for zone, what in ((beyond & ~steady, "start-up"), (steady, "steady wave")):
+        if zone.any():
+            cols = np.flatnonzero(zone)
+            lo, hi = x0[cols].min(), x0[cols].max()
+            ahead = [x0[c] for c in ign if lo < x0[c] <= hi]     # half way to an ignition in the zone
+            mid = 0.5 * (lo + (min(ahead) if ahead else hi))
+            out[int(cols[np.argmin(np.abs(x0[cols] - mid))])] = what
+    return sorted(out.items(), key=lambda kv: x0[kv[0]])
+
+
+EXAMPLE_COLOURS = {"face layer": "tab:blue", "start-up": "tab:orange", "steady wave": "tab:green",
+                   "first ignition": "red", "first ignition beyond $x_{face}$": "deepskyblue"}
+
+
+def _history(a, ds, hot, t, x, cells, masked, marks=()):
     """Panel (d): the bed's max of ``hot`` and a few cells' histories."""
     Tm = ds[hot].values
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)      # all-NaN frames (all ignited)
         bed_max = np.nanmax(Tm, axis=1)
     a.plot(t, bed_max, "k-", lw=1.5, label="max over the bed" + (" (spheres not ignited)" if masked else ""))
-    n = Tm.shape[1]
-    pick = cells if cells is not None else np.unique(np.linspace(0, n - 1, 5).astype(int))
+    pick = [(int(c), "") for c in cells] if cells is not None else example_cells(ds, hot, x, marks)
     nd = _x_digits(ds)
-    for c in pick:
-        a.plot(t, Tm[:, c], lw=1.0, label=f"cell {int(ds['cell'].values[c])} "
-                                          f"($x_0$ = {x[0, c]:.{nd}f} mm)")
+    for c, what in pick:
+        a.plot(t, Tm[:, c], lw=1.2, color=EXAMPLE_COLOURS.get(what),
+               label=f"cell {int(ds['cell'].values[c])}, $x_0$ = {x[0, c]:.{nd}f} mm"
+                     + (f": {what}" if what else ""))
+    for _, mk, col, _, tm, _ in marks:           # when each first ignition happened
+        a.axvline(tm, color=col, ls=":", lw=1.0)
     a.set_xlabel(r"$t$ ($\mu$s)")
     a.set_ylabel((r"$\hat{T}_{max}$" if hot == "T_hat_max" else r"bulk $T$") + " (K)")
     _plain(a)
-    a.legend(fontsize="x-small")
+    # below the figure, titled (d): inside the panel it would cover the histories it names
+    a.figure.legend(*a.get_legend_handles_labels(), title="(d)", loc="outside lower center", ncols=3,
+                    fontsize="x-small", title_fontsize="x-small")

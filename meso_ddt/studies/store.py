@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..ioerrors import WRITE_ERRORS, failure
-from ..output import FILL_INT, atomic, dtype_of, nc_attr, var_attrs
+from ..output import FILL_INT, atomic, dtype_of, nc_attr, setting_attrs, var_attrs
 from ..params import param_spec
 from ..tomlio import dumps, sorted_doc
 
@@ -49,7 +49,7 @@ def empty_dataset(spec: SweepSpec, solver: dict, base: dict | None = None) -> xr
     coords = {}
     for name, vals in spec.axes.items():
         sp = param_spec(name)
-        coords[name] = (name, np.asarray(vals, float), {"units": sp.units or "1", "long_name": sp.long_name})
+        coords[name] = (name, np.asarray(vals, float), setting_attrs(sp.units, sp.long_name, name))
     data = {}
     for v in FLOAT_VARS:
         data[v] = (dims, np.full(spec.shape, np.nan), var_attrs(v, KIND))

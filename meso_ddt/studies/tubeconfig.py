@@ -32,6 +32,7 @@ import itertools
 import os
 
 from .. import tomlio
+from ..output import setting_attrs
 from ..params import param_spec
 from ..spec import ParameterError, Spec, check_table, is_number
 from .sweeps import SweepConfig, SweepSpec, axis_values, run_options
@@ -151,7 +152,7 @@ def _sweep(i, s, names, errors):
         if vals is not None and not bad:
             axes[key] = vals
             dims.append(dim if dim not in dims else key.replace(".", "_"))
-            attrs[key] = {"units": sp.units or "1", "long_name": sp.long_name or key, "config_key": key}
+            attrs[key] = {**setting_attrs(sp.units, sp.long_name, key), "config_key": key}
     if len(axes) != len(values):
         return None
     return SweepSpec(name, axes, fixed, str(s.get("label", "")), kind="transient", dims=tuple(dims),

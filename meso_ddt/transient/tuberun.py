@@ -102,12 +102,26 @@ def make_spheres(cfg: RunConfig):
     return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
 
 
+CADENCE_TOL = 1e-9             # a time this close below a multiple of a cadence is on it (rounding)
+
+
 def next_multiple(t, every):
     """The first multiple of ``every`` (s) after ``t`` (s), ``t`` itself
     counting as reached when within 1e-9 ``every`` below a multiple (sums
     of steps land there to rounding): the cadence of frames, profiles and
     restart files."""
-    return (np.floor(t / every + 1e-9) + 1.0) * every
+    return (np.floor(t / every + CADENCE_TOL) + 1.0) * every
+
+
+def on_cadence(t, every):
+    """The time a frame is written with: ``t`` (s) as the multiple of
+    ``every`` (s) it is to round-off (within ``CADENCE_TOL * every``, the
+    tolerance of :func:`next_multiple`: the steps land on the frame time),
+    to 12 significant digits, since 10 x 1e-6 s is 9.999999999999999e-06
+    in floating point and the frame is at 10 us; ``t`` unchanged off the
+    cadence (a run's last frame, at its stop)."""
+    k = np.round(t / every)
+    return float(f"{k * every:.12g}") if abs(t - k * every) <= CADENCE_TOL * every else t
 
 
 class TubeRun:
@@ -299,12 +313,12 @@ class TubeRun:
             raise HealthError(bad)
         if self.writer is not None:
             try:
-                self.writer.write(b.t, f, sc)
+                self.writer.write(on_cadence(b.t, self.cfg.frame_every), f, sc)
             except WRITE_ERRORS as e:
                 raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values())) from None
             self._t_kept, self._k_kept = b.t, self.writer.k
         if self.keep_frames:
-            self.frames.append((b.t, f, sc))
+            self.frames.append((on_cadence(b.t, self.cfg.frame_every), f, sc))
 
     # what the files on disk hold (the last frame written, the restart
     # file's time) and where a resumed run started (steps, node updates)

@@ -89,7 +89,7 @@ def test_workers_give_the_serial_threshold(workers, client, cfg_path, serial, tm
     assert np.all(np.isnan(f.ignition_time.values[~hot]))
     assert f.attrs["drive"] == "ramp" and f.attrs["dx"] == pytest.approx(2e-5)
     assert f.ignited.dtype == np.int8 and list(f.ignited.attrs["flag_values"]) == [0, 1]
-    assert "none" in f.ignition_zone.attrs["long_name"]
+    assert "none" in f.ignition_zone.attrs["comment"]           # the defining sentence (long_name: a label)
     f.close()
     assert cf_errors(out) == []                     # compliance-checker --test=cf:1.11
     from meso_ddt.plotting import file_kind, plot_file
