@@ -112,7 +112,13 @@ def fig_transient(ds, cells=None) -> Figure:
     at the burnt state of the step that crossed T_cut (4000-4800 K), no
     peak of the wave's; their ignitions are marked instead (small stars:
     the first frame in which each had ignited; the map is blank where they
-    are), and the run's first ignition (cell, time) by a large star."""
+    are), and the run's first ignition (cell, time) by a large star. The
+    legends of the maps sit where the wave never is (:data:`LEGEND_LOC`),
+    the time axis reaches a little past the last frame (:data:`HEADROOM`,
+    so that a star there shows whole). The history panel (d) draws
+    ``cells`` (columns) if given, else :func:`example_cells`, the cells of
+    the run's first ignitions (their times dotted) and one cell each of the
+    zones the front reached; its legend is below the figure."""
     _need(ds, ["x", "phi"], "the x-t diagram")
     ignited = None
     if "sphere_state" in ds and "T_hat_max" in ds:
