@@ -6,8 +6,9 @@ number a computation finds about the physics (an end state, a wave
 speed, a peak and where and when, the ignition flag, time and place, a
 threshold and its bracket) is a variable: a 0-d variable for a scalar
 result, named as in :data:`RESULTS`, with ``units``, ``long_name`` (a
-short label) and ``comment`` (the sentence that defines it) from the one table :data:`VAR_ATTRS` (flags and counts are integers,
-flags with ``flag_values``/``flag_meanings``). Global attributes hold
+short label) and ``comment`` (the sentence that defines it) from the one
+table :data:`VAR_ATTRS` (flags and counts are integers, flags with
+``flag_values``/``flag_meanings``). Global attributes hold
 the file's CF globals, the settings the computation was given (``u_p``,
 ``drive``, tolerances: the same values as the embedded ``config``, TOML,
 the one encoding of settings) with its set-up (the grid: ``N``, ``dx``,

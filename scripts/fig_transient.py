@@ -13,7 +13,8 @@ if __name__ == "__main__":
     ap.add_argument("file")
     ap.add_argument("-o", "--output", default="transient.png")
     ap.add_argument("--cells", type=int, nargs="+", default=None,
-                    help="positions (indices along the file's cell dimension) for the history panel")
+                    help="positions (indices along the file's cell dimension) for the history panel "
+                         "(default: the first ignitions' cells and one cell of each zone the front reached)")
     a = ap.parse_args()
     import xarray as xr
 

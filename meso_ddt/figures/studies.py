@@ -9,7 +9,8 @@ from matplotlib import ticker
 from ..output import result
 from ..spec import ParameterError
 from ..tomlio import embedded
-from .style import RUN_AXES as AXES, _fig, _log_labels, _log_margins, _plain, _tag, run_axis as _axis  # noqa: F401 (AXES)
+from .style import RUN_AXES as AXES, run_axis as _axis  # noqa: F401 (AXES)
+from .style import _fig, _log_labels, _log_margins, _plain, _tag
 
 ZONE_STYLE = {"face": ("tab:red", "s"), "start-up": ("tab:orange", "^"), "steady-wave": ("tab:blue", "o")}
 
@@ -138,7 +139,8 @@ def fig_tube_threshold(ds):
     _runs_panel(ax[1], u, ig, rounds, rs, lo, hi)
     ax[1].set_xlim(x_lo, x_hi)
     ax[1].set_ylim(rs.max() + 0.6, r0 - 0.6)
-    ax[0].axvspan(x_lo, x_hi, color="tab:green", alpha=0.12, lw=0, label=f"zoomed in (b): rounds {r0}-{rs.max()}")
+    shown = f"rounds {r0}-{rs.max()}" if rs.max() > r0 else f"round {r0}"
+    ax[0].axvspan(x_lo, x_hi, color="tab:green", alpha=0.12, lw=0, label=f"zoomed in (b): {shown}")
     ax[2].plot(u[ig], ds["ignition_x0"].values[ig] * 1e3, "o", color="tab:red", label="ignites")
     ax[2].set_ylabel(r"run distance to ignition, $x_0$ (mm)")      # the igniting cell's initial position
     _plain(ax[2])

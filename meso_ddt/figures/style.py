@@ -116,16 +116,24 @@ class _LogTicks(ticker.Locator):
 
 class _LogLabels(ticker.Formatter):
     """Tick labels of a log axis as plain numbers (5, 10, 20, not 10^1):
-    every major tick (:class:`_LogTicks`) and, over one to two decades,
+    every major tick (:class:`_LogTicks`; evenly spaced ones, over a narrow
+    span, with the decimals of their spacing) and, over one to two decades,
     the minor 2 and 5 (under one decade the major ticks are dense enough)."""
 
     def __init__(self, minor=False):
         self.minor = minor
+        self.ticks = ()
+
+    def set_locs(self, locs):
+        self.ticks = tuple(locs)            # the axis' ticks, before it asks for their labels
 
     def __call__(self, v, pos=None):
         if not v > 0:
             return ""
         if not self.minor:
+            d = np.diff(np.sort(np.asarray(self.ticks, dtype=float)))
+            if d.size > 1 and np.allclose(d, d[0], rtol=1e-6) and d[0] > 0:     # evenly spaced: 0.49, 0.50
+                return f"{v:.{max(0, int(np.ceil(-np.log10(d[0]) - 1e-9)))}f}"
             return f"{v:.3g}"
         m = v / 10.0 ** np.floor(np.log10(v) + 1e-9)
         if 1.0 <= _span(self.axis) < 2.0 and any(np.isclose(m, s) for s in (2.0, 5.0)):

@@ -262,5 +262,7 @@ def test_transient_figure_leaves_ignited_spheres_out():
     ax_map, ax_hist = fig.axes[2], fig.axes[3]            # panels (c) and (d)
     bed_max = ax_hist.lines[0].get_ydata()
     assert np.nanmax(bed_max) < float(ds.attrs["T_cut"])
-    stars = [ln for ln in ax_map.lines if ln.get_label() == "ignited"]
-    assert len(stars) == 1 and len(stars[0].get_xdata()) == ignited.sum()
+    # a small star per ignited cell but those the large stars of the first ignitions mark
+    marked = {int(ds[k]) for k in ("first_ignition_cell", "ignition_cell") if int(ds[k]) >= 0}
+    stars = [ln for ln in ax_map.lines if ln.get_label() == "ignited (first frame)"]
+    assert len(stars) == 1 and len(stars[0].get_xdata()) == ignited.sum() - len(marked)
