@@ -294,9 +294,14 @@ def _ignition_lines(s: dict, rec) -> list:
     :class:`~meso_ddt.records.IgnitionRecord`)."""
     us, mm = 1e6, 1e3
     kind = "inert" if s.get("inert") else "reactive"
-    out = [f"hot-spot spheres: N = {s['sphere_N']}, {kind}, {s['sphere_steps']} sphere steps "
-           + ("(one per implicit bulk step), " if s.get("scheme") == "implicit" else
-              f"({s['sphere_substeps']} hydro steps each), ")
+    if s.get("sphere_rate") == "multi":
+        each = "(multirate: each sphere over 1 to " + f"{s['sphere_max_lag']} bulk steps), "
+    elif s.get("scheme") == "implicit":
+        each = "(one per implicit bulk step), "
+    else:
+        each = f"({s['sphere_substeps']} hydro steps each), "
+    out = [f"hot-spot spheres: N = {s['sphere_N']}, {kind}, {s['sphere_steps']} sphere steps " + each
+           + f"{s['sphere_node_updates']:.3g} node-updates, "
            + f"{s['sphere_node_updates_per_s'] / 1e6:.1f} M node-updates/s"]
     first, beyond = rec.anywhere, rec.beyond_face
     if first is None:

@@ -20,8 +20,8 @@ import numpy as np
 from .._numba import njit, prange
 from .deposit import quad_interp, step_deposits
 from .layout import (B_LN, B_TN, G_W, MELT_CAP, N_BUF, N_RES, N_STP, N_WORK, RES_DONE, RES_HELD, RES_IGNITED,
-                     RES_ITERS, RES_LAVG, RES_PEAK, RES_PEAK_T, RES_TAVG, RES_TMAX, SP_CV, SP_LC, SP_MAXLEVEL,
-                     SP_MELT, SP_TCUT, SP_TM, SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1,
+                     RES_ITERS, RES_LAVG, RES_PEAK, RES_PEAK_T, RES_SPLIT, RES_TAVG, RES_TMAX, SP_CV, SP_LC,
+                     SP_MAXLEVEL, SP_MELT, SP_TCUT, SP_TM, SP_Z, STP_DE, STP_DE1, STP_H, STP_SHIFT, STP_SIG0, STP_SIG1,
                      STP_SIG2, STP_T0, WK_CF, WK_QF, WK_TS)
 from .linalg import FAST, factor_conduction, value_range, weighted_sums
 from .melt import T_of_H, cap_deposits, melt_twin
@@ -62,7 +62,8 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
     ``I - C_STAGE h A`` for the whole step (sub-steps factor their own into
     ``wk``). ``res`` (``RES_*``) receives the Newton iterations, the
     fraction of the step done (1, or less where it ignited), the ignited
-    flag, max, and volume-averaged ``T_hat`` and ``lam_hat``; it carries the
+    flag, max, and volume-averaged ``T_hat`` and ``lam_hat``, whether the
+    step was split into sub-steps (``RES_SPLIT``); it carries the
     running centre peak (K, s) in and out. Returns False if the step failed
     (``T``, ``lam`` then hold where it got). With melting on ``T`` holds the
     enthalpy ``H`` (:mod:`.melt`): the peak, the maximum and the ignition
@@ -101,6 +102,7 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
     th0 = 0.0
     dth = 1.0
     ign = False
+    split = False
     while th0 < 1.0:
         th1 = min(th0 + dth, 1.0)
         if 1.0 - th1 < 1e-12:
@@ -129,6 +131,7 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
             it = trbdf2_step_f(T, lam, hs, bufs, grid, Fs, sp, wk)
         if it < 0 or not within_bounds(t_lo, t_hi, Tn, d_lo, d_hi, z):
             dth = 0.5 * (th1 - th0)
+            split = True
             if dth < min_frac:
                 res[RES_ITERS] = total
                 res[RES_DONE] = th0
@@ -158,6 +161,7 @@ def sphere_step(T, lam, stp, grid, F, sp, wk, bufs, res):
     res[RES_IGNITED] = 1.0 if ign else 0.0
     res[RES_TMAX] = T_of_H(t_hi, T_m, Lc) if MELT_ON else t_hi
     res[RES_HELD] = held
+    res[RES_SPLIT] = 1.0 if split else 0.0
     res[RES_TAVG] = ta
     res[RES_LAVG] = la
     return True

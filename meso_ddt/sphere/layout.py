@@ -80,5 +80,6 @@ N_STP = 8
  RES_PEAK,      # running peak centre T_hat (K), in/out
  RES_PEAK_T,    # its time (s), in/out
  RES_HELD,      # melt = cap: deposit withheld from molten material in the step (K, volume average)
- ) = range(9)
-N_RES = 9
+ RES_SPLIT,     # 1 if the step was taken in sub-steps (the stage values are then the last sub-step's)
+ ) = range(10)
+N_RES = 10

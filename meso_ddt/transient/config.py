@@ -51,7 +51,13 @@ Sections (SI units)::
                from the front's arrival (its foot) to its peak or
                ignition, else start-up, meso_ddt.transient.zones),
                x_startup (m, none by default: if set, zones by initial
-               distance instead), newton_tol (1e-10)
+               distance instead), newton_tol (1e-10), rate ("single"
+               (default): every active sphere steps with every bulk step;
+               "multi": each at its own pace, over one or several bulk
+               steps, meso_ddt.transient.multirate) with rate_rtol (1e-4)
+               and rate_atol (0.05 K: the tolerances of the sphere step's
+               error estimate), rate_dT (1 K: received centre heating that
+               forces a step) and rate_max_lag (64 bulk steps at most)
     [output]   frame_every (s, default 2e-7: the cadence of the scalar and
                per-cell fields, on ``t_frame``), profile_every (s, default 1e-6:
                the cadence of the radial profiles T_hat, lam_hat, on
@@ -84,6 +90,7 @@ from .schemes import SCHEMES as SCHEME_CLASSES
 DRIVES = tuple(DRIVE_CODES)
 LIMITERS = tuple(LIMITER_CODES)
 STOPS = ("any", "beyond-face", "never")
+RATES = ("single", "multi")
 SCHEMES = tuple(SCHEME_CLASSES)
 
 
@@ -167,6 +174,15 @@ class Spheres:
     steady_tol: float = field(Spec("1", "relative tolerance of a steady wave speed", 0.0, 1.0, False, False,
                                    default=1e-3))
     newton_tol: float = field(Spec("1", "sphere Newton tolerance", 0.0, 1e-3, hi_open=False, default=1e-10))
+    rate: str = field(Spec(long_name="sphere stepping", kind="choice", choices=RATES, default="single"))
+    rate_rtol: float = field(Spec("1", "multirate error estimate: relative tolerance", 0.0, 0.1, hi_open=False,
+                                  default=1e-4))
+    rate_atol: float = field(Spec("K", "multirate error estimate: absolute tolerance", 0.0, 100.0,
+                                  hi_open=False, default=0.05))
+    rate_dT: float = field(Spec("K", "multirate: received centre heating that forces a sphere step", 0.0,
+                                default=1.0))
+    rate_max_lag: int = field(Spec("1", "multirate: most bulk steps per sphere step", 1, 4096, False, False,
+                                   kind="int", default=64))
 
 
 @dataclass(frozen=True)

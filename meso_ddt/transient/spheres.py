@@ -274,6 +274,10 @@ class Spheres:
             raise SolverFailure(f"hot-spot sphere step failed (Newton, sub-steps down to h/2^50) in cell {c} "
                                 f"at t = {t:.6e} s, h = {h:.3e} s")
 
+    def sync(self):
+        """Bring every sphere to the last bulk step: they are there already
+        (a hook for the multirate spheres, :mod:`.multirate`)."""
+
     # diagnostics -------------------------------------------------------
     def sphere_energy(self):
         """c_v (T_avg - T0) - q lam_avg (J/kg) per cell."""

@@ -99,6 +99,10 @@ def make_spheres(cfg: RunConfig):
     grid = make_grid(int(sp.N), loc.r_o(p), p.alpha)
     sv = settings(p, inert=bool(sp.inert), T_cut=float(sp.T_cut), maxit=25, tol=float(sp.newton_tol),
                   max_level=50, skip_e=float(sp.skip_energy) if sp.skip else -1.0)
+    if sp.rate == "multi":
+        from .multirate import MultirateSpheres
+        return MultirateSpheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps), rtol=float(sp.rate_rtol),
+                                atol=float(sp.rate_atol), dT=float(sp.rate_dT), max_lag=int(sp.rate_max_lag))
     return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
 
 
@@ -219,6 +223,8 @@ class TubeRun:
                 stop_now = self.step_chunk()
                 done = (self.bulk.t >= self.t_end or self.x_front >= self.x_stop or stop_now
                         or signals.caught is not None)
+                if done and self.spheres is not None:
+                    self.spheres.sync()         # multirate spheres behind the bulk catch up
                 if self.bulk.t >= self.next_frame or done:
                     self.write_frame()
                     self.next_frame = next_multiple(self.bulk.t, self.cfg.frame_every)
@@ -418,6 +424,8 @@ class TubeRun:
                       "sphere_node_updates_per_s":
                           (sph.node_updates - self._nodes0) / work if work > 0 else float("nan"),
                       "inert": int(sph.z == 0.0)})
+            if cfg.spheres.rate != "single":       # (the single-rate summary as pinned in tests/data)
+                s.update({"sphere_rate": cfg.spheres.rate, "sphere_max_lag": int(cfg.spheres.rate_max_lag)})
             self.info["ignited"] = s["ignited"]
         s["front_history"] = (hist_t, hist_x)
         s["status"] = "completed" if caught is None else f"interrupted by {caught}"

@@ -61,16 +61,18 @@ def test_steady_history_peak_T_hat_and_r_c(inert_runs, steady_inert):
     assert order >= 1.7, (err, order)
 
 
-@pytest.mark.parametrize("dx", [20e-6])
-def test_implicit_scheme_peak_T_hat(steady_inert, dx):
+@pytest.mark.parametrize("dx,rate", [(20e-6, "single"), (20e-6, "multi")])
+def test_implicit_scheme_peak_T_hat(steady_inert, dx, rate):
     """The implicit scheme (issue 13), one sphere step per accepted bulk
-    step: peak centre T_hat of every cell beyond 1 mm that the wave's peak
-    has passed within 0.02 % of the steady 730.22 K at dx = 20 um (the
+    step (``rate = "single"``) or each sphere at its own pace (``"multi"``,
+    issue 22): peak centre T_hat of every cell beyond 1 mm that the wave's
+    peak has passed within 0.02 % of the steady 730.22 K at dx = 20 um (the
     explicit scheme: 0.1 %); final r_c within 2e-4."""
     T_ref, rc_ref = steady_inert
     cfg = {"piston": {"u_p": U_P, "drive": "steady-history"}, "grid": {"length": 12e-3, "dx": dx},
            "run": {"front_fraction": 0.75, "scheme": "implicit"},
-           "spheres": {"N": 100, "inert": True}, "output": {"frame_every": 1.0, "profiles": False}}
+           "spheres": {"N": 100, "inert": True, "rate": rate},
+           "output": {"frame_every": 1.0, "profiles": False}}
     _, s, b = simulate(cfg, keep_frames=False, drive_table=steady_history(U_P, P))
     x0 = (np.arange(b.V.size) + 0.5) * dx
     peaked = (x0 > 1e-3) & (b.x < s["x_front"] - 1e-3)

@@ -1,0 +1,342 @@
+"""Multirate hot-spot spheres (``[spheres] rate = "multi"``; docs/numerics.md,
+"Multirate spheres").
+
+With ``rate = "single"`` (:class:`~meso_ddt.transient.spheres.Spheres`)
+every active sphere takes one TR-BDF2 step per accepted bulk step. Most
+spheres sit behind the compaction zone, where the deposit has stopped and
+only slow conduction (and slow reaction) goes on; here
+(:class:`MultirateSpheres`) each active sphere steps at its own pace, over
+one *or several* consecutive bulk steps, while what it does in a step (the
+driver :func:`~meso_ddt.sphere.driver.sphere_step`, the energy accounts
+of :func:`~meso_ddt.transient.spheres._bookkeeping`) is unchanged.
+
+*When a sphere steps.* A sphere lags the bulk: it only ever steps over
+bulk steps it has received, ending on the last one. It steps when
+
+* its desired step ``H_c`` would be overshot by waiting one more bulk step
+  (``t - t_c + h/2 > H_c``; ``t_c`` the sphere's own time, ``h`` the last
+  bulk step), or
+* the Eq. 5 dissipation received since its last step would heat the
+  localization centre by more than ``rate_dT`` (K),
+  ``de / (c_v min(sigma, 1)) > rate_dT`` (a busy sphere, in the zone,
+  steps every bulk step), or
+* it has lagged ``rate_max_lag`` bulk steps (the stored history), or
+* a sync is asked for (:meth:`MultirateSpheres.sync`: the end of a run).
+
+``H_c`` follows the sphere's embedded TR-BDF2 error estimate
+(Hosea & Shampine, :mod:`meso_ddt.sphere.errest`) of each step it takes,
+``H_c <- H (0.9 err^{-1/3})`` clipped to ``[0.2 H, 2 H]``, with ``err``
+the max-norm of the conduction-filtered estimate scaled by
+``rate_atol + rate_rtol |T|`` (K; and of ``q/c_v`` times the ``lam``
+estimate): TR-BDF2 is third order locally, and a step is not redone (the
+next one is shortened). A step that had to be split (Newton or the maximum
+principle failed) halves ``H_c``. A sphere that wakes (leaves
+``SPHERE_SKIP``) starts with ``H_c = 0``: one bulk step at a time.
+
+*What it receives.* The records of the bulk steps it skipped are kept (a
+ring of the last ``rate_max_lag`` :class:`~meso_ddt.transient.bulk.StageRecord`
+values); a step over bulk steps ``j0..j1`` receives their summed Eq. 5
+dissipation (exact), ``sigma`` at its ends (exact), and the cumulative
+dissipation and ``sigma`` at its intermediate stage ``t_c + gamma H`` from
+the quadratic of the bulk step holding that time (the bulk's own
+interpolant, as the driver's sub-steps use); the uniform deposit is the
+bulk thermal energy now minus the sphere's energy minus that dissipation,
+so the energy identity ``c_v (T_avg - T0) - q lam_avg = e_th`` holds to
+round-off at every sphere step of every cell (a lagging sphere holds it at
+its own time ``t_c``; :meth:`MultirateSpheres.sync` brings all to now).
+Skipped and ignited (frozen) spheres take their deposit every bulk step as
+before. With every sphere stepping every bulk step (``rate_max_lag = 1``)
+this is the single-rate scheme bit for bit.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .._numba import njit, prange
+from ..sphere.deposit import quad_interp
+from ..sphere.layout import (G_L, G_U, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_IGNITED, RES_SPLIT, SP_CV, SP_QC,
+                             SP_TA, SP_Z, STP_H, STP_T0, WK_LS, WK_TS)
+from ..sphere.linalg import FAST, factor_conduction, solve_partial
+from ..sphere.stage import E1, E2, E3, GAMMA, linear_limit
+from .bulk import SolverFailure
+from .spheres import (BLOCK, CELL_ETH, CELL_FAIL, CELL_STATE, D_STAGE, N_SG, SG_DE, SG_DE1, SG_SIG0, SG_SIG1, SG_SIG2,
+                      SPHERE_ACTIVE, Spheres, _active_cell, _bookkeeping)
+
+# columns of the per-cell multirate table
+(MR_TS,      # the sphere's own time t_c (s): the end of its last step
+ MR_H,       # its desired step H_c (s)
+ MR_START,   # the first bulk record it has not stepped over (record number)
+ MR_DE,      # Eq. 5 dissipation received since its last step (J/kg)
+ MR_ERR,     # scaled error estimate of its last step
+ ) = range(5)
+N_MR = 5
+# rows of the per-thread scratch of the error estimate
+W_T0, W_L0, W_E, W_X, W_FT, W_FL = range(6)
+N_W = 6
+# the controller: safety factor, step ratio bounds (TR-BDF2 is third order locally)
+SAFETY, GROW_MAX, SHRINK_MIN = 0.9, 2.0, 0.2
+# multirate settings vector
+(MRS_RTOL,   # relative tolerance of the error estimate
+ MRS_ATOL,   # absolute tolerance (K)
+ MRS_DT,     # received centre heating that forces a step (K)
+ ) = range(3)
+N_MRS = 3
+
+
+@njit(cache=True, fastmath=FAST)
+def _rate(T, lam, grid, qc, z, T_a, T_lin, outT, outL):
+    """Right-hand side without the deposit, ``A T + qc w`` (K/s) and ``w``
+    (1/s) (Eqs. 13-14), the reaction only above ``T_lin`` (where it counts in
+    a stage, :func:`~meso_ddt.sphere.stage.linear_limit`). The deposit rate
+    is left out: taken constant over the step, the estimate's weights
+    (``E1 + E2 + E3 = 0``) cancel it."""
+    L = grid[G_L]
+    U = grid[G_U]
+    n = T.shape[0]
+    outT[0] = U[0] * (T[1] - T[0])
+    for i in range(1, n - 1):
+        outT[i] = L[i] * (T[i - 1] - T[i]) + U[i] * (T[i + 1] - T[i])
+    outT[n - 1] = L[n - 1] * (T[n - 2] - T[n - 1])
+    for i in range(n):
+        w = 0.0
+        if T[i] > T_lin:
+            w = z * (1.0 - lam[i]) * math.exp(-T_a / T[i])
+            outT[i] += qc * w
+        outL[i] = w
+
+
+@njit(cache=True, fastmath=FAST)
+def step_error(T1, L1, H, grid, F, sp, mrs, wk, wa):
+    """Scaled embedded error estimate of the TR-BDF2 sphere step of length
+    ``H`` (s) just taken from ``(wa[W_T0], wa[W_L0])`` through the stage
+    ``(wk[WK_TS], wk[WK_LS])`` to ``(T1, L1)``: ``e = H (E1 f_0 + E2 f_g +
+    E3 f_1)`` (Hosea & Shampine; :mod:`meso_ddt.sphere.errest`), the
+    temperature part filtered by ``(I - C_STAGE H A)^-1`` (its factors
+    ``F``) so that stiff conduction does not inflate it and scaled by
+    ``atol + rtol |T|`` (K; ``mrs``), the ``lam`` part times ``q/c_v`` by
+    ``atol + rtol qc lam``. Returns the max-norm (``inf`` if not finite).
+    ``wa`` rows ``W_E``, ``W_X``, ``W_FT``, ``W_FL``: scratch."""
+    qc, z, T_a = sp[SP_QC], sp[SP_Z], sp[SP_TA]
+    rtol, atol = mrs[MRS_RTOL], mrs[MRS_ATOL]
+    ch = D_STAGE * H
+    T_lin = linear_limit(ch, qc, z, T_a)
+    T0, L0 = wa[W_T0], wa[W_L0]
+    eT, eL, fT, fL = wa[W_E], wa[W_X], wa[W_FT], wa[W_FL]
+    n = T0.shape[0]
+    _rate(T0, L0, grid, qc, z, T_a, T_lin, eT, eL)
+    _rate(wk[WK_TS], wk[WK_LS], grid, qc, z, T_a, T_lin, fT, fL)
+    for i in range(n):
+        eT[i] = E1 * eT[i] + E2 * fT[i]
+        eL[i] = E1 * eL[i] + E2 * fL[i]
+    _rate(T1, L1, grid, qc, z, T_a, T_lin, fT, fL)
+    err = 0.0
+    for i in range(n):
+        eT[i] = H * (eT[i] + E3 * fT[i])
+        d = abs(H * qc * (eL[i] + E3 * fL[i])) / (atol + rtol * qc * max(L0[i], L1[i]))
+        if not (d <= err):
+            err = d
+    solve_partial(eT, eT, ch, grid, F, fT, np.int64(-1), fT)
+    for i in range(n):
+        d = abs(eT[i]) / (atol + rtol * max(abs(T0[i]), abs(T1[i])))
+        if not (d <= err):
+            err = d
+    return err if err < 1e300 else math.inf
+
+
+@njit(cache=True, fastmath=FAST)
+def _gather(c, s0, k, ring, rt, stage):
+    """The combined stage values of cell ``c`` over the bulk records
+    ``s0..k`` (record numbers; slot ``j % K`` of ``ring``, times ``rt``)
+    into ``stage[:, c]`` (rows ``SG_*``): the summed dissipation, sigma at
+    the ends, and both at ``t0 + GAMMA H`` from the quadratic of the record
+    holding that time. Returns ``(t0, H)`` (s)."""
+    K = ring.shape[0]
+    t0 = rt[s0 % K, 0]
+    H = rt[k % K, 1] - t0
+    if s0 == k:                 # one bulk step: its record as it is
+        j = k % K
+        stage[SG_DE, c] = ring[j, SG_DE, c]
+        stage[SG_DE1, c] = ring[j, SG_DE1, c]
+        stage[SG_SIG0, c] = ring[j, SG_SIG0, c]
+        stage[SG_SIG1, c] = ring[j, SG_SIG1, c]
+        stage[SG_SIG2, c] = ring[j, SG_SIG2, c]
+        return t0, H
+    tg = t0 + GAMMA * H
+    acc = 0.0
+    de1 = -1.0
+    sig1 = 0.0
+    for r in range(s0, k + 1):
+        j = r % K
+        if de1 < 0.0 and tg <= rt[j, 1]:
+            th = (tg - rt[j, 0]) / (rt[j, 1] - rt[j, 0])
+            de1 = acc + quad_interp(th, 0.0, ring[j, SG_DE1, c], ring[j, SG_DE, c])
+            sig1 = quad_interp(th, ring[j, SG_SIG0, c], ring[j, SG_SIG1, c], ring[j, SG_SIG2, c])
+        acc += ring[j, SG_DE, c]
+    stage[SG_DE, c] = acc
+    stage[SG_DE1, c] = min(max(de1, 0.0), acc)
+    stage[SG_SIG0, c] = ring[s0 % K, SG_SIG0, c]
+    stage[SG_SIG1, c] = sig1
+    stage[SG_SIG2, c] = ring[k % K, SG_SIG2, c]
+    return t0, H
+
+
+@njit(cache=True, fastmath=FAST)
+def due_cells(cells, mr, ring, rt, k, force, max_lag, sp, mrs, due):
+    """Which cells take a sphere step at the end of bulk record ``k``
+    (``due[c] = 1``; see the module docstring); every cell not active
+    (skipped, ignited) takes record ``k`` alone. With ``force`` only the
+    active spheres behind take one (a sync). Adds record ``k``'s
+    dissipation to the active cells' ``MR_DE`` unless ``force``."""
+    K = ring.shape[0]
+    j = k % K
+    t, h = rt[j, 1], rt[j, 1] - rt[j, 0]
+    c_v, dT = sp[SP_CV], mrs[MRS_DT]
+    n = cells.shape[0]
+    for c in range(n):
+        d = mr[c]
+        if cells[c, CELL_STATE] != SPHERE_ACTIVE:
+            due[c] = 0 if force else 1
+            if not force:
+                d[MR_START] = k
+            continue
+        if force:
+            due[c] = 1 if d[MR_TS] < t else 0
+            continue
+        d[MR_DE] += ring[j, SG_DE, c]
+        lag = k - int(d[MR_START]) + 1
+        busy = d[MR_DE] > dT * c_v * min(ring[j, SG_SIG2, c], 1.0)
+        due[c] = 1 if (lag >= max_lag or busy or t - d[MR_TS] + 0.5 * h > d[MR_H]) else 0
+
+
+@njit(cache=True, parallel=True)
+def multirate_chunk(T, lam, cells, stage, mr, hist, k, grid, sp, mrs, due, n_threads):
+    """The due spheres (``due``, :func:`due_cells`) over their bulk records
+    up to ``k``: each its combined record (:func:`_gather`), the chunk's
+    bookkeeping and sphere step of :mod:`.spheres` (one cell at a time),
+    then, for active spheres, the error estimate and the next ``H_c``.
+    Factors of ``I - C_STAGE H A`` are made once per distinct start.
+    ``hist = (ring, rt)``: the stored bulk records and their times."""
+    ring, rt = hist
+    n, N = T.shape
+    K = ring.shape[0]
+    w = grid[G_W]
+    w_sum = 0.0
+    for i in range(N):          # summed as sphere_chunk sums it (bit for bit)
+        w_sum += w[i]
+    used = np.zeros(K, dtype=np.int64)
+    for c in range(n):
+        if due[c]:
+            used[int(mr[c, MR_START]) % K] = 1
+    Fs = np.empty((K, 3, N))
+    t_end = rt[k % K, 1]
+    for j in prange(K):
+        if used[j]:
+            factor_conduction(D_STAGE * (t_end - rt[j, 0]), grid, Fs[j])
+    d_num = np.zeros(n)
+    for th in prange(n_threads):
+        wk = np.empty((N_WORK, N))
+        bufs = np.empty((N_BUF, N))
+        stp = np.empty(N_STP)
+        res = np.empty(N_RES)
+        wa = np.empty((N_W, N))
+        active = np.empty(1, dtype=np.int64)
+        ws = (wk, bufs, stp, res)
+        for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
+            for c in range(blk * BLOCK, min(n, blk * BLOCK + BLOCK)):
+                if not due[c]:
+                    continue
+                s0 = int(mr[c, MR_START])
+                t0, H = _gather(c, s0, k, ring, rt, stage)
+                stp[STP_H] = H
+                stp[STP_T0] = t0
+                d = mr[c]
+                if _bookkeeping(c, c + 1, T, cells, stage, stp, sp, w_sum, d_num, active) == 0:
+                    d[MR_TS] = t0 + H           # skipped or frozen: took its deposit
+                    d[MR_START] = k + 1
+                    continue
+                Tc, Lc = T[c], lam[c]
+                for i in range(N):
+                    wa[W_T0, i] = Tc[i] + d_num[c] / sp[SP_CV]
+                    wa[W_L0, i] = Lc[i]
+                F = Fs[s0 % K]
+                _active_cell(c, T, lam, cells, stage, d_num, (grid, F, sp), ws, w_sum)
+                d[MR_TS] = t0 + H
+                d[MR_START] = k + 1
+                d[MR_DE] = 0.0
+                if cells[c, CELL_FAIL] != 0.0 or res[RES_IGNITED] != 0.0:
+                    continue
+                if res[RES_SPLIT] != 0.0:
+                    d[MR_ERR] = math.inf
+                    d[MR_H] = 0.5 * H
+                    continue
+                err = step_error(Tc, Lc, H, grid, F, sp, mrs, wk, wa)
+                d[MR_ERR] = err
+                fac = GROW_MAX if err <= 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY * err ** (-1.0 / 3.0)))
+                d[MR_H] = fac * H
+
+
+class MultirateSpheres(Spheres):
+    """:class:`~meso_ddt.transient.spheres.Spheres` whose active spheres step
+    at their own pace (module docstring): ``rtol``, ``atol`` (K) the error
+    estimate's tolerances, ``dT`` (K) the received centre heating that
+    forces a step, ``max_lag`` the most bulk steps one sphere step spans."""
+
+    def __init__(self, n_cells, grid, sp, substeps=1, rtol=1e-4, atol=0.05, dT=1.0, max_lag=64):
+        super().__init__(n_cells, grid, sp, substeps)
+        self.max_lag = int(max_lag)
+        self.mrs = np.array([rtol, atol, dT], dtype=np.float64)
+        self.mr = np.zeros((n_cells, N_MR))
+        self.ring = np.zeros((self.max_lag, N_SG, n_cells))
+        self.ring_t = np.zeros((self.max_lag, 2))
+        self.records = 0            # bulk records received
+        self.due = np.zeros(n_cells, dtype=np.int64)
+
+    def advance(self, rec):
+        """Receive the StageRecord ``rec`` of one bulk step and step the
+        spheres that are due (module docstring)."""
+        k = self.records
+        j = k % self.max_lag
+        r = self.ring[j]
+        r[SG_DE] = rec.de[2]
+        r[SG_DE1] = np.minimum(np.maximum(rec.de[1], 0.0), rec.de[2])
+        r[SG_SIG0] = rec.sigma[0]
+        r[SG_SIG1] = rec.sigma[1]
+        r[SG_SIG2] = rec.sigma[2]
+        self.ring_t[j, 0] = rec.t0
+        self.ring_t[j, 1] = rec.t
+        self.records = k + 1
+        self.cells[:, CELL_ETH] = rec.e_th
+        self._step(k, False)
+
+    def sync(self):
+        """Step every active sphere behind the last bulk step to it (the end
+        of a run), so that every cell's sphere holds the bulk state of now."""
+        if self.records > 0:
+            self._step(self.records - 1, True)
+
+    def _step(self, k, force):
+        due_cells(self.cells, self.mr, self.ring, self.ring_t, k, force, self.max_lag, self.sp, self.mrs,
+                  self.due)
+        act = (self.cells[:, CELL_STATE] == SPHERE_ACTIVE) & (self.due != 0)
+        tk = time.perf_counter()
+        multirate_chunk(self.T, self.lam, self.cells, self.stage, self.mr, (self.ring, self.ring_t), k,
+                        self.grid.g, self.sp, self.mrs, self.due, self.n_threads)
+        self.kernel_time += time.perf_counter() - tk
+        # node-updates of the spheres that stepped (those active before the step, and the woken)
+        # counted as Spheres counts them: the spheres active before the step
+        self.node_updates += int(np.count_nonzero(act)) * self.N
+        if not force:
+            self.chunks += 1
+        fail = self.cells[:, CELL_FAIL]
+        if fail.any():
+            c = int(np.flatnonzero(fail)[0])
+            raise SolverFailure(f"hot-spot sphere step failed (Newton, sub-steps down to h/2^50) in cell {c} "
+                                f"at t = {self.mr[c, MR_TS]:.6e} s")
+
+    def lag(self):
+        """Per cell, how far (s) each sphere lags the last bulk step."""
+        t = self.ring_t[(self.records - 1) % self.max_lag, 1] if self.records else 0.0
+        return t - self.mr[:, MR_TS]
