@@ -57,7 +57,9 @@ Sections (SI units)::
                steps, meso_ddt.transient.multirate) with rate_rtol (1e-4)
                and rate_atol (0.05 K: the tolerances of the sphere step's
                error estimate), rate_dT (1 K: received centre heating that
-               forces a step) and rate_max_lag (64 bulk steps at most)
+               forces a step), rate_react (0.05: the largest step as a
+               fraction of the adiabatic induction time T^2/(T_a qc k)) and
+               rate_max_lag (64 bulk steps at most)
     [output]   frame_every (s, default 2e-7: the cadence of the scalar and
                per-cell fields, on ``t_frame``), profile_every (s, default 1e-6:
                the cadence of the radial profiles T_hat, lam_hat, on
@@ -181,6 +183,8 @@ class Spheres:
                                   hi_open=False, default=0.05))
     rate_dT: float = field(Spec("K", "multirate: received centre heating that forces a sphere step", 0.0,
                                 default=1.0))
+    rate_react: float = field(Spec("1", "multirate: largest sphere step / adiabatic induction time", 0.0, 1.0,
+                                   hi_open=False, default=0.05))
     rate_max_lag: int = field(Spec("1", "multirate: most bulk steps per sphere step", 1, 4096, False, False,
                                    kind="int", default=64))
 

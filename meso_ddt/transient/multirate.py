@@ -56,13 +56,15 @@ import time
 import numpy as np
 
 from .._numba import njit, prange
-from ..sphere.deposit import quad_interp
-from ..sphere.layout import (G_L, G_U, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_IGNITED, RES_SPLIT, SP_CV, SP_QC,
-                             SP_TA, SP_Z, STP_H, STP_T0, WK_LS, WK_TS)
+from ..sphere.deposit import point_weights, quad_interp
+from ..sphere.layout import (G_A, G_B, G_L, G_U, G_W, N_BUF, N_RES, N_STP, N_WORK, RES_IGNITED, RES_SPLIT, SP_CV,
+                             SP_QC, SP_TA, SP_Z, STP_DE, STP_DE1, STP_H, STP_SIG0, STP_SIG1, STP_SIG2, STP_T0,
+                             WK_LS, WK_TS)
 from ..sphere.linalg import FAST, factor_conduction, solve_partial
 from ..sphere.stage import E1, E2, E3, GAMMA, linear_limit
 from .bulk import SolverFailure
-from .spheres import (BLOCK, CELL_ETH, CELL_FAIL, CELL_STATE, D_STAGE, N_SG, SG_DE, SG_DE1, SG_SIG0, SG_SIG1, SG_SIG2,
+from .spheres import (BLOCK, CELL_ETH, CELL_FAIL, CELL_LAVG, CELL_STATE, CELL_TMAX, D_STAGE, N_SG, SG_DE, SG_DE1,
+                      SG_SIG0, SG_SIG1, SG_SIG2,
                       SPHERE_ACTIVE, Spheres, _active_cell, _bookkeeping)
 
 # columns of the per-cell multirate table
@@ -74,16 +76,17 @@ from .spheres import (BLOCK, CELL_ETH, CELL_FAIL, CELL_STATE, D_STAGE, N_SG, SG_
  ) = range(5)
 N_MR = 5
 # rows of the per-thread scratch of the error estimate
-W_T0, W_L0, W_E, W_X, W_FT, W_FL = range(6)
-N_W = 6
+W_T0, W_L0, W_E, W_X, W_FT, W_FL, W_PW = range(7)
+N_W = 7
 # the controller: safety factor, step ratio bounds (TR-BDF2 is third order locally)
 SAFETY, GROW_MAX, SHRINK_MIN = 0.9, 2.0, 0.2
 # multirate settings vector
 (MRS_RTOL,   # relative tolerance of the error estimate
  MRS_ATOL,   # absolute tolerance (K)
  MRS_DT,     # received centre heating that forces a step (K)
- ) = range(3)
-N_MRS = 3
+ MRS_REACT,  # a sphere step is at most this fraction of the adiabatic induction time
+ ) = range(4)
+N_MRS = 4
 
 
 @njit(cache=True, fastmath=FAST)
@@ -109,7 +112,7 @@ def _rate(T, lam, grid, qc, z, T_a, T_lin, outT, outL):
 
 
 @njit(cache=True, fastmath=FAST)
-def step_error(T1, L1, H, grid, F, sp, mrs, wk, wa):
+def step_error(T1, L1, H, grid, F, sp, mrs, ws, wa):
     """Scaled embedded error estimate of the TR-BDF2 sphere step of length
     ``H`` (s) just taken from ``(wa[W_T0], wa[W_L0])`` through the stage
     ``(wk[WK_TS], wk[WK_LS])`` to ``(T1, L1)``: ``e = H (E1 f_0 + E2 f_g +
@@ -117,24 +120,41 @@ def step_error(T1, L1, H, grid, F, sp, mrs, wk, wa):
     temperature part filtered by ``(I - C_STAGE H A)^-1`` (its factors
     ``F``) so that stiff conduction does not inflate it and scaled by
     ``atol + rtol |T|`` (K; ``mrs``), the ``lam`` part times ``q/c_v`` by
-    ``atol + rtol qc lam``. Returns the max-norm (``inf`` if not finite).
-    ``wa`` rows ``W_E``, ``W_X``, ``W_FT``, ``W_FL``: scratch."""
+    ``atol + rtol qc lam``. The deposit enters as its rate at the three
+    points (Eq. 21 point weights, the slope of the quadratic of the step's
+    dissipation in ``stp``). Returns the max-norm (``inf`` if not finite).
+    ``ws = (wk, stp)``: the step's workspace and data (:mod:`meso_ddt.sphere.layout`);
+    ``wa`` rows ``W_E``, ``W_X``, ``W_FT``, ``W_FL``, ``W_PW``: scratch."""
+    wk, stp = ws
     qc, z, T_a = sp[SP_QC], sp[SP_Z], sp[SP_TA]
     rtol, atol = mrs[MRS_RTOL], mrs[MRS_ATOL]
     ch = D_STAGE * H
     T_lin = linear_limit(ch, qc, z, T_a)
     T0, L0 = wa[W_T0], wa[W_L0]
-    eT, eL, fT, fL = wa[W_E], wa[W_X], wa[W_FT], wa[W_FL]
+    eT, eL, fT, fL, pw = wa[W_E], wa[W_X], wa[W_FT], wa[W_FL], wa[W_PW]
     n = T0.shape[0]
+    # the deposit rate (K/s) at theta = 0, GAMMA, 1: the Eq. 12/21 point
+    # weights times the slope of the quadratic the step deposited along
+    dE1, dE = stp[STP_DE1], stp[STP_DE]
+    Bq = (dE1 - GAMMA * dE) / (GAMMA * GAMMA - GAMMA)
+    Aq = dE - Bq
+    r0 = Aq / (H * sp[SP_CV])
+    rg = (Aq + 2.0 * Bq * GAMMA) / (H * sp[SP_CV])
+    r1 = (Aq + 2.0 * Bq) / (H * sp[SP_CV])
     _rate(T0, L0, grid, qc, z, T_a, T_lin, eT, eL)
-    _rate(wk[WK_TS], wk[WK_LS], grid, qc, z, T_a, T_lin, fT, fL)
+    point_weights(stp[STP_SIG0], grid[G_A], grid[G_B], pw)
     for i in range(n):
-        eT[i] = E1 * eT[i] + E2 * fT[i]
+        eT[i] += r0 * pw[i]
+    _rate(wk[WK_TS], wk[WK_LS], grid, qc, z, T_a, T_lin, fT, fL)
+    point_weights(stp[STP_SIG1], grid[G_A], grid[G_B], pw)
+    for i in range(n):
+        eT[i] = E1 * eT[i] + E2 * (fT[i] + rg * pw[i])
         eL[i] = E1 * eL[i] + E2 * fL[i]
     _rate(T1, L1, grid, qc, z, T_a, T_lin, fT, fL)
+    point_weights(stp[STP_SIG2], grid[G_A], grid[G_B], pw)
     err = 0.0
     for i in range(n):
-        eT[i] = H * (eT[i] + E3 * fT[i])
+        eT[i] = H * (eT[i] + E3 * (fT[i] + r1 * pw[i]))
         d = abs(H * qc * (eL[i] + E3 * fL[i])) / (atol + rtol * qc * max(L0[i], L1[i]))
         if not (d <= err):
             err = d
@@ -183,17 +203,29 @@ def _gather(c, s0, k, ring, rt, stage):
     return t0, H
 
 
+@njit(cache=True)
+def induction_time(T, lam, qc, z, T_a):
+    """Adiabatic induction time (s) of a sphere at ``T`` (K), ``lam``: the
+    time the reaction takes to heat it by ``T^2/T_a`` (its e-folding of the
+    Arrhenius rate, Frank-Kamenetskii), ``T^2 / (T_a qc z (1 - lam)
+    exp(-T_a/T))``; ``inf`` when inert. Conduction only lengthens it."""
+    r = qc * z * (1.0 - lam) * math.exp(-T_a / T) * T_a
+    return T * T / r if r > 0.0 else math.inf
+
+
 @njit(cache=True, fastmath=FAST)
 def due_cells(cells, mr, ring, rt, k, force, max_lag, sp, mrs, due):
     """Which cells take a sphere step at the end of bulk record ``k``
-    (``due[c] = 1``; see the module docstring); every cell not active
+    (``due[c] = 1``; 2 where record ``k`` alone brings more than ``rate_dT``:
+    see :func:`multirate_chunk`; the module docstring); every cell not active
     (skipped, ignited) takes record ``k`` alone. With ``force`` only the
     active spheres behind take one (a sync). Adds record ``k``'s
     dissipation to the active cells' ``MR_DE`` unless ``force``."""
     K = ring.shape[0]
     j = k % K
     t, h = rt[j, 1], rt[j, 1] - rt[j, 0]
-    c_v, dT = sp[SP_CV], mrs[MRS_DT]
+    c_v, dT, eps = sp[SP_CV], mrs[MRS_DT], mrs[MRS_REACT]
+    qc, z, T_a = sp[SP_QC], sp[SP_Z], sp[SP_TA]
     n = cells.shape[0]
     for c in range(n):
         d = mr[c]
@@ -207,19 +239,67 @@ def due_cells(cells, mr, ring, rt, k, force, max_lag, sp, mrs, due):
             continue
         d[MR_DE] += ring[j, SG_DE, c]
         lag = k - int(d[MR_START]) + 1
-        busy = d[MR_DE] > dT * c_v * min(ring[j, SG_SIG2, c], 1.0)
-        due[c] = 1 if (lag >= max_lag or busy or t - d[MR_TS] + 0.5 * h > d[MR_H]) else 0
+        limit = dT * c_v * min(ring[j, SG_SIG2, c], 1.0)
+        H_c = min(d[MR_H], eps * induction_time(cells[c, CELL_TMAX], cells[c, CELL_LAVG], qc, z, T_a))
+        if ring[j, SG_DE, c] > limit:
+            due[c] = 2          # busy now: catch up to the last record, then take this one alone
+        elif lag >= max_lag or d[MR_DE] > limit or t - d[MR_TS] + 0.5 * h > H_c:
+            due[c] = 1
+        else:
+            due[c] = 0
+
+
+@njit(cache=True, fastmath=FAST)
+def _step_cell(c, s0, k1, T, lam, tables, hist, ctx, ws, wa):
+    """One sphere step of cell ``c`` over the bulk records ``s0..k1``
+    (:func:`_gather`) with the bookkeeping of :mod:`.spheres` against the
+    bulk thermal energy at the end of record ``k1``; for an active sphere
+    then the error estimate and its next ``H_c`` (``MR_H``).
+    ``tables = (cells, stage, mr, d_num, active)``, ``hist = (ring, rt,
+    ring_e)``, ``ctx = (grid, F, sp, mrs, w_sum)`` (``F``: the factors of
+    ``I - C_STAGE H A`` for this step), ``ws = (wk, bufs, stp, res)``."""
+    cells, stage, mr, d_num, active = tables
+    ring, rt, ring_e = hist
+    grid, F, sp, mrs, w_sum = ctx
+    wk, bufs, stp, res = ws
+    K = ring.shape[0]
+    N = T.shape[1]
+    t0, H = _gather(c, s0, k1, ring, rt, stage)
+    stp[STP_H] = H
+    stp[STP_T0] = t0
+    cells[c, CELL_ETH] = ring_e[k1 % K, c]
+    d = mr[c]
+    d[MR_TS] = t0 + H
+    d[MR_START] = k1 + 1
+    if _bookkeeping(c, c + 1, T, cells, stage, stp, sp, w_sum, d_num, active) == 0:
+        return                  # skipped or frozen: took its deposit uniformly
+    Tc, Lc = T[c], lam[c]
+    for i in range(N):
+        wa[W_T0, i] = Tc[i] + d_num[c] / sp[SP_CV]
+        wa[W_L0, i] = Lc[i]
+    _active_cell(c, T, lam, cells, stage, d_num, (grid, F, sp), ws, w_sum)
+    if cells[c, CELL_FAIL] != 0.0 or res[RES_IGNITED] != 0.0:
+        return
+    if res[RES_SPLIT] != 0.0:
+        d[MR_ERR] = math.inf
+        d[MR_H] = 0.5 * H
+        return
+    err = step_error(Tc, Lc, H, grid, F, sp, mrs, (wk, stp), wa)
+    d[MR_ERR] = err
+    fac = GROW_MAX if err <= 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY * err ** (-1.0 / 3.0)))
+    d[MR_H] = fac * H
 
 
 @njit(cache=True, parallel=True)
 def multirate_chunk(T, lam, cells, stage, mr, hist, k, grid, sp, mrs, due, n_threads):
     """The due spheres (``due``, :func:`due_cells`) over their bulk records
-    up to ``k``: each its combined record (:func:`_gather`), the chunk's
-    bookkeeping and sphere step of :mod:`.spheres` (one cell at a time),
-    then, for active spheres, the error estimate and the next ``H_c``.
-    Factors of ``I - C_STAGE H A`` are made once per distinct start.
-    ``hist = (ring, rt)``: the stored bulk records and their times."""
-    ring, rt = hist
+    up to ``k``, each with :func:`_step_cell`: over its records in one step
+    (``due = 1``), or (``due = 2``: the newest record alone makes it busy)
+    first up to record ``k - 1``, then over record ``k`` alone, as a single
+    rate sphere would. Factors of ``I - C_STAGE H A`` are made once per
+    distinct start. ``hist = (ring, rt, ring_e)``: the stored bulk records,
+    their times and bulk thermal energies."""
+    ring, rt, ring_e = hist
     n, N = T.shape
     K = ring.shape[0]
     w = grid[G_W]
@@ -230,6 +310,8 @@ def multirate_chunk(T, lam, cells, stage, mr, hist, k, grid, sp, mrs, due, n_thr
     for c in range(n):
         if due[c]:
             used[int(mr[c, MR_START]) % K] = 1
+            if due[c] == 2:
+                used[k % K] = 1
     Fs = np.empty((K, 3, N))
     t_end = rt[k % K, 1]
     for j in prange(K):
@@ -237,60 +319,41 @@ def multirate_chunk(T, lam, cells, stage, mr, hist, k, grid, sp, mrs, due, n_thr
             factor_conduction(D_STAGE * (t_end - rt[j, 0]), grid, Fs[j])
     d_num = np.zeros(n)
     for th in prange(n_threads):
-        wk = np.empty((N_WORK, N))
-        bufs = np.empty((N_BUF, N))
-        stp = np.empty(N_STP)
-        res = np.empty(N_RES)
+        ws = (np.empty((N_WORK, N)), np.empty((N_BUF, N)), np.empty(N_STP), np.empty(N_RES))
         wa = np.empty((N_W, N))
-        active = np.empty(1, dtype=np.int64)
-        ws = (wk, bufs, stp, res)
+        F1 = np.empty((3, N))
+        tables = (cells, stage, mr, d_num, np.empty(1, dtype=np.int64))
         for blk in range(th, (n + BLOCK - 1) // BLOCK, n_threads):
             for c in range(blk * BLOCK, min(n, blk * BLOCK + BLOCK)):
                 if not due[c]:
                     continue
                 s0 = int(mr[c, MR_START])
-                t0, H = _gather(c, s0, k, ring, rt, stage)
-                stp[STP_H] = H
-                stp[STP_T0] = t0
-                d = mr[c]
-                if _bookkeeping(c, c + 1, T, cells, stage, stp, sp, w_sum, d_num, active) == 0:
-                    d[MR_TS] = t0 + H           # skipped or frozen: took its deposit
-                    d[MR_START] = k + 1
-                    continue
-                Tc, Lc = T[c], lam[c]
-                for i in range(N):
-                    wa[W_T0, i] = Tc[i] + d_num[c] / sp[SP_CV]
-                    wa[W_L0, i] = Lc[i]
-                F = Fs[s0 % K]
-                _active_cell(c, T, lam, cells, stage, d_num, (grid, F, sp), ws, w_sum)
-                d[MR_TS] = t0 + H
-                d[MR_START] = k + 1
-                d[MR_DE] = 0.0
-                if cells[c, CELL_FAIL] != 0.0 or res[RES_IGNITED] != 0.0:
-                    continue
-                if res[RES_SPLIT] != 0.0:
-                    d[MR_ERR] = math.inf
-                    d[MR_H] = 0.5 * H
-                    continue
-                err = step_error(Tc, Lc, H, grid, F, sp, mrs, wk, wa)
-                d[MR_ERR] = err
-                fac = GROW_MAX if err <= 0.0 else min(GROW_MAX, max(SHRINK_MIN, SAFETY * err ** (-1.0 / 3.0)))
-                d[MR_H] = fac * H
+                if due[c] == 2 and s0 < k:
+                    factor_conduction(D_STAGE * (rt[(k - 1) % K, 1] - rt[s0 % K, 0]), grid, F1)
+                    _step_cell(c, s0, k - 1, T, lam, tables, hist, (grid, F1, sp, mrs, w_sum), ws, wa)
+                    if cells[c, CELL_FAIL] != 0.0:
+                        continue
+                    s0 = k
+                _step_cell(c, s0, k, T, lam, tables, hist, (grid, Fs[s0 % K], sp, mrs, w_sum), ws, wa)
+                mr[c, MR_DE] = 0.0
 
 
 class MultirateSpheres(Spheres):
     """:class:`~meso_ddt.transient.spheres.Spheres` whose active spheres step
     at their own pace (module docstring): ``rtol``, ``atol`` (K) the error
     estimate's tolerances, ``dT`` (K) the received centre heating that
-    forces a step, ``max_lag`` the most bulk steps one sphere step spans."""
+    forces a step, ``react`` the largest sphere step as a fraction of the
+    adiabatic induction time (:func:`induction_time`), ``max_lag`` the
+    most bulk steps one sphere step spans."""
 
-    def __init__(self, n_cells, grid, sp, substeps=1, rtol=1e-4, atol=0.05, dT=1.0, max_lag=64):
+    def __init__(self, n_cells, grid, sp, substeps=1, rtol=1e-4, atol=0.05, dT=1.0, react=0.05, max_lag=64):
         super().__init__(n_cells, grid, sp, substeps)
         self.max_lag = int(max_lag)
-        self.mrs = np.array([rtol, atol, dT], dtype=np.float64)
+        self.mrs = np.array([rtol, atol, dT, react], dtype=np.float64)
         self.mr = np.zeros((n_cells, N_MR))
         self.ring = np.zeros((self.max_lag, N_SG, n_cells))
         self.ring_t = np.zeros((self.max_lag, 2))
+        self.ring_e = np.zeros((self.max_lag, n_cells))
         self.records = 0            # bulk records received
         self.due = np.zeros(n_cells, dtype=np.int64)
 
@@ -307,8 +370,8 @@ class MultirateSpheres(Spheres):
         r[SG_SIG2] = rec.sigma[2]
         self.ring_t[j, 0] = rec.t0
         self.ring_t[j, 1] = rec.t
+        self.ring_e[j] = rec.e_th
         self.records = k + 1
-        self.cells[:, CELL_ETH] = rec.e_th
         self._step(k, False)
 
     def sync(self):
@@ -321,13 +384,14 @@ class MultirateSpheres(Spheres):
         due_cells(self.cells, self.mr, self.ring, self.ring_t, k, force, self.max_lag, self.sp, self.mrs,
                   self.due)
         act = (self.cells[:, CELL_STATE] == SPHERE_ACTIVE) & (self.due != 0)
+        twice = act & (self.due == 2) & (self.mr[:, MR_START] < k)    # two steps: catch up, then record k
         tk = time.perf_counter()
-        multirate_chunk(self.T, self.lam, self.cells, self.stage, self.mr, (self.ring, self.ring_t), k,
-                        self.grid.g, self.sp, self.mrs, self.due, self.n_threads)
+        multirate_chunk(self.T, self.lam, self.cells, self.stage, self.mr, (self.ring, self.ring_t, self.ring_e),
+                        k, self.grid.g, self.sp, self.mrs, self.due, self.n_threads)
         self.kernel_time += time.perf_counter() - tk
         # node-updates of the spheres that stepped (those active before the step, and the woken)
         # counted as Spheres counts them: the spheres active before the step
-        self.node_updates += int(np.count_nonzero(act)) * self.N
+        self.node_updates += int(np.count_nonzero(act) + np.count_nonzero(twice)) * self.N
         if not force:
             self.chunks += 1
         fail = self.cells[:, CELL_FAIL]

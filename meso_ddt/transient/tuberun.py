@@ -102,7 +102,8 @@ def make_spheres(cfg: RunConfig):
     if sp.rate == "multi":
         from .multirate import MultirateSpheres
         return MultirateSpheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps), rtol=float(sp.rate_rtol),
-                                atol=float(sp.rate_atol), dT=float(sp.rate_dT), max_lag=int(sp.rate_max_lag))
+                                atol=float(sp.rate_atol), dT=float(sp.rate_dT), react=float(sp.rate_react),
+                                max_lag=int(sp.rate_max_lag))
     return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
 
 
