@@ -4,7 +4,7 @@
 multi in one process:
 
     python scripts/bench_multirate.py [--repeat 1] [--set spheres.rate_dT=1 ...]
-    python scripts/bench_multirate.py --threshold [--lo 85.0 --hi 86.0 --tol 0.005]
+    python scripts/bench_multirate.py --threshold [--lo 85.0 --hi 86.0 --tol 0.005] [--rates single,multi]
 
 Default: the reference run (runs/hmx_piston_85p6.toml, ``spheres.stop =
 "never"``, front to 15 mm, no file written), compile excluded (a short
@@ -69,16 +69,18 @@ def main():
     ap.add_argument("--lo", type=float, default=85.0)
     ap.add_argument("--hi", type=float, default=86.0)
     ap.add_argument("--tol", type=float, default=0.005)
+    ap.add_argument("--rates", default="single,multi", help="with --threshold: the rates to run")
     a = ap.parse_args()
     if a.threshold:
         out = {}
-        for rate in ("single", "multi"):
+        for rate in a.rates.split(","):
             res, wall = tube_threshold(rate, a.lo, a.hi, a.tol)
             out[rate] = res.u_p_threshold
             print(f"{rate:6s}: tube threshold {res.u_p_threshold:.4f} m/s (in [{res.u_p_lo:.4f}, "
                   f"{res.u_p_hi:.4f}], {res.n_runs} runs, {wall:.1f} s)", flush=True)
-        print(f"multi - single: {out['multi'] - out['single']:+.4f} m/s (target |.| <= 0.02; each to "
-              f"+-{a.tol / 2:g})")
+        if len(out) == 2:
+            print(f"multi - single: {out['multi'] - out['single']:+.4f} m/s (target |.| <= 0.02; each to "
+                  f"+-{a.tol / 2:g})")
         return
     for rate in ("single", "multi"):
         reference(rate, a.set, t_end=2e-6)                     # compile / load the kernels

@@ -56,7 +56,7 @@ Sections (SI units)::
                "multi": each at its own pace, over one or several bulk
                steps, meso_ddt.transient.multirate) with rate_rtol (1e-4)
                and rate_atol (0.05 K: the tolerances of the sphere step's
-               error estimate), rate_dT (1 K: received centre heating that
+               error estimate), rate_dT (2 K: received centre heating that
                forces a step), rate_react (0.05: the largest step as a
                fraction of the adiabatic induction time T^2/(T_a qc k)) and
                rate_max_lag (64 bulk steps at most)
@@ -182,7 +182,7 @@ class Spheres:
     rate_atol: float = field(Spec("K", "multirate error estimate: absolute tolerance", 0.0, 100.0,
                                   hi_open=False, default=0.05))
     rate_dT: float = field(Spec("K", "multirate: received centre heating that forces a sphere step", 0.0,
-                                default=1.0))
+                                default=2.0))
     rate_react: float = field(Spec("1", "multirate: largest sphere step / adiabatic induction time", 0.0, 1.0,
                                    hi_open=False, default=0.05))
     rate_max_lag: int = field(Spec("1", "multirate: most bulk steps per sphere step", 1, 4096, False, False,

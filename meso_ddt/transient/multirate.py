@@ -20,6 +20,10 @@ bulk steps it has received, ending on the last one. It steps when
   localization centre by more than ``rate_dT`` (K),
   ``de / (c_v min(sigma, 1)) > rate_dT`` (a busy sphere, in the zone,
   steps every bulk step), or
+* the newest bulk step alone heats it by more than ``rate_dT``, or its
+  deposit rate exceeds ``RATE_JUMP`` times the mean rate of the bulk steps
+  it lagged (a wave arriving): it then first steps up to the bulk step
+  before, then over the newest alone, or
 * it has lagged ``rate_max_lag`` bulk steps (the stored history), or
 * a sync is asked for (:meth:`MultirateSpheres.sync`: the end of a run).
 
@@ -78,6 +82,10 @@ N_MR = 5
 # rows of the per-thread scratch of the error estimate
 W_T0, W_L0, W_E, W_X, W_FT, W_FL, W_PW = range(7)
 N_W = 7
+# a sphere behind steps at the newest bulk step once its deposit rate exceeds
+# RATE_JUMP times the mean rate of the steps it lagged (and heats the centre
+# by more than JUMP_FLOOR rate_dT)
+RATE_JUMP, JUMP_FLOOR = 1.25, 1e-3
 # the controller: safety factor, step ratio bounds (TR-BDF2 is third order locally)
 SAFETY, GROW_MAX, SHRINK_MIN = 0.9, 2.0, 0.2
 # multirate settings vector
@@ -237,11 +245,16 @@ def due_cells(cells, mr, ring, rt, k, force, max_lag, sp, mrs, due):
         if force:
             due[c] = 1 if d[MR_TS] < t else 0
             continue
-        d[MR_DE] += ring[j, SG_DE, c]
-        lag = k - int(d[MR_START]) + 1
+        de_k = ring[j, SG_DE, c]
         limit = dT * c_v * min(ring[j, SG_SIG2, c], 1.0)
+        # the deposit rate grew by more than RATE_JUMP over the lagged steps'
+        # mean (a wave arriving): their quadratic would misplace it
+        H_old = rt[j, 0] - d[MR_TS]
+        jump = H_old > 0.0 and de_k * H_old > RATE_JUMP * d[MR_DE] * h and de_k > JUMP_FLOOR * limit
+        d[MR_DE] += de_k
+        lag = k - int(d[MR_START]) + 1
         H_c = min(d[MR_H], eps * induction_time(cells[c, CELL_TMAX], cells[c, CELL_LAVG], qc, z, T_a))
-        if ring[j, SG_DE, c] > limit:
+        if de_k > limit or jump:
             due[c] = 2          # busy now: catch up to the last record, then take this one alone
         elif lag >= max_lag or d[MR_DE] > limit or t - d[MR_TS] + 0.5 * h > H_c:
             due[c] = 1
@@ -346,7 +359,7 @@ class MultirateSpheres(Spheres):
     adiabatic induction time (:func:`induction_time`), ``max_lag`` the
     most bulk steps one sphere step spans."""
 
-    def __init__(self, n_cells, grid, sp, substeps=1, rtol=1e-4, atol=0.05, dT=1.0, react=0.05, max_lag=64):
+    def __init__(self, n_cells, grid, sp, substeps=1, rtol=1e-4, atol=0.05, dT=2.0, react=0.05, max_lag=64):
         super().__init__(n_cells, grid, sp, substeps)
         self.max_lag = int(max_lag)
         self.mrs = np.array([rtol, atol, dT, react], dtype=np.float64)
