@@ -64,6 +64,11 @@ class ClassSpheres:
         """T_hat (K) of class 0's rows (the file's profiles)."""
         return self.layers[0].temperature(H)
 
+    def sync(self):
+        """Every class's spheres at the last bulk step (single rate: already)."""
+        for s in self.layers:
+            s.sync()
+
     @property
     def state(self):
         return self.cells[:, CELL_STATE].astype(np.int64)
