@@ -6,6 +6,7 @@ MUSCL-Hancock + SDIRK2 source step), showing cost linear in cells x steps.
     python scripts/bench_transient.py [--steps 3000] [--order 2] [--clear-cache]
     python scripts/bench_transient.py --coupled [--inert] [--substeps 20] [--no-skip] [--clear-cache]
     python scripts/bench_transient.py --reference [--repeat 3] [--clear-cache]
+    python scripts/bench_transient.py --frames [--repeat 3]
 
 ``--coupled`` (issue 4): wall time of the reference run with every cell's
 hot-spot sphere (runs/hmx_piston_85p6.toml: 20 mm, dx = 10 um, N = 100,
@@ -22,6 +23,13 @@ spheres on, ``spheres.stop = "never"``, until the front reaches 15 mm) with
 the explicit and the implicit scheme in one process, compile excluded, and
 the bulk alone (spheres off) with both; targets: implicit <= 1.5 s on 2
 cores and >= 5x faster than explicit.
+
+``--frames`` (issue 22, dense output): the reactive reference run
+(``spheres.stop = "never"``, implicit scheme) with the default frames
+(every 0.2 us, profiles every 1 us, in memory: no file) and with one frame
+at each end (``output.frame_every = 1``), in one process, compile
+excluded: the bulk steps of both (target: the same, 547 on the
+reference, not 635 as when frames clipped the steps) and their walls.
 
 ``--reference``: wall time of the bulk reference run alone
 (runs/hmx_piston_85p6.toml with ``spheres.enabled=false``, compile
@@ -59,7 +67,8 @@ def main():
     ap.add_argument("--reference", action="store_true", help="benchmark the bulk reference run (no spheres)")
     ap.add_argument("--schemes", action="store_true",
                     help="reactive reference run with the explicit and the implicit scheme")
-    ap.add_argument("--repeat", type=int, default=3, help="runs (with --reference)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs (with --reference, --schemes, --frames)")
+    ap.add_argument("--frames", action="store_true", help="steps of the reference run with and without frames")
     ap.add_argument("--inert", action="store_true")
     ap.add_argument("--substeps", type=int, default=None)
     ap.add_argument("--no-skip", action="store_true")
@@ -76,6 +85,8 @@ def main():
         return coupled(a)
     if a.reference:
         return reference(a)
+    if a.frames:
+        return frames(a)
     from meso_ddt.transient.config import config_from_dict
     from meso_ddt.transient.tuberun import initial_bulk
 
@@ -255,6 +266,32 @@ def schemes(a):
         e, i = rows[(what, "explicit")], rows[(what, "implicit")]
         print(f"{what:10s}: implicit {i:.2f} s, explicit {e:.2f} s: {e / i:.1f}x"
               + ("  (targets: implicit <= 1.5 s on 2 cores, >= 5x)" if what == "reactive" else ""))
+
+
+def frames(a):
+    """The reactive reference run (spheres.stop = never) with the default
+    frames and with none between its ends: bulk steps and walls, compile
+    excluded, runs interleaved, best of ``--repeat``."""
+    from meso_ddt.transient import TubeRun, load_config
+    ref = _ref_path()
+    sets = ["spheres.stop=never", "run.scheme=implicit"]
+    _run(load_config(ref, sets + ["grid.length=1e-3", "run.t_end=2e-7"]))
+    cases = {"default frames (0.2 us, profiles 1 us)": [], "no frames (frame_every = 1 s)": ["output.frame_every=1.0"]}
+    walls = {k: [] for k in cases}
+    out = {}
+    for _ in range(max(1, a.repeat)):
+        for k, extra in cases.items():
+            r = TubeRun(load_config(ref, sets + extra), keep_frames=True)
+            t0 = time.perf_counter()
+            ds = r.run()
+            walls[k].append(time.perf_counter() - t0)
+            out[k] = (r.summary["steps"], ds.sizes["t_frame"])
+    for k in cases:
+        steps, nf = out[k]
+        print(f"{k:40s}: {steps} bulk steps, {nf} frames; wall {' '.join(f'{w:.2f}' for w in walls[k])} s "
+              f"(best {min(walls[k]):.2f})")
+    (s1, _), (s0, _) = out.values()
+    print(f"steps with frames / without: {s1} / {s0} = {s1 / s0:.3f} (target 1: frames do not clip the steps)")
 
 
 def coupled(a):

@@ -13,6 +13,9 @@ and the steps taken. A scheme (a subclass) adds:
 * ``step(t_stop)``: the bulk steps of one hot-spot sphere step (landing on
   ``t_stop``), returning their :class:`StageRecord` (None if no step was
   taken);
+* optionally (``DENSE = True``) ``at(t)``: a :class:`BulkState` at a time
+  ``t`` inside the last accepted step (its dense output), so that the run
+  loop writes frames without clipping the steps to them;
 * ``stats()``: its own summary entries; the class method
   ``describe(summary)``: its part of the run's one-line summary; ``check()``: raise
   :class:`SolverFailure` after a failed step.
@@ -90,6 +93,7 @@ class BulkState:
 
     name = "?"          # the scheme's name in [run] scheme
     CHUNK = 1           # steps per advance() call of a bulk-only run loop
+    DENSE = False       # True: at(t) interpolates inside the last step, and frames do not clip steps
     N_ACC = st.N_ACC
 
     def __init__(self, q, x_f, s, model, piston_table=None):

@@ -27,15 +27,63 @@ def cell_fields(b, params) -> dict:
             "T": params.T0 + e_th / params.c_v, "e_diss": b.e_diss.copy(), "e_num": b.e_num.copy()}
 
 
-def sphere_fields(s, b, params) -> dict:
+def sphere_fields(s, b, params, profiles=True) -> dict:
     """Per-cell sphere outputs of Spheres ``s``: T (volume average), lam,
     r_c, S_hat (rho_s0 de/dt / sigma over the last sphere step), T_hat_max,
     T_hat_centre, T_hat_peak (running peak of the centre), e_uniform,
-    sphere_state, and the profiles T_hat, lam_hat (cell, r)."""
+    sphere_state, and (if ``profiles``) the profiles T_hat, lam_hat (cell, r)."""
     from .spheres import CELL_ENUM, CELL_LAVG, CELL_SRATE, CELL_STATE, CELL_TAVG, CELL_TMAX, CELL_TPEAK
     d = s.cells
-    return {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
+    out = {"T": d[:, CELL_TAVG].copy(), "lam": d[:, CELL_LAVG].copy(), "r_c": s.r_c(b),
             "S_hat": params.rho_s0 * d[:, CELL_SRATE], "T_hat_max": d[:, CELL_TMAX].copy(),
             "T_hat_centre": s.T[:, 0].copy(), "T_hat_peak": d[:, CELL_TPEAK].copy(),
-            "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy(),
-            "T_hat": s.T.copy(), "lam_hat": s.lam.copy()}
+            "e_uniform": d[:, CELL_ENUM].copy(), "sphere_state": d[:, CELL_STATE].copy()}
+    if profiles:
+        out.update(T_hat=s.T.copy(), lam_hat=s.lam.copy())
+    return out
+
+
+# sphere fields of a frame inside a bulk step that are not interpolated in
+# time: the state (discrete) is the step start's, r_c the frame bulk's
+# sigma and S_hat the rate over the step that holds the frame (the end's)
+SPHERE_START_FIELDS = ("sphere_state",)
+SPHERE_END_FIELDS = ("r_c", "S_hat")
+
+
+def sphere_weights(t, t0, t1, f0, f1, t_ign):
+    """Per cell, the weight of the step's end in the sphere fields of a
+    frame at ``t`` (s) inside the bulk step ``[t0, t1]`` (fields ``f0``,
+    ``f1`` of :func:`sphere_fields` at its ends; ``t_ign`` the cells'
+    ignition times, s): ``(t - t0)/(t1 - t0)``, linear in time, except in a
+    sphere that ignited inside the step (it runs away within it, then is
+    frozen): its state at the start before ``t_ign``, at the end from
+    ``t_ign`` on."""
+    import numpy as np
+
+    from .spheres import SPHERE_IGNITED
+    w = np.full(f1["sphere_state"].shape, (t - t0) / (t1 - t0))
+    ign = (f0["sphere_state"] != SPHERE_IGNITED) & (f1["sphere_state"] == SPHERE_IGNITED)
+    w[ign] = np.where(t >= t_ign[ign], 1.0, 0.0)
+    return w
+
+
+def blend_sphere_fields(f0, f1, w) -> dict:
+    """The sphere fields of a frame inside a bulk step, from those at the
+    step's start ``f0`` and end ``f1`` (:func:`sphere_fields`), ``w`` per
+    cell the weight of the end (:func:`sphere_weights`): ``f0 + w (f1 -
+    f0)`` (the sphere's energy is linear in ``T_hat``, so its volume average
+    follows the deposits to the interpolation error), except
+    :data:`SPHERE_START_FIELDS` (``f0``'s, unless ``w = 1``) and
+    :data:`SPHERE_END_FIELDS` (``f1``'s)."""
+    import numpy as np
+    out = {}
+    for k, v1 in f1.items():
+        if k in SPHERE_END_FIELDS or k not in f0:
+            out[k] = v1
+        elif k in SPHERE_START_FIELDS:
+            out[k] = np.where(w >= 1.0, v1, f0[k])
+        else:
+            v0 = f0[k]
+            ww = w.reshape(w.shape + (1,) * (v0.ndim - 1))      # per cell, over the radial profiles
+            out[k] = v0 + ww * (v1 - v0)
+    return out

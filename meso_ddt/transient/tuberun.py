@@ -12,10 +12,11 @@ for the ``steady-history`` drive, the file's for ``table``), the bulk of
 the scheme ``[run] scheme`` names (:func:`.schemes.scheme_class`), the
 spheres and the ignition log (:class:`~meso_ddt.transient.zones.IgnitionLog`).
 Each :meth:`step_chunk` advances the bulk to the next frame time or by one
-chunk, then the spheres over the bulk's stage record, checks the state's
-health and logs the front and the ignitions (the zones);
-:meth:`write_frame` streams a frame, :meth:`checkpoint` writes a restart
-file. SIGINT/SIGTERM stop the run after the current chunk: a final frame
+chunk (a scheme with dense output, ``DENSE``, ignores the frame times: its
+frames inside a step are interpolated, :meth:`dense_frames`), then the
+spheres over the bulk's stage record, checks the state's health and logs
+the front and the ignitions (the zones); :meth:`write_frame` streams a
+frame, :meth:`checkpoint` writes a restart file (at a step's end). SIGINT/SIGTERM stop the run after the current chunk: a final frame
 is written, the file closed, then KeyboardInterrupt is raised. A
 non-finite state, ``phi`` or ``phi_tilde`` outside (0, 1), or a
 non-positive temperature stops the run with :class:`HealthError` naming the
@@ -41,7 +42,7 @@ from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
 from .drives import DRIVES, drive_table, full_speed_time
 from .health import BULK_RANGES, HealthError, bad_value, in_range
-from .fields import CELL_FIELDS, PROFILE_FIELDS, SPHERE_FIELDS, cell_fields, sphere_fields
+from .fields import CELL_FIELDS, SPHERE_FIELDS, blend_sphere_fields, cell_fields, sphere_fields, sphere_weights
 from ..sphere.layout import SP_SKIP_E
 from .muscl import LIMITERS
 from .bulk import BulkState
@@ -219,6 +220,7 @@ class TubeRun:
                 stop_now = self.step_chunk()
                 done = (self.bulk.t >= self.t_end or self.x_front >= self.x_stop or stop_now
                         or signals.caught is not None)
+                self.dense_frames()
                 if self.bulk.t >= self.next_frame or done:
                     self.write_frame()
                     self.next_frame = next_multiple(self.bulk.t, self.cfg.frame_every)
@@ -250,12 +252,16 @@ class TubeRun:
         state and log the front and the ignitions. Returns True if the
         sphere stop mode says stop."""
         b, sph = self.bulk, self.spheres
-        t_stop = min(self.next_frame, self.t_end)
+        t_stop = self.t_end if b.DENSE else min(self.next_frame, self.t_end)
+        self._sph0 = None
         if sph is None:
             b.advance(t_stop, b.CHUNK)
         else:
             rec = b.step(t_stop)
             if rec is not None:
+                if b.DENSE and rec.t > self.next_frame:     # frames inside: keep the spheres' start
+                    prof = self.with_profiles and rec.t >= self.next_profile
+                    self._sph0 = (rec.t0, sphere_fields(sph, b, self.params, profiles=prof))
                 sph.advance(rec)
         bad = self._health(full=b.t >= self.next_frame)
         if bad:
@@ -267,28 +273,45 @@ class TubeRun:
         ig = np.flatnonzero(sph.cells[:, CELL_STATE] == SPHERE_IGNITED)
         return self.log.note_spheres(ig, sph.cells[:, CELL_T_IGN], b.x, b.x_f[0])
 
-    def profile_due(self) -> bool:
-        """Whether this frame carries the radial profiles: the first frame
-        and the first at or after each multiple of ``output.profile_every``
-        (so a restarted run writes the profiles of the run it continues);
-        advances the next profile time."""
-        b, pe = self.bulk, self.cfg.profile_every
-        due = self.with_profiles and (b.t == 0.0 or b.t >= self.next_profile)
-        if due and b.t >= self.next_profile:
-            self.next_profile = next_multiple(b.t, pe)
+    def profile_due(self, t) -> bool:
+        """Whether the frame at ``t`` (s) carries the radial profiles: the
+        first frame and the first at or after each multiple of
+        ``output.profile_every`` (so a restarted run writes the profiles of
+        the run it continues); advances the next profile time."""
+        pe = self.cfg.profile_every
+        due = self.with_profiles and (t == 0.0 or t >= self.next_profile)
+        if due and t >= self.next_profile:
+            self.next_profile = next_multiple(t, pe)
         return due
 
-    def write_frame(self):
+    def dense_frames(self):
+        """With a dense-output bulk (``DENSE``), the frames whose times fall
+        inside the step just taken (before its end; one at its end is the
+        run loop's): the bulk from its interpolant (``at(t)``), the spheres
+        between their states at the step's ends
+        (:func:`~.fields.sphere_weights`, :func:`~.fields.blend_sphere_fields`)."""
+        b = self.bulk
+        if not b.DENSE:
+            return
+        while self.next_frame < b.t:
+            t = self.next_frame
+            self.write_frame(b.at(t), None if self.spheres is None else (*self._sph0, b.t))
+            self.next_frame = next_multiple(t, self.cfg.frame_every)
+
+    def write_frame(self, b=None, step=None):
         """Stream the current state as a frame (and keep it if asked), with
-        the profiles where :meth:`profile_due`."""
-        b, p, sph = self.bulk, self.params, self.spheres
+        the profiles where :meth:`profile_due`; or, inside a bulk step
+        ``step = (t0, sphere fields at t0, t1)``, the bulk ``b`` at its time
+        and the spheres between the step's ends."""
+        b = self.bulk if b is None else b
+        p, sph = self.params, self.spheres
         f = cell_fields(b, p)
-        f["t_arr"] = self.log.t_arr.copy()
+        f["t_arr"] = np.where(self.log.t_arr <= b.t, self.log.t_arr, np.nan)    # arrivals by the frame's time
         if sph is not None:
-            sf = sphere_fields(sph, b, p)
-            if not self.profile_due():
-                for k in PROFILE_FIELDS:
-                    sf.pop(k)
+            sf = sphere_fields(sph, b, p, profiles=self.profile_due(b.t))
+            if step is not None:
+                t0, sf0, t1 = step
+                sf = blend_sphere_fields(sf0, sf, sphere_weights(b.t, t0, t1, sf0, sf, sph.cells[:, CELL_T_IGN]))
             f.update(sf)
         stride = self.cfg.cell_stride
         f = {k: v[::stride] for k, v in f.items()}

@@ -2,9 +2,11 @@
 :mod:`meso_ddt.transient.state` names those of the bulk state).
 
 ``wk`` (shape ``(N_WK, N + 1)``; cell rows use ``[0, N)``) is the scratch of
-a step; ``rates`` (shape ``(N_STAGES, N_FS, N + 1)``) the rates of the
+a step; ``rates`` (shape ``(N_STAGES + 1, N_FS, N + 1)``) the rates of the
 TR-BDF2 stages, ``rates[0] = F(y^n)`` kept from the last stage of the
-previous step (FSAL, restart state); ``stages`` (shape ``(N_SREC,
+previous step (FSAL, restart state), and in ``rates[DENSE_F0]`` the last
+accepted step's own ``F(y^n)`` (FSAL overwrites ``rates[0]``; the dense
+output, :mod:`.dense`, needs it); ``stages`` (shape ``(N_SREC,
 N_STAGES, N)``) the accepted step's stage record; ``ctl`` the step
 controller (restart state); ``opt`` the options (the ``[implicit]``
 section of a run file); ``report`` what :func:`.trbdf2.try_step` reports
@@ -23,6 +25,8 @@ N_CTL = 6
 # and 5 rates (cells)
 FS_PF, FS_UF, FS_G, FS_H, FS_W = range(5)
 N_FS = 5
+# the slot of rates holding the last accepted step's F(y^n), for the dense output
+DENSE_F0 = N_STAGES
 # rows of the stage record ``stages[row, k, cell]``: at the end of stage k
 (SREC_DE,     # Eq. 5 dissipation since the step's start (J/kg); 0 at k = 0
  SREC_SIG,    # sigma = (r_c/r_o)^3, grown by Eq. 12

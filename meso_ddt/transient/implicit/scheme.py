@@ -12,7 +12,8 @@ from ..bulk import BulkState, SolverFailure, StageRecord
 from ..config import Implicit
 from ..state import (ACC_ENERGY_RES_MIN, ACC_FAIL_CELL, ACC_FAIL_TIME, ACC_H_MAX, ACC_H_MIN, ACC_NEWTON_FAIL,
                      ACC_NEWTON_SUM, ACC_REJECT_ENERGY, ACC_REJECT_ERR, ACC_REJECT_NEWTON, ACC_STEPS,
-                     N_ACC_IMPLICIT)
+                     N_ACC_IMPLICIT, S_EQUILIBRIUM)
+from .dense import dense_state
 from .layout import N_CTL, N_FS, N_REPORT, N_SREC, OPT_NAMES, R_ETH, SREC_DE, SREC_RS, SREC_SIG, scratch
 from .stepping import advance
 
@@ -43,21 +44,31 @@ class ImplicitBulk(BulkState):
     stage rates, ``rates[0] = F(y^n)``, and the controller: restart
     state), ``opt`` (:func:`make_opt`), the stage record ``stages`` of the
     last accepted step, the scratch ``wk`` and the report of the last step
-    tried. One accepted step is one sphere step (:meth:`step`)."""
+    tried. One accepted step is one sphere step (:meth:`step`).
+
+    Dense output (``DENSE``): after a call that took one accepted step,
+    :meth:`at` gives the state at any time inside it (:mod:`.dense`), so a
+    run's frames need not clip the steps; ``q0``, ``xf0``, ``acc0`` keep
+    the step's start for it."""
 
     name = "implicit"
     CHUNK = 1      # accepted steps per advance() call of a run loop (front samples)
     N_ACC = N_ACC_IMPLICIT
+    DENSE = True   # frames are interpolated inside the steps (at()), which do not land on them
 
     def __init__(self, q, x_f, s, model, piston_table=None, options=None, slopes=True):
         super().__init__(q, x_f, s, model, piston_table)
         n = self.n
         self.opt = make_opt(options, slopes)
-        self.rates = np.zeros((N_STAGES, N_FS, n + 1))
+        self.rates = np.zeros((N_STAGES + 1, N_FS, n + 1))     # + the dense output's F_0 (layout.DENSE_F0)
         self.stages = np.zeros((N_SREC, N_STAGES, n))
         self.ctl = np.zeros(N_CTL)
         self.wk = scratch(n)
         self.report = np.zeros(N_REPORT)
+        self.q0 = self.q.copy()          # the last accepted step's start (dense output)
+        self.xf0 = self.x_f.copy()
+        self.acc0 = self.acc.copy()
+        self.t0 = -1.0                   # its start time (s); < 0: no single step to interpolate in
 
     @classmethod
     def for_run(cls, q, x_f, s, model, piston_table, cfg):
@@ -74,13 +85,46 @@ class ImplicitBulk(BulkState):
         returns the accepted steps taken. Raises SolverFailure if the step
         size collapses (Newton or the error test failing far below the CFL
         step)."""
+        t0 = self.t
+        self.q0[...] = self.q
+        self.xf0[...] = self.x_f
+        self.acc0[...] = self.acc
         t, n, _ = advance(self.q, self.x_f, self.t, float(t_stop), int(max_steps),
                           (self.s, self.piston_table, self.model.m, self.opt),
                           (self.rates, self.stages, self.ctl, self.acc, self.wk, self.report))
         self.t = t
         self.steps += n
+        # one accepted step: the dense output interpolates in it (else the
+        # start kept is not the last step's)
+        self.t0 = t0 if (n == 1 and t > t0) else -1.0
         self.check()
         return n
+
+    def at(self, t) -> BulkState:
+        """The bulk at time ``t`` (s) inside the last accepted step (``t0 <=
+        t <= self.t``) from the dense output (:mod:`.dense`): a plain
+        :class:`~meso_ddt.transient.bulk.BulkState` (its fields and
+        diagnostics; ``acc`` with the boundary impulse and work up to
+        ``t``, ``steps`` the steps taken to the step's end). ``t`` at the
+        step's end gives the state itself."""
+        t = float(t)
+        if t == self.t:
+            theta = 1.0
+        elif self.t0 < 0.0 or not (self.t0 <= t <= self.t):
+            raise ValueError(f"t = {t!r} s is not inside the last accepted step "
+                             f"[{self.t0!r}, {self.t!r}] s (dense output after one step only)")
+        else:
+            theta = (t - self.t0) / (self.t - self.t0)
+        # copies: BulkState keeps a contiguous x_f as it is, and dense_state writes the snapshot's
+        snap = BulkState(self.q[:, : self.n], self.x_f.copy(), self.s, self.model, self.piston_table)
+        snap.acc = self.acc.copy()
+        if theta < 1.0:
+            dense_state(theta, self.t - self.t0, self.dm, (self.q0, self.xf0, self.acc0), self.rates,
+                        self.stages, self.model.m, bool(self.s[S_EQUILIBRIUM] != 0.0),
+                        (snap.q, snap.x_f, snap.acc))
+        snap.t = t
+        snap.steps = self.steps
+        return snap
 
     def step(self, t_stop):
         """One accepted step (landing on ``t_stop``): its stage record, exact

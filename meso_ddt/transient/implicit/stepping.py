@@ -27,7 +27,7 @@ from .layout import (CTL_ERR_OLD, CTL_H, CTL_H_OLD, CTL_NACC, CTL_VALID, CTL_WMA
                      OPT_GROW_MULT, OPT_H_MAX, OPT_MAX_IT, OPT_SLOPES, OPT_T_GROW, OPT_TOL_PHI, OPT_TOL_U,
                      R_ETH, R_ETH0, REP_CELL, REP_DISS, REP_ENERGY, REP_ERR, REP_EXCH, REP_ITERS, REP_W_REF,
                      SREC_DE, SREC_RS, SREC_SIG, STEP_ERR, STEP_NEWTON, STEP_OK)
-from .trbdf2 import fsal, init_rates, thermal_energy, try_step
+from .trbdf2 import fsal, init_rates, keep_f0, thermal_energy, try_step
 
 A_EXP = TR_BDF2.a_exp
 D = TR_BDF2.d
@@ -152,8 +152,9 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
     record, the accounts (``ACC_*``: boundary impulse and work, Newton
     statistics, rejections, energy residual), the scratch and the report of
     the last step tried. Per accepted step: ``q[DE_STEP]``, ``q[E_DISS]``,
-    ``q[E_NUM]``, ``q[SIGMA]``, the stage record and the thermal energy
-    ``wk[R_ETH]``. Returns (t, accepted steps, last h)."""
+    ``q[E_NUM]``, ``q[SIGMA]``, the stage record, the thermal energy
+    ``wk[R_ETH]`` and the step's F(y^n) in ``rates[DENSE_F0]`` (the dense
+    output's). Returns (t, accepted steps, last h)."""
     s, piston_table, m, opt = run
     rates, stages, ctl, acc, wk, report = ws
     N = xf.shape[0] - 1
@@ -196,6 +197,7 @@ def advance(q, xf, t, t_stop, max_steps, run, ws):
                 break
             continue
         _boundary_accounts(rates, h, acc)
+        keep_f0(rates)
         fsal(rates)
         _accept(q, wk, stages, s[S_P_Y])
         t = t_stop if last else t + h

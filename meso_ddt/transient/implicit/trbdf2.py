@@ -23,8 +23,8 @@ from ..boundaries import piston_velocity
 from ..bulk import thermal_energy_of
 from .cells import eval_cells, frozen_impedance
 from .faces import eval_faces
-from .layout import (FS_G, FS_H, FS_PF, FS_UF, FS_W, OPT_ATOL_PHI, OPT_EPS_E, OPT_RTOL_W, OPT_W_FLOOR,
-                     R_APHI, R_APT, R_AU, R_AV, R_E0, R_ETH0, R_G, R_H, R_PF, R_PHI0, R_PT0, R_PUW, R_PW,
+from .layout import (DENSE_F0, FS_G, FS_H, FS_PF, FS_UF, FS_W, OPT_ATOL_PHI, OPT_EPS_E, OPT_RTOL_W,
+                     OPT_W_FLOOR, R_APHI, R_APT, R_AU, R_AV, R_E0, R_ETH0, R_G, R_H, R_PF, R_PHI0, R_PT0, R_PUW, R_PW,
                      R_U0, R_UF, R_UW, R_V0, R_W, R_XF0, REP_CELL, REP_DISS, REP_ENERGY, REP_ERR, REP_EXCH,
                      REP_ITERS, REP_W_REF, SREC_DE, SREC_RS, STEP_ENERGY, STEP_ERR, STEP_NEWTON, STEP_OK)
 from .newton import solve_stage
@@ -57,6 +57,16 @@ def keep_rates(F, wk, r_g, r_h):
         F[FS_G, i] = wk[r_g, i]
         F[FS_H, i] = wk[r_h, i]
         F[FS_W, i] = wk[R_W, i]
+
+
+@njit(cache=True)
+def keep_f0(rates):
+    """The accepted step's F(y^n) into ``rates[DENSE_F0]`` before FSAL
+    overwrites ``rates[0]`` (the dense output's, :mod:`.dense`)."""
+    N = rates.shape[2] - 1
+    for r in range(rates.shape[1]):
+        for j in range(N + 1):
+            rates[DENSE_F0, r, j] = rates[0, r, j]
 
 
 @njit(cache=True)
