@@ -13,7 +13,8 @@ the scheme ``[run] scheme`` names (:func:`.schemes.scheme_class`), the
 spheres and the ignition log (:class:`~meso_ddt.transient.zones.IgnitionLog`).
 Each :meth:`step_chunk` advances the bulk to the next frame time or by one
 chunk (a scheme with dense output, ``DENSE``, ignores the frame times: its
-frames inside a step are interpolated, :meth:`dense_frames`), then the
+frames inside a step are interpolated, :meth:`dense_frames`; it lands on
+the restart-file times), then the
 spheres over the bulk's stage record, checks the state's health and logs
 the front and the ignitions (the zones); :meth:`write_frame` streams a
 frame, :meth:`checkpoint` writes a restart file (at a step's end). SIGINT/SIGTERM stop the run after the current chunk: a final frame
@@ -161,7 +162,7 @@ class TubeRun:
         self.x_front = 0.0
         self.next_frame = cfg.frame_every
         self.next_profile = cfg.profile_every
-        self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
+        self.next_ckpt = cfg.checkpoint_every if (cfg.checkpoint_every and self.ck_path) else np.inf
         self.summary = None
         self.record = None          # the typed ignition record (meso_ddt.records), with spheres
         self.wall = 0.0
@@ -221,13 +222,15 @@ class TubeRun:
                 done = (self.bulk.t >= self.t_end or self.x_front >= self.x_stop or stop_now
                         or signals.caught is not None)
                 self.dense_frames()
-                if self.bulk.t >= self.next_frame or done:
+                frame = self.bulk.t >= self.next_frame or done
+                if frame:
                     self.write_frame()
                     self.next_frame = next_multiple(self.bulk.t, self.cfg.frame_every)
-                    if self.ck_path is not None and (self.bulk.t >= self.next_ckpt or
-                                                     (done and signals.caught is None)):
-                        self.next_ckpt = next_multiple(self.bulk.t, self.cfg.checkpoint_every)
-                        self.checkpoint()
+                # restart files at a frame, or (dense output) at the step landed on the checkpoint time
+                if (frame or self.bulk.DENSE) and self.ck_path is not None and (
+                        self.bulk.t >= self.next_ckpt or (done and signals.caught is None)):
+                    self.next_ckpt = next_multiple(self.bulk.t, self.cfg.checkpoint_every)
+                    self.checkpoint()
                 frac = max(self.x_front / self.x_stop, self.bulk.t / self.t_end if np.isfinite(self.t_end) else 0.0)
                 self.bar.update(frac, f"t = {self.bulk.t * 1e6:9.3f} us  front = {self.x_front * 1e3:8.4f} mm",
                                 force=done)
@@ -252,7 +255,9 @@ class TubeRun:
         state and log the front and the ignitions. Returns True if the
         sphere stop mode says stop."""
         b, sph = self.bulk, self.spheres
-        t_stop = self.t_end if b.DENSE else min(self.next_frame, self.t_end)
+        # a dense-output bulk lands on restart-file times only (a run to t_end = such a time restarts
+        # as the longer run goes on), the others on frame times too
+        t_stop = min(self.next_ckpt if b.DENSE else self.next_frame, self.t_end)
         self._sph0 = None
         if sph is None:
             b.advance(t_stop, b.CHUNK)
