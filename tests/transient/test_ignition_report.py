@@ -124,12 +124,14 @@ def test_t_arr_is_the_arrival_of_the_foot(steady_history_run):
 def test_t_arr_survives_a_restart(tmp_path):
     """Checkpoint at 0.5 us and restart: t_arr (file and run) equals the
     straight run's, bit for bit; cells arrive both before and after the
-    checkpoint."""
-    straight = str(tmp_path / "a.nc")
-    a = TubeRun(IMPULSIVE, output=straight, keep_frames=False)
-    a.run()
+    checkpoint. Both runs have the same checkpoint_every, as a restart
+    requires: the implicit steps land on the restart-file times (they do
+    not land on frames, docs/numerics.md)."""
     cfg = copy.deepcopy(IMPULSIVE)
     cfg["output"]["checkpoint_every"] = 0.5e-6
+    straight = str(tmp_path / "a.nc")
+    a = TubeRun(cfg, output=straight, keep_frames=False)
+    a.run()
     part = str(tmp_path / "b.nc")
     first = copy.deepcopy(cfg)
     first["run"]["t_end"] = 0.5e-6
