@@ -329,7 +329,7 @@ class TubeRun:
             try:
                 self.writer.write(b.t, f, sc)
             except WRITE_ERRORS as e:
-                raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values())) from None
+                raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values()), t=b.t) from None
             self._t_kept, self._k_kept = b.t, self.writer.k
         if self.keep_frames:
             self.frames.append((b.t, f, sc))
@@ -352,11 +352,11 @@ class TubeRun:
             return text + "; no restart file (set output.checkpoint_every to write one): a rerun starts at t = 0"
         return text + "; no restart file written yet: a rerun starts at t = 0"
 
-    def _write_failed(self, exc, path, need=0):
+    def _write_failed(self, exc, path, need=0, t=None):
         """The :class:`~meso_ddt.ioerrors.WriteFailure` of a failed write of
         ``path`` (``need``: bytes the write wanted): says what the files
         keep; the output is closed (its frames so far stay readable)."""
-        err = failure(exc, path, self.bulk.t, need=need)
+        err = failure(exc, path, self.bulk.t if t is None else t, need=need)      # t: the frame's
         w, self.writer = self.writer, None
         if w is not None:
             try:
