@@ -69,3 +69,49 @@ def sphere_fields(s, b, params, profiles=True) -> dict:
         if "e_withheld" in sphere_field_names(s):
             out["e_withheld"] = d[:, CELL_HELD].copy()
     return {"T": T_avg, **out}
+
+
+# sphere fields of a frame inside a bulk step that are not interpolated in
+# time: the state (discrete) is the step start's, r_c the frame bulk's
+# sigma and S_hat the rate over the step that holds the frame (the end's)
+SPHERE_START_FIELDS = ("sphere_state",)
+SPHERE_END_FIELDS = ("r_c", "S_hat")
+
+
+def sphere_weights(t, t0, t1, f0, f1, t_ign):
+    """Per cell, the weight of the step's end in the sphere fields of a
+    frame at ``t`` (s) inside the bulk step ``[t0, t1]`` (fields ``f0``,
+    ``f1`` of :func:`sphere_fields` at its ends; ``t_ign`` the cells'
+    ignition times, s): ``(t - t0)/(t1 - t0)``, linear in time, except in a
+    sphere that ignited inside the step (it runs away within it, then is
+    frozen): its state at the start before ``t_ign``, at the end from
+    ``t_ign`` on."""
+    import numpy as np
+
+    from .spheres import SPHERE_IGNITED
+    w = np.full(f1["sphere_state"].shape, (t - t0) / (t1 - t0))
+    ign = (f0["sphere_state"] != SPHERE_IGNITED) & (f1["sphere_state"] == SPHERE_IGNITED)
+    w[ign] = np.where(t >= t_ign[ign], 1.0, 0.0)
+    return w
+
+
+def blend_sphere_fields(f0, f1, w) -> dict:
+    """The sphere fields of a frame inside a bulk step, from those at the
+    step's start ``f0`` and end ``f1`` (:func:`sphere_fields`), ``w`` per
+    cell the weight of the end (:func:`sphere_weights`): ``f0 + w (f1 -
+    f0)`` (the sphere's energy is linear in ``T_hat``, so its volume average
+    follows the deposits to the interpolation error), except
+    :data:`SPHERE_START_FIELDS` (``f0``'s, unless ``w = 1``) and
+    :data:`SPHERE_END_FIELDS` (``f1``'s)."""
+    import numpy as np
+    out = {}
+    for k, v1 in f1.items():
+        if k in SPHERE_END_FIELDS or k not in f0:
+            out[k] = v1
+        elif k in SPHERE_START_FIELDS:
+            out[k] = np.where(w >= 1.0, v1, f0[k])
+        else:
+            v0 = f0[k]
+            ww = w.reshape(w.shape + (1,) * (v0.ndim - 1))      # per cell, over the radial profiles
+            out[k] = v0 + ww * (v1 - v0)
+    return out

@@ -12,10 +12,12 @@ for the ``steady-history`` drive, the file's for ``table``), the bulk of
 the scheme ``[run] scheme`` names (:func:`.schemes.scheme_class`), the
 spheres and the ignition log (:class:`~meso_ddt.transient.zones.IgnitionLog`).
 Each :meth:`step_chunk` advances the bulk to the next frame time or by one
-chunk, then the spheres over the bulk's stage record, checks the state's
-health and logs the front and the ignitions (the zones);
-:meth:`write_frame` streams a frame, :meth:`checkpoint` writes a restart
-file. SIGINT/SIGTERM stop the run after the current chunk: a final frame
+chunk (a scheme with dense output, ``DENSE``, ignores the frame times: its
+frames inside a step are interpolated, :meth:`dense_frames`; it lands on
+the restart-file times), then the
+spheres over the bulk's stage record, checks the state's health and logs
+the front and the ignitions (the zones); :meth:`write_frame` streams a
+frame, :meth:`checkpoint` writes a restart file (at a step's end). SIGINT/SIGTERM stop the run after the current chunk: a final frame
 is written, the file closed, then KeyboardInterrupt is raised. A
 non-finite state, ``phi`` or ``phi_tilde`` outside (0, 1), or a
 non-positive temperature stops the run with :class:`HealthError` naming the
@@ -28,10 +30,7 @@ import time as _time
 
 import numpy as np
 
-from .. import localization as loc
-from ..classes import is_polydisperse
 from .._numba import CompileTimer
-from ..model import model_for
 from ..ioerrors import WRITE_ERRORS, Interrupted, failure
 from ..output import check_writable
 from ..params import ParameterError
@@ -40,21 +39,19 @@ from ..steady.endstate import end_state
 from . import state as st
 from .boundaries import piston_velocity
 from .config import RunConfig, config_from_dict, load_config
-from .drives import DRIVES, drive_table, full_speed_time
+from .drives import full_speed_time
 from .health import BULK_RANGES, HealthError, bad_value, in_range
-from .fields import CELL_FIELDS, cell_fields, sphere_field_names, sphere_fields
+from .fields import CELL_FIELDS, blend_sphere_fields, cell_fields, sphere_field_names, sphere_fields, sphere_weights
 from ..sphere.layout import SP_SKIP_E
-from .muscl import LIMITERS
-from .bulk import BulkState
-from .schemes import scheme_class
-from .spheres import CELL_STATE, CELL_T_IGN, CELL_TAVG, CELL_TMAX, CELL_TPEAK, CELL_TPEAK_TIME, SPHERE_IGNITED, Spheres
-from .state import make_settings
+from .spheres import CELL_STATE, CELL_T_IGN, CELL_TAVG, CELL_TMAX, CELL_TPEAK, CELL_TPEAK_TIME, SPHERE_IGNITED
 from .front import end_state_behind, wave_formed, wave_speed
 from .stepper import front_position
 from .layout import TITLE, frames_dataset
 from .checkpoint import read_restart
 from .signals import SignalFlag
 from .writer import FrameWriter
+from .build import initial_bulk, make_spheres  # noqa: F401 (the run's pieces; re-exported)
+from .cadence import CADENCE_TOL, next_multiple, on_cadence  # noqa: F401 (re-exported)
 from .zones import IgnitionLog, foot_level
 
 
@@ -66,75 +63,6 @@ def as_config(config, overrides=()) -> RunConfig:
     if isinstance(config, dict):
         return config_from_dict(config, overrides)
     return load_config(config, overrides)
-
-
-def initial_bulk(cfg: RunConfig, piston_table=None) -> BulkState:
-    """Bed at rest (phi0, rho_s0, T0, P = 0) on [0, length], piston at x = 0,
-    advanced by the scheme of ``run.scheme``
-    (:func:`~meso_ddt.transient.schemes.scheme_class`); ``piston_table``: the drive's
-    (times, speeds) if already computed."""
-    p = cfg.params
-    N = cfg.n_cells
-    dx = cfg.length / N
-    rho0 = p.rho_s0 * p.phi0
-    q = np.zeros((st.N_Q, N))
-    q[st.V], q[st.PHI], q[st.PHI_TILDE] = 1.0 / rho0, p.phi0, p.phi0
-    q[st.SIGMA] = (loc.r_c0(p) / loc.r_o(p)) ** 3
-    s = make_settings(dm=rho0 * dx, mu_c=p.mu_c, mu_tilde=p.mu_tilde, cfl=cfg.cfl, order=cfg.order,
-                      limiter=LIMITERS[cfg.limiter], drive=DRIVES[cfg.drive], u_p=cfg.u_p, t_ramp=cfg.t_ramp,
-                      u_wall=0.0, equilibrium=cfg.equilibrium_phi_tilde, compaction=cfg.compaction, P_Y=p.P_Y)
-    piston_table = drive_table(cfg) if piston_table is None else np.vstack(piston_table)
-    return scheme_class(cfg.scheme).for_run(q, np.linspace(0.0, cfg.length, N + 1), s, model_for(p), piston_table, cfg)
-
-
-def make_spheres(cfg: RunConfig):
-    """The cells' hot-spot spheres for a config (None if [spheres] enabled = false)."""
-    sp = cfg.spheres
-    if not sp.enabled:
-        return None
-    from ..sphere import make_grid, settings
-    p = cfg.params
-    errs = loc.check_geometry(p)
-    if errs:
-        raise ParameterError(errs)
-    grid = make_grid(int(sp.N), loc.r_o(p), p.alpha)
-    sv = settings(p, inert=bool(sp.inert), T_cut=float(sp.T_cut), maxit=25, tol=float(sp.newton_tol),
-                  max_level=50, skip_e=float(sp.skip_energy) if sp.skip else -1.0, melt_ok=True)
-    if sp.rate == "multi" and (p.melt != "off" or is_polydisperse(p)):
-        what = f"params.melt = {p.melt!r}" if p.melt != "off" else "size classes"
-        raise ParameterError([f"spheres.rate = 'multi' is not available with {what} yet "
-                              "(allowed there: 'single'; docs/numerics.md)"])
-    if is_polydisperse(p):          # K spheres per cell (docs/size_classes.md)
-        from .classes import make_class_spheres
-        return make_class_spheres(cfg, int(sp.N), sv, int(sp.substeps))
-    if sp.rate == "multi":
-        from .multirate import MultirateSpheres
-        return MultirateSpheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps), rtol=float(sp.rate_rtol),
-                                atol=float(sp.rate_atol), dT=float(sp.rate_dT), react=float(sp.rate_react),
-                                max_lag=int(sp.rate_max_lag))
-    return Spheres(cfg.n_cells, grid, sv, substeps=int(sp.substeps))
-
-
-CADENCE_TOL = 1e-9             # a time this close below a multiple of a cadence is on it (rounding)
-
-
-def next_multiple(t, every):
-    """The first multiple of ``every`` (s) after ``t`` (s), ``t`` itself
-    counting as reached when within 1e-9 ``every`` below a multiple (sums
-    of steps land there to rounding): the cadence of frames, profiles and
-    restart files."""
-    return (np.floor(t / every + CADENCE_TOL) + 1.0) * every
-
-
-def on_cadence(t, every):
-    """The time a frame is written with: ``t`` (s) as the multiple of
-    ``every`` (s) it is to round-off (within ``CADENCE_TOL * every``, the
-    tolerance of :func:`next_multiple`: the steps land on the frame time),
-    to 12 significant digits, since 10 x 1e-6 s is 9.999999999999999e-06
-    in floating point and the frame is at 10 us; ``t`` unchanged off the
-    cadence (a run's last frame, at its stop)."""
-    k = np.round(t / every)
-    return float(f"{k * every:.12g}") if abs(t - k * every) <= CADENCE_TOL * every else t
 
 
 class TubeRun:
@@ -187,7 +115,7 @@ class TubeRun:
         self.x_front = 0.0
         self.next_frame = cfg.frame_every
         self.next_profile = cfg.profile_every
-        self.next_ckpt = cfg.checkpoint_every if cfg.checkpoint_every else np.inf
+        self.next_ckpt = cfg.checkpoint_every if (cfg.checkpoint_every and self.ck_path) else np.inf
         self.summary = None
         self.record = None          # the typed ignition record (meso_ddt.records), with spheres
         self.wall = 0.0
@@ -248,13 +176,16 @@ class TubeRun:
                         or signals.caught is not None)
                 if done and self.spheres is not None:
                     self.spheres.sync()         # multirate spheres behind the bulk catch up
-                if self.bulk.t >= self.next_frame or done:
+                self.dense_frames()
+                frame = self.bulk.t >= self.next_frame or done
+                if frame:
                     self.write_frame()
                     self.next_frame = next_multiple(self.bulk.t, self.cfg.frame_every)
-                    if self.ck_path is not None and (self.bulk.t >= self.next_ckpt or
-                                                     (done and signals.caught is None)):
-                        self.next_ckpt = next_multiple(self.bulk.t, self.cfg.checkpoint_every)
-                        self.checkpoint()
+                # restart files at a frame, or (dense output) at the step landed on the checkpoint time
+                if (frame or self.bulk.DENSE) and self.ck_path is not None and (
+                        self.bulk.t >= self.next_ckpt or (done and signals.caught is None)):
+                    self.next_ckpt = next_multiple(self.bulk.t, self.cfg.checkpoint_every)
+                    self.checkpoint()
                 frac = max(self.x_front / self.x_stop, self.bulk.t / self.t_end if np.isfinite(self.t_end) else 0.0)
                 self.bar.update(frac, f"t = {self.bulk.t * 1e6:9.3f} us  front = {self.x_front * 1e3:8.4f} mm",
                                 force=done)
@@ -281,12 +212,18 @@ class TubeRun:
         state and log the front and the ignitions. Returns True if the
         sphere stop mode says stop."""
         b, sph = self.bulk, self.spheres
-        t_stop = min(self.next_frame, self.t_end)
+        # a dense-output bulk lands on restart-file times only (a run to t_end = such a time restarts
+        # as the longer run goes on), the others on frame times too
+        t_stop = min(self.next_ckpt if b.DENSE else self.next_frame, self.t_end)
+        self._sph0 = None
         if sph is None:
             b.advance(t_stop, b.CHUNK)
         else:
             rec = b.step(t_stop)
             if rec is not None:
+                if b.DENSE and rec.t > self.next_frame:     # frames inside: keep the spheres' start
+                    prof = self.with_profiles and rec.t >= self.next_profile
+                    self._sph0 = (rec.t0, sphere_fields(sph, b, self.params, profiles=prof))
                 sph.advance(rec)
         bad = self._health(full=b.t >= self.next_frame)
         if bad:
@@ -298,26 +235,47 @@ class TubeRun:
         ig = np.flatnonzero(sph.cells[:, CELL_STATE] == SPHERE_IGNITED)
         return self.log.note_spheres(ig, sph.cells[:, CELL_T_IGN], b.x, b.x_f[0])
 
-    def profile_due(self) -> bool:
-        """Whether this frame carries the radial profiles: the first frame
-        and the first at or after each multiple of ``output.profile_every``
-        (so a restarted run writes the profiles of the run it continues);
-        advances the next profile time."""
-        b, pe = self.bulk, self.cfg.profile_every
-        due = self.with_profiles and (b.t == 0.0 or b.t >= self.next_profile)
-        if due and b.t >= self.next_profile:
-            self.next_profile = next_multiple(b.t, pe)
+    def profile_due(self, t) -> bool:
+        """Whether the frame at ``t`` (s) carries the radial profiles: the
+        first frame and the first at or after each multiple of
+        ``output.profile_every`` (so a restarted run writes the profiles of
+        the run it continues); advances the next profile time."""
+        pe = self.cfg.profile_every
+        due = self.with_profiles and (t == 0.0 or t >= self.next_profile)
+        if due and t >= self.next_profile:
+            self.next_profile = next_multiple(t, pe)
         return due
 
-    def write_frame(self):
+    def dense_frames(self):
+        """With a dense-output bulk (``DENSE``), the frames whose times fall
+        inside the step just taken (before its end; one at its end is the
+        run loop's): the bulk from its interpolant (``at(t)``), the spheres
+        between their states at the step's ends
+        (:func:`~.fields.sphere_weights`, :func:`~.fields.blend_sphere_fields`)."""
+        b = self.bulk
+        if not b.DENSE:
+            return
+        while self.next_frame < b.t:
+            t = self.next_frame
+            self.write_frame(b.at(t), None if self.spheres is None else (*self._sph0, b.t))
+            self.next_frame = next_multiple(t, self.cfg.frame_every)
+
+    def write_frame(self, b=None, step=None):
         """Stream the current state as a frame (and keep it if asked), with
-        the profiles where :meth:`profile_due`. The arrays are new for each
+        the profiles where :meth:`profile_due`; or, inside a bulk step
+        ``step = (t0, sphere fields at t0, t1)``, the bulk ``b`` at its time
+        and the spheres between the step's ends. The arrays are new for each
         frame: the writer's thread writes them later."""
-        b, p, sph = self.bulk, self.params, self.spheres
+        b = self.bulk if b is None else b
+        p, sph = self.params, self.spheres
         f = cell_fields(b, p)
-        f["t_arr"] = self.log.t_arr.copy()
+        f["t_arr"] = np.where(self.log.t_arr <= b.t, self.log.t_arr, np.nan)    # arrivals by the frame's time
         if sph is not None:
-            f.update(sphere_fields(sph, b, p, profiles=self.profile_due()))
+            sf = sphere_fields(sph, b, p, profiles=self.profile_due(b.t))
+            if step is not None:
+                t0, sf0, t1 = step
+                sf = blend_sphere_fields(sf0, sf, sphere_weights(b.t, t0, t1, sf0, sf, sph.cells[:, CELL_T_IGN]))
+            f.update(sf)
         stride = self.cfg.cell_stride
         f = {k: v[::stride] for k, v in f.items()}
         sc = {"x_front": front_position(b.x_f, b.phi, self.phi_mid), "x_piston": b.x_f[0],
@@ -329,7 +287,7 @@ class TubeRun:
             try:
                 self.writer.write(on_cadence(b.t, self.cfg.frame_every), f, sc)
             except WRITE_ERRORS as e:
-                raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values())) from None
+                raise self._write_failed(e, self.output, sum(v.nbytes for v in f.values()), t=b.t) from None
             self._t_kept, self._k_kept = b.t, self.writer.k
         if self.keep_frames:
             self.frames.append((on_cadence(b.t, self.cfg.frame_every), f, sc))
@@ -352,11 +310,11 @@ class TubeRun:
             return text + "; no restart file (set output.checkpoint_every to write one): a rerun starts at t = 0"
         return text + "; no restart file written yet: a rerun starts at t = 0"
 
-    def _write_failed(self, exc, path, need=0):
+    def _write_failed(self, exc, path, need=0, t=None):
         """The :class:`~meso_ddt.ioerrors.WriteFailure` of a failed write of
         ``path`` (``need``: bytes the write wanted): says what the files
         keep; the output is closed (its frames so far stay readable)."""
-        err = failure(exc, path, self.bulk.t, need=need)
+        err = failure(exc, path, self.bulk.t if t is None else t, need=need)      # t: the frame's
         w, self.writer = self.writer, None
         if w is not None:
             try:
