@@ -537,3 +537,31 @@ def test_every_file_kind_has_short_long_names_and_no_cf_errors(files, tmp_path):
                 if "comment" in v.ncattrs():
                     assert len(v.comment) > len(v.long_name), (path, name)
         assert cf_errors(path) == [], path
+
+
+def test_tube_threshold_sweep_figure(tmp_path):
+    """A transient threshold sweep (runs/melting_tube.toml) draws each
+    option's tube threshold with its final bracket, a point that did not
+    ignite up to the bracket's top as an open triangle there, the
+    experiment band; not the run-to-ignition map (whose points would all
+    read 'no ignition')."""
+    import xarray as xr
+    from meso_ddt.figures.studies import is_tube_threshold_sweep, tube_thresholds
+    sweeps = {"/": xr.Dataset(attrs={"title": "melting"})}
+    for name, thr, lo, hi, err in (("off", 85.55, 85.54, 85.57, ""), ("latent", 94.19, 94.18, 94.21, ""),
+                                   ("cap", np.nan, np.nan, np.nan, "ParameterError: hi = 110 m/s does not ignite")):
+        sweeps[name] = xr.Dataset({k: ("R", np.array([v])) for k, v in
+                                   (("u_p_threshold", thr), ("u_p_lo", lo), ("u_p_hi", hi))} |
+                                  {"error": ("R", np.array([err], dtype=object))}, coords={"R": [25e-6]},
+                                  attrs={"study": "transient", "threshold": 1, "label": f"rule {name}",
+                                         "settings": "[solver]\nhi = 110.0\n"})
+    assert is_tube_threshold_sweep(sweeps)
+    (a,) = check_figure(tube_thresholds(sweeps), 1)
+    texts = legend_texts(a)
+    assert "tube threshold (final bracket)" in texts and "no ignition up to the bracket's top" in texts
+    assert [t.get_text() for t in a.get_xticklabels()] == ["rule off", "rule latent", "rule cap"]
+    tri = next(ln for ln in a.get_lines() if ln.get_marker() == "^")
+    assert list(tri.get_xdata()) == [2.0] and list(tri.get_ydata()) == [110.0]
+    assert a.get_ylim()[1] > 110.0
+    sweeps["off"].attrs["threshold"] = 0
+    assert not is_tube_threshold_sweep(sweeps)

@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from ..params import ParameterError
 from .ignition_map import ignition_map, is_map
 from .steady import fig_steady
-from .studies import fig_tube_threshold, pop_plot
+from .studies import fig_tube_threshold, is_tube_threshold_sweep, pop_plot, tube_thresholds
 from .style import _check_output, save
 from .sweeps import fig7, fig_bimodal, is_bimodal
 from .transient import fig_transient
@@ -47,7 +47,8 @@ def figure_for_file(path: str) -> Figure:
     overview, a transient file's x-t diagrams and hot-spot history, a
     sweep file's Fig. 7 (steady sweeps; a bimodal bed's threshold against its fine
     fraction when every sweep varies ``fine_fraction``), run-to-ignition map (transient
-    sweeps) or ignition map (transient sweeps over two settings each), a tube-threshold file's runs. Raises ParameterError for
+    sweeps) or ignition map (transient sweeps over two settings each), the tube thresholds of transient threshold
+    sweeps, a tube-threshold file's runs. Raises ParameterError for
     anything else."""
     kind = file_kind(path)
     if kind == "tube_threshold":
@@ -60,6 +61,8 @@ def figure_for_file(path: str) -> Figure:
         from ..studies import open_sweeps
         sweeps = open_sweeps(path)
         if any(ds.attrs.get("study") == "transient" for k, ds in sweeps.items() if k != "/"):
+            if is_tube_threshold_sweep(sweeps):                             # each point a tube threshold
+                return tube_thresholds(sweeps)
             if all(is_map(ds) for k, ds in sweeps.items() if k != "/"):    # every sweep over two settings
                 return ignition_map(sweeps)
             return pop_plot(sweeps)

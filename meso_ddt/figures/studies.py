@@ -3,6 +3,8 @@ run-to-ignition map ("Pop plot") of a transient sweep and the runs of a
 tube-threshold search. SI in the files, mm/us/m s-1 on the axes."""
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 from matplotlib import ticker
 
@@ -164,4 +166,72 @@ def fig_tube_threshold(ds):
     fig.suptitle(f"Tube threshold: {at.get('drive')} drive, bed {float(at.get('length', 0)) * 1e3:g} mm, "
                  rf"dx = {float(at.get('dx', 0)) * 1e6:g} $\mu$m, $x_{{min}}$ = {float(at.get('x_min', 0)) * 1e3:g} mm",
                  fontsize="medium")
+    return fig
+
+
+def is_tube_threshold_sweep(sweeps: dict) -> bool:
+    """Whether every sweep of a file is a transient threshold sweep (each
+    point a tube threshold, ``[solver] threshold = true``)."""
+    rest = [ds for k, ds in sweeps.items() if k != "/"]
+    return bool(rest) and all(ds.attrs.get("study") == "transient" and int(ds.attrs.get("threshold", 0))
+                              and "u_p_threshold" in ds for ds in rest)
+
+
+def tube_thresholds(sweeps: dict):
+    """The tube threshold (m/s) of each point of transient threshold sweeps,
+    with its final bracket [u_p_lo, u_p_hi] as an error bar; a point that
+    did not ignite up to the bracket's top as a triangle there ("none up
+    to"); the experiments' 80-90 m/s band shaded. One point per sweep (the
+    usual case: one option each): the sweeps side by side, labelled;
+    otherwise one line per sweep against its first setting."""
+    from .sweeps import EXPERIMENT
+    names = [k for k in sweeps if k != "/"]
+    single = all(sweeps[k]["u_p_threshold"].size == 1 for k in names)
+    fig, (a,) = _fig(1, 1, w=6.4 if single else 5.0, h=3.8)
+    a.axhspan(*EXPERIMENT, color="tab:green", alpha=0.15, lw=0,
+              label=f"experiment, {EXPERIMENT[0]:g}-{EXPERIMENT[1]:g} m/s")
+    none_label = "no ignition up to the bracket's top"
+    for i, name in enumerate(names):
+        ds = sweeps[name]
+        u = ds["u_p_threshold"].values.ravel()
+        lo, hi = ds["u_p_lo"].values.ravel(), ds["u_p_hi"].values.ravel()
+        if single:
+            x, label = np.array([float(i)]), None
+        else:
+            dim = ds["u_p_threshold"].dims[0]
+            xlabel, xscale = _axis(ds, dim)
+            x, label = ds[dim].values.ravel() * xscale, ds.attrs.get("label", name)
+        ok = np.isfinite(u)
+        if single and ok.any():
+            a.annotate(f"{u[ok][0]:.2f}", (x[ok][0], u[ok][0]), xytext=(7, 0), textcoords="offset points",
+                       va="center", fontsize="small")
+        line = a.errorbar(x[ok], u[ok], yerr=[u[ok] - lo[ok], hi[ok] - u[ok]], fmt="o-" if not single else "o",
+                          color="k" if single else None, capsize=3, label=label if not single else
+                          ("tube threshold (final bracket)" if i == 0 else None))
+        err = np.asarray(ds["error"].values, dtype=object).ravel() if "error" in ds else np.full(u.shape, "")
+        none = ~ok & np.array(["does not ignite" in str(e) for e in err])
+        if none.any():       # the bracket's top did not ignite: the point sits there, open
+            top = embedded(ds.attrs.get("settings", "")).get("solver", {}).get("hi", np.nan)
+            c = "k" if single else line[0].get_color()
+            y_none = np.where(np.isfinite(hi[none]), hi[none], top)
+            a.plot(x[none], y_none, "^", color=c, mfc="none", ms=8, label=none_label)
+            if single:
+                a.annotate(f"none up to {y_none[0]:g}", (x[none][0], y_none[0]), xytext=(0, -14),
+                           textcoords="offset points", ha="center", fontsize="small")
+            none_label = None
+    if single:
+        a.set_xticks(range(len(names)), [textwrap.fill(sweeps[k].attrs.get("label", k), 22) for k in names],
+                     fontsize="small")
+        a.set_xlim(-0.6, len(names) - 0.4)
+        a.set_xlabel("sweep (the run file's [[sweep]] tables)")
+    else:
+        a.set_xlabel(xlabel)
+    a.set_ylabel(r"tube threshold $u_p$ (m/s)")
+    _tag(a, "a")
+    y0, y1 = a.get_ylim()
+    a.set_ylim(y0, y1 + 0.08 * (y1 - y0))          # the open triangles at the top show whole
+    _plain(a)
+    a.legend(fontsize="x-small", loc="best")
+    root = sweeps.get("/")
+    fig.suptitle((root.attrs.get("title") if root is not None else "") or "Tube thresholds", fontsize="medium")
     return fig
