@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark and verification of the multirate spheres (issue 22, section 3;
+"""Benchmark and verification of the multirate spheres (docs/numerics.md, "Multirate spheres";
 ``[spheres] rate = "multi"``, meso_ddt.transient.multirate), single vs
 multi in one process:
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the transient output (issue 22, section 1): what writing
+"""Benchmark of the transient output (docs/reliability.md, "What a crash loses"): what writing
 the file costs the run. The reactive reference run
 (runs/hmx_piston_85p6.toml with ``spheres.stop = "never"``, front to
 15 mm), in one process, compile excluded, the cases alternating:
@@ -10,7 +10,7 @@ the file costs the run. The reactive reference run
 * ``no file``: the default frame cadence, no file (the frames are built
   and dropped): the same steps as ``default``, so ``default / no file``
   is the cost of the file alone;
-* ``per frame``: the default output written as before issue 22 (every
+* ``per frame``: the default output written as before the writer thread (every
   frame put and synced before the solver goes on: a flush after each
   write), for the old/new ratio.
 
@@ -20,7 +20,7 @@ Printed: each case's wall times (the run's own, ``summary["wall_time"]``,
 which includes writing the frames still queued at the end; and end to
 end, opening and closing the file included), steps, frames and file size,
 then the ratios of the medians: ``default / light`` (target <= 1.15; it
-also holds the steps that the frame cadence adds, issue 22 section 2),
+also holds the steps that the frame cadence adds without dense output),
 ``default / no file`` and ``per frame / default``. The default file is
 checked to be identical (xarray ``identical``, the creation time aside)
 to the one written frame by frame. The machine is noisy and shared: only
@@ -41,7 +41,7 @@ CASES = {"default": ([], True), "light": (["output.frame_every=2e-6", "output.pr
 
 
 def per_frame_writer():
-    """The writer as before issue 22: each frame written and synced before
+    """The writer as before the writer thread: each frame written and synced before
     write() returns (a block of one frame, flushed)."""
     from meso_ddt.transient.writer import FrameWriter
 

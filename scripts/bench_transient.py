@@ -24,7 +24,7 @@ the explicit and the implicit scheme in one process, compile excluded, and
 the bulk alone (spheres off) with both; targets: implicit <= 1.5 s on 2
 cores and >= 5x faster than explicit.
 
-``--frames`` (issue 22, dense output): the reactive reference run
+``--frames`` (dense output): the reactive reference run
 (``spheres.stop = "never"``, implicit scheme) with the default frames
 (every 0.2 us, profiles every 1 us, in memory: no file) and with one frame
 at each end (``output.frame_every = 1``), in one process, compile

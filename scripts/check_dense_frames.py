@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Accuracy of the implicit reference cases' frames (issue 22 section 2,
+"""Accuracy of the implicit reference cases' frames (docs/numerics.md, "Frames inside steps",
 dense output) against a run of the same case with much smaller steps.
 
     python scripts/check_dense_frames.py OLD_DIR [NEW_DIR]
