@@ -284,7 +284,7 @@ def _step_cell(c, s0, k1, T, lam, tables, hist, ctx, ws, wa):
     d = mr[c]
     d[MR_TS] = t0 + H
     d[MR_START] = k1 + 1
-    if _bookkeeping(c, c + 1, T, cells, stage, stp, sp, w_sum, d_num, active) == 0:
+    if _bookkeeping(c, c + 1, T, cells, stage, stp, grid, sp, w_sum, d_num, active) == 0:
         return                  # skipped or frozen: took its deposit uniformly
     Tc, Lc = T[c], lam[c]
     for i in range(N):
