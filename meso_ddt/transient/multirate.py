@@ -66,7 +66,6 @@ from ..sphere.layout import (G_A, G_B, G_L, G_U, G_W, N_BUF, N_RES, N_STP, N_WOR
                              WK_LS, WK_TS)
 from ..sphere.linalg import FAST, factor_conduction, solve_partial
 from ..sphere.stage import E1, E2, E3, GAMMA, linear_limit
-from .bulk import SolverFailure
 from .spheres import (BLOCK, CELL_ETH, CELL_FAIL, CELL_LAVG, CELL_STATE, CELL_TMAX, D_STAGE, N_SG, SG_DE, SG_DE1,
                       SG_SIG0, SG_SIG1, SG_SIG2,
                       SPHERE_ACTIVE, Spheres, _active_cell, _bookkeeping)
@@ -402,16 +401,12 @@ class MultirateSpheres(Spheres):
         multirate_chunk(self.T, self.lam, self.cells, self.stage, self.mr, (self.ring, self.ring_t, self.ring_e),
                         k, self.grid.g, self.sp, self.mrs, self.due, self.n_threads)
         self.kernel_time += time.perf_counter() - tk
-        # node-updates of the spheres that stepped (those active before the step, and the woken)
-        # counted as Spheres counts them: the spheres active before the step
+        # node-updates counted as Spheres counts them (the spheres active before the step), once more
+        # for those that stepped twice
         self.node_updates += int(np.count_nonzero(act) + np.count_nonzero(twice)) * self.N
         if not force:
             self.chunks += 1
-        fail = self.cells[:, CELL_FAIL]
-        if fail.any():
-            c = int(np.flatnonzero(fail)[0])
-            raise SolverFailure(f"hot-spot sphere step failed (Newton, sub-steps down to h/2^50) in cell {c} "
-                                f"at t = {self.mr[c, MR_TS]:.6e} s")
+        self.raise_if_failed(lambda c: f"t = {self.mr[c, MR_TS]:.6e} s")
 
     def lag(self):
         """Per cell, how far (s) each sphere lags the last bulk step."""

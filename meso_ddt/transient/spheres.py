@@ -340,11 +340,16 @@ class Spheres:
         kernel(self.T, self.lam, self.cells, self.stage, self.grid.g, self.sp, h, t0, self.n_threads)
         self.kernel_time += time.perf_counter() - tk
         self.chunks += 1
+        self.raise_if_failed(lambda c: f"t = {t:.6e} s, h = {h:.3e} s")
+
+    def raise_if_failed(self, when):
+        """SolverFailure naming the first cell whose sphere step failed
+        (``CELL_FAIL``); ``when(c)`` gives the cell's time for the message."""
         fail = self.cells[:, CELL_FAIL]
         if fail.any():
             c = int(np.flatnonzero(fail)[0])
             raise SolverFailure(f"hot-spot sphere step failed (Newton, sub-steps down to h/2^50) in cell {c} "
-                                f"at t = {t:.6e} s, h = {h:.3e} s")
+                                f"at {when(c)}")
 
     def sync(self):
         """Bring every sphere to the last bulk step: they are there already
